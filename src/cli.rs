@@ -1,0 +1,98 @@
+//! Subcommands, argument parsing and exit codes.
+//!
+//! Exit codes: 0 success (also when stdout is closed early, as by `| head`), 1 a script or
+//! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
+
+mod inspect;
+mod models;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Mass-produce rigged humanoid characters from a handful of example models.
+#[derive(Parser, Debug)]
+#[command(name = "populace", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Counts, bounds, validation, skeleton tree, clips and landmarks of a model file.
+    Inspect {
+        /// An OBJ, GLB or glTF file.
+        file: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert a model between formats (chosen by extension: .obj, .glb, .x3d).
+    Convert {
+        /// Input model.
+        input: PathBuf,
+        /// Output model.
+        output: PathBuf,
+    },
+    /// Pose a rigged model by one of its clips and write the deformed mesh.
+    Pose {
+        /// A rigged GLB.
+        reference: PathBuf,
+        /// Clip name.
+        #[arg(long, default_value = "walk")]
+        clip: String,
+        /// Time in seconds.
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Output model (.obj, .glb, .x3d).
+        output: PathBuf,
+    },
+}
+
+/// What a subcommand returns: text for stdout, or an error with its exit code.
+pub type Outcome = anyhow::Result<()>;
+
+/// Runs the command line.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect { file, json } => inspect::run(&file, json),
+        Command::Convert { input, output } => models::convert(&input, &output),
+        Command::Pose {
+            reference,
+            clip,
+            time,
+            output,
+        } => models::pose(&reference, &clip, time, &output),
+    };
+    finish(result)
+}
+
+/// Prints an error and maps it to an exit code.
+fn finish(result: Outcome) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(io) = e.downcast_ref::<std::io::Error>() {
+                if io.kind() == std::io::ErrorKind::BrokenPipe {
+                    return ExitCode::SUCCESS;
+                }
+            }
+            let code = e
+                .downcast_ref::<populace::Error>()
+                .map_or(1, populace::Error::exit_code);
+            eprintln!("error: {e}");
+            ExitCode::from(code as u8)
+        }
+    }
+}
+
+/// Writes text to stdout, reporting a closed pipe as an error the caller maps to success.
+pub fn out(text: &str) -> Outcome {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes())?;
+    o.flush()?;
+    Ok(())
+}

@@ -1,0 +1,38 @@
+//! `convert` and `pose`.
+
+use super::{Outcome, out};
+use populace::io;
+use std::path::Path;
+
+/// `populace convert IN OUT`.
+pub fn convert(input: &Path, output: &Path) -> Outcome {
+    io::format_of(output)?;
+    let model = io::load(input)?;
+    io::save(&model, output)?;
+    out(&format!(
+        "wrote {} ({} vertices, {} faces{})\n",
+        output.display(),
+        model.mesh.vertex_count(),
+        model.mesh.face_count(),
+        if model.rig.is_some() && io::format_of(output)? == io::Format::Glb {
+            ", rigged"
+        } else {
+            ""
+        }
+    ))
+}
+
+/// `populace pose REF --clip C --time T OUT`.
+pub fn pose(reference: &Path, clip: &str, time: f64, output: &Path) -> Outcome {
+    io::format_of(output)?;
+    let model = io::load(reference)?;
+    let mesh = model.animated_mesh(clip, time)?;
+    let mut posed = populace::Model::new(format!("{}_{clip}_{time}", model.name), mesh);
+    posed.landmarks = None;
+    io::save(&posed, output)?;
+    out(&format!(
+        "wrote {} ({} at {time} s)\n",
+        output.display(),
+        clip
+    ))
+}

@@ -1,0 +1,227 @@
+//! File formats: OBJ, glTF/GLB, X3D, the landmarks sidecar (and the database file).
+//!
+//! [`load`] and [`save`] pick the format from the extension. Every reader names the file and
+//! the place (line, byte, accessor, JSON pointer) in its errors and validates the mesh it
+//! returns; every writer goes through [`write_atomic`], so a failed or interrupted save never
+//! leaves a half-written file behind.
+
+pub mod glb;
+pub mod obj;
+pub mod sidecar;
+pub mod x3d;
+
+use crate::error::{Error, Location, Result};
+use crate::model::Model;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Largest model file read (bytes). Larger files are refused before any allocation, so a
+/// mistaken 2 GB input fails in milliseconds instead of exhausting memory.
+pub const MAX_MODEL_BYTES: u64 = 1 << 30;
+/// Most vertices accepted in one model.
+pub const MAX_VERTICES: usize = 4_000_000;
+/// Most faces accepted in one model.
+pub const MAX_FACES: usize = 8_000_000;
+
+/// A model file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Wavefront OBJ (text).
+    Obj,
+    /// glTF 2.0 binary container.
+    Glb,
+    /// glTF 2.0 JSON with external or embedded buffers.
+    Gltf,
+    /// X3D XML (write only).
+    X3d,
+}
+
+/// The format implied by `path`'s extension.
+///
+/// # Errors
+/// [`Error::Format`] for an unknown extension.
+pub fn format_of(path: &Path) -> Result<Format> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("obj") => Ok(Format::Obj),
+        Some("glb") => Ok(Format::Glb),
+        Some("gltf") => Ok(Format::Gltf),
+        Some("x3d") => Ok(Format::X3d),
+        _ => Err(Error::format(
+            path,
+            Location::File,
+            "unknown model format",
+            "use a file ending in .obj, .glb, .gltf (read and write) or .x3d (write)",
+        )),
+    }
+}
+
+/// The sidecar path of a model: `NAME.landmarks.json` beside `NAME.ext`.
+pub fn sidecar_path(model: &Path) -> PathBuf {
+    let stem = model.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
+    model.with_file_name(format!("{stem}.landmarks.json"))
+}
+
+/// The model's name from its path (the file stem).
+pub fn model_name(path: &Path) -> String {
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model")
+        .to_string()
+}
+
+/// Reads a whole file, refusing files larger than `limit` bytes and empty files.
+///
+/// # Errors
+/// [`Error::Io`] if it cannot be read; [`Error::Limit`] if too large; [`Error::Format`] if empty.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(Error::format(
+            path,
+            Location::File,
+            "is a folder, not a file",
+            "give the path of a model file",
+        ));
+    }
+    if meta.len() > limit {
+        return Err(Error::limit(
+            path.display().to_string(),
+            format!("file is {} bytes", meta.len()),
+            format!("{limit} bytes"),
+            "split or decimate the model; populace reads models up to 1 GiB",
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    if bytes.is_empty() {
+        return Err(Error::format(
+            path,
+            Location::File,
+            "the file is empty",
+            "the export or copy that made it failed; export it again",
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Loads a model (OBJ, GLB or glTF) and, when present, its `NAME.landmarks.json` sidecar.
+/// The mesh is validated and the landmarks are checked against it.
+///
+/// # Errors
+/// Any read, format, validation or sidecar error, naming the file.
+pub fn load(path: impl AsRef<Path>) -> Result<Model> {
+    let path = path.as_ref();
+    let mut model = match format_of(path)? {
+        Format::Obj => obj::read(path)?,
+        Format::Glb | Format::Gltf => glb::read(path)?,
+        Format::X3d => {
+            return Err(Error::format(
+                path,
+                Location::File,
+                "X3D is an export format here",
+                "load the OBJ or GLB the X3D was made from",
+            ));
+        }
+    };
+    let v = model.mesh.ensure_usable(&path.display().to_string())?;
+    if v.degenerate > 0 || v.duplicate > 0 {
+        model.notes.push(format!("mesh: {v}"));
+    }
+    let side = sidecar_path(path);
+    if side.exists() {
+        let lm = sidecar::read(&side)?;
+        lm.check(model.mesh.vertex_count())
+            .map_err(|e| e.in_file(&side))?;
+        model.landmarks = Some(lm);
+    }
+    Ok(model)
+}
+
+/// Saves a model by extension (OBJ, GLB, X3D), atomically; with landmarks, also writes the
+/// sidecar beside it.
+///
+/// # Errors
+/// [`Error::Format`] for an unsupported extension; [`Error::Io`] when writing fails.
+pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    match format_of(path)? {
+        Format::Obj => write_atomic(path, obj::to_string(&model.mesh, &model.name).as_bytes())?,
+        Format::Glb => write_atomic(path, &glb::to_bytes(model)?)?,
+        Format::X3d => write_atomic(path, x3d::to_string(&model.mesh, &model.name).as_bytes())?,
+        Format::Gltf => {
+            return Err(Error::format(
+                path,
+                Location::File,
+                "writing .gltf (JSON + .bin) is not supported",
+                "write a .glb: one self-contained binary file that every tool reads",
+            ));
+        }
+    }
+    if let Some(lm) = &model.landmarks {
+        sidecar::write(&sidecar_path(path), lm)?;
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` crash-safely: into a temporary file in the same folder, flushed and
+/// fsynced, then renamed over `path`. Readers see the old file or the new one, never a part.
+///
+/// # Errors
+/// [`Error::Io`] naming `path`; the temporary file is removed on failure.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)?;
+        // Make the rename itself durable.
+        if let Ok(d) = std::fs::File::open(&dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_and_sidecars() {
+        assert_eq!(format_of(Path::new("a/B.OBJ")).unwrap(), Format::Obj);
+        assert!(format_of(Path::new("a.fbx")).is_err());
+        assert_eq!(
+            sidecar_path(Path::new("d/body_001.obj")),
+            PathBuf::from("d/body_001.landmarks.json")
+        );
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.txt");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        let bad = dir.path().join("missing/x.txt");
+        assert!(write_atomic(&bad, b"z").is_err());
+    }
+}

@@ -1,0 +1,30 @@
+//! populace: mass-produce game-ready humanoid characters from a handful of examples.
+//!
+//! The method is the 2007 thesis *Procedural Character Generation*: fit one rigged reference
+//! to every example (normalize), run PCA over the fitted models (analyze), map intuitive
+//! parameters to components (map), and synthesize new rigged bodies (synthesize).
+//!
+//! Crate map:
+//! - [`geom`]: nalgebra aliases, tolerances, the thesis's rotation and stretch matrices.
+//! - [`mesh`]: [`mesh::Mesh`] (positions, triangles, kept polygons), `validate()`, topology.
+//! - [`rig`]: skeleton, skin weights, poses (the thesis's bone operations), LBS, clips.
+//! - [`landmarks`]: landmarks, contours, annotations; contour planes.
+//! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
+//! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
+//! - [`job`]: progress reports and cancel tokens for long work.
+//!
+//! Seams: the core modules return values and never print; only `io` touches files; the
+//! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
+
+pub mod error;
+pub mod geom;
+pub mod io;
+pub mod job;
+pub mod landmarks;
+pub mod mesh;
+pub mod model;
+pub mod rig;
+
+pub use error::{Error, Location, Result};
+pub use mesh::Mesh;
+pub use model::Model;

@@ -1,0 +1,1 @@
+//! Integration tests: the library and the built binary, on fixtures and ../shared data.
