@@ -3,6 +3,7 @@
 //! Exit codes: 0 success (also when stdout is closed early, as by `| head`), 1 a script or
 //! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
 
+mod bench;
 mod inspect;
 mod models;
 
@@ -48,6 +49,8 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
+    Bench(bench::BenchArgs),
 }
 
 /// What a subcommand returns: text for stdout, or an error with its exit code.
@@ -65,6 +68,7 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Bench(args) => bench::run(&args),
     };
     finish(result)
 }
@@ -74,10 +78,10 @@ fn finish(result: Outcome) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            if let Some(io) = e.downcast_ref::<std::io::Error>() {
-                if io.kind() == std::io::ErrorKind::BrokenPipe {
-                    return ExitCode::SUCCESS;
-                }
+            if let Some(io) = e.downcast_ref::<std::io::Error>()
+                && io.kind() == std::io::ErrorKind::BrokenPipe
+            {
+                return ExitCode::SUCCESS;
             }
             let code = e
                 .downcast_ref::<populace::Error>()

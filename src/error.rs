@@ -170,7 +170,11 @@ impl Error {
         match self {
             Error::Invalid { context, msg, hint } => Error::Format {
                 path: path.as_ref().to_path_buf(),
-                at: Location::Element(context),
+                at: if context.starts_with('/') {
+                    Location::Pointer(context)
+                } else {
+                    Location::Element(context)
+                },
                 msg,
                 hint,
             },

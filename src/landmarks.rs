@@ -11,16 +11,54 @@ use std::collections::BTreeMap;
 
 /// The landmark names every humanoid in populace carries (MakeHuman set's README order).
 pub const LANDMARK_NAMES: [&str; 22] = [
-    "head_top", "nape", "throat", "crotch", "l_shoulder", "l_elbow", "l_wrist", "l_hand_tip",
-    "l_hip", "l_knee", "l_ankle", "l_heel", "l_toe", "r_shoulder", "r_elbow", "r_wrist",
-    "r_hand_tip", "r_hip", "r_knee", "r_ankle", "r_heel", "r_toe",
+    "head_top",
+    "nape",
+    "throat",
+    "crotch",
+    "l_shoulder",
+    "l_elbow",
+    "l_wrist",
+    "l_hand_tip",
+    "l_hip",
+    "l_knee",
+    "l_ankle",
+    "l_heel",
+    "l_toe",
+    "r_shoulder",
+    "r_elbow",
+    "r_wrist",
+    "r_hand_tip",
+    "r_hip",
+    "r_knee",
+    "r_ankle",
+    "r_heel",
+    "r_toe",
 ];
 
 /// The contour names every humanoid in populace carries.
 pub const CONTOUR_NAMES: [&str; 22] = [
-    "neck", "chest", "waist", "hips", "l_upper_arm", "l_elbow", "l_forearm", "l_wrist",
-    "l_thigh", "l_mid_thigh", "l_knee", "l_calf", "l_ankle", "r_upper_arm", "r_elbow",
-    "r_forearm", "r_wrist", "r_thigh", "r_mid_thigh", "r_knee", "r_calf", "r_ankle",
+    "neck",
+    "chest",
+    "waist",
+    "hips",
+    "l_upper_arm",
+    "l_elbow",
+    "l_forearm",
+    "l_wrist",
+    "l_thigh",
+    "l_mid_thigh",
+    "l_knee",
+    "l_calf",
+    "l_ankle",
+    "r_upper_arm",
+    "r_elbow",
+    "r_forearm",
+    "r_wrist",
+    "r_thigh",
+    "r_mid_thigh",
+    "r_knee",
+    "r_calf",
+    "r_ankle",
 ];
 
 /// Where a landmark is.
@@ -145,32 +183,35 @@ impl Landmarks {
     /// [`Error::Invalid`] naming the landmark or contour (its JSON pointer) and the bad index.
     pub fn check(&self, vertex_count: usize) -> Result<()> {
         for (name, a) in &self.landmarks {
-            if let Anchor::Vertex(i) = a {
-                if *i as usize >= vertex_count {
-                    return Err(Error::invalid(
-                        format!("/landmarks/{name}/vertex"),
-                        format!("vertex {i} is beyond the mesh's {vertex_count} vertices"),
-                        "the sidecar belongs to another mesh or topology; regenerate it with `populace landmarks`",
-                    ));
-                }
+            if let Anchor::Vertex(i) = a
+                && *i as usize >= vertex_count
+            {
+                return Err(Error::invalid(
+                    format!("/landmarks/{name}/vertex"),
+                    format!("vertex {i} is beyond the mesh's {vertex_count} vertices"),
+                    "the sidecar belongs to another mesh or topology; regenerate it with `populace landmarks`",
+                ));
             }
         }
         for (name, c) in &self.contours {
             if c.len() < 3 {
                 return Err(Error::invalid(
                     format!("/contours/{name}"),
-                    format!("contour has {} members; a contour needs at least 3", c.len()),
+                    format!(
+                        "contour has {} members; a contour needs at least 3",
+                        c.len()
+                    ),
                     "add members around the limb or remove the contour",
                 ));
             }
-            if let Contour::Vertices(v) = c {
-                if let Some(i) = v.iter().find(|&&i| i as usize >= vertex_count) {
-                    return Err(Error::invalid(
-                        format!("/contours/{name}/vertices"),
-                        format!("vertex {i} is beyond the mesh's {vertex_count} vertices"),
-                        "the sidecar belongs to another mesh or topology; regenerate it",
-                    ));
-                }
+            if let Contour::Vertices(v) = c
+                && let Some(i) = v.iter().find(|&&i| i as usize >= vertex_count)
+            {
+                return Err(Error::invalid(
+                    format!("/contours/{name}/vertices"),
+                    format!("vertex {i} is beyond the mesh's {vertex_count} vertices"),
+                    "the sidecar belongs to another mesh or topology; regenerate it",
+                ));
             }
         }
         Ok(())
@@ -218,7 +259,11 @@ impl Landmarks {
         LANDMARK_NAMES
             .iter()
             .filter(|n| !self.landmarks.contains_key(**n))
-            .chain(CONTOUR_NAMES.iter().filter(|n| !self.contours.contains_key(**n)))
+            .chain(
+                CONTOUR_NAMES
+                    .iter()
+                    .filter(|n| !self.contours.contains_key(**n)),
+            )
             .copied()
             .collect()
     }
@@ -233,7 +278,7 @@ mod tests {
     fn plane_fit_of_a_ring() {
         let pts: Vec<Vec3> = (0..12)
             .map(|i| {
-                let a = i as f64 * 0.5236;
+                let a = i as f64 * std::f64::consts::FRAC_PI_6;
                 Vec3::new(a.cos(), 2.0, a.sin())
             })
             .collect();
@@ -252,7 +297,8 @@ mod tests {
         assert!(l.check(11).is_ok());
         let e = l.check(10).unwrap_err().to_string();
         assert!(e.contains("/landmarks/head_top/vertex"), "{e}");
-        l.contours.insert("waist".into(), Contour::Vertices(vec![1, 2]));
+        l.contours
+            .insert("waist".into(), Contour::Vertices(vec![1, 2]));
         assert!(l.check(11).unwrap_err().to_string().contains("at least 3"));
         assert_eq!(l.missing_standard().len(), 42);
     }

@@ -83,7 +83,8 @@ impl Model {
     /// [`Error::Invalid`] when the model has no rig.
     pub fn posed_mesh(&self, pose: &Pose) -> Result<Mesh> {
         let rig = self.require_rig()?;
-        self.mesh.with_positions(rig.deform(&self.mesh.positions, pose))
+        self.mesh
+            .with_positions(rig.deform(&self.mesh.positions, pose))
     }
 
     /// The mesh posed by clip `clip` at `time` seconds.
@@ -101,7 +102,11 @@ impl Model {
                     if self.clips.is_empty() {
                         "none".to_string()
                     } else {
-                        self.clips.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                        self.clips
+                            .iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     }
                 ),
             )

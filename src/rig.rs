@@ -37,17 +37,17 @@ impl Rig {
     /// # Errors
     /// [`Error::Invalid`] when a weight names a bone past the skeleton.
     pub fn new(skeleton: Skeleton, skin: SkinWeights) -> Result<Self> {
-        if let Some(j) = skin.max_joint() {
-            if j as usize >= skeleton.bone_count() {
-                return Err(Error::invalid(
-                    "rig",
-                    format!(
-                        "skin weight names joint {j} but the skeleton has {} bones",
-                        skeleton.bone_count()
-                    ),
-                    "export the skin together with its skeleton",
-                ));
-            }
+        if let Some(j) = skin.max_joint()
+            && j as usize >= skeleton.bone_count()
+        {
+            return Err(Error::invalid(
+                "rig",
+                format!(
+                    "skin weight names joint {j} but the skeleton has {} bones",
+                    skeleton.bone_count()
+                ),
+                "export the skin together with its skeleton",
+            ));
         }
         Ok(Rig { skeleton, skin })
     }

@@ -38,11 +38,16 @@ fn summary(m: &Model) -> serde_json::Value {
     if let Some(rig) = &m.rig {
         let sk = &rig.skeleton;
         let heads = sk.rest_heads();
-        v["skeleton"] = json!(sk.order().iter().map(|&b| json!({
-            "name": sk.bones()[b].name,
-            "parent": sk.bones()[b].parent.map(|p| sk.bones()[p].name.clone()),
-            "head": [heads[b].x, heads[b].y, heads[b].z],
-        })).collect::<Vec<_>>());
+        v["skeleton"] = json!(
+            sk.order()
+                .iter()
+                .map(|&b| json!({
+                    "name": sk.bones()[b].name,
+                    "parent": sk.bones()[b].parent.map(|p| sk.bones()[p].name.clone()),
+                    "head": [heads[b].x, heads[b].y, heads[b].z],
+                }))
+                .collect::<Vec<_>>()
+        );
         v["clips"] = json!(m.clips.iter().map(|c| json!({
             "name": c.name, "duration_s": c.duration(), "channels": c.channels.len(), "keys": c.key_count(),
         })).collect::<Vec<_>>());
@@ -71,7 +76,11 @@ fn text(m: &Model, file: &Path) -> String {
         m.mesh.vertex_count(),
         m.mesh.triangle_count(),
         m.mesh.face_count(),
-        if m.mesh.polygons.is_some() { " (polygons kept)" } else { "" }
+        if m.mesh.polygons.is_some() {
+            " (polygons kept)"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         s,
@@ -88,7 +97,12 @@ fn text(m: &Model, file: &Path) -> String {
         components
     );
     if !m.mesh.groups.is_empty() {
-        let g: Vec<String> = m.mesh.groups.iter().map(|g| format!("{} ({})", g.name, g.face_count)).collect();
+        let g: Vec<String> = m
+            .mesh
+            .groups
+            .iter()
+            .map(|g| format!("{} ({})", g.name, g.face_count))
+            .collect();
         let _ = writeln!(s, "  groups      {}", g.join(", "));
     }
     if !m.morphs.is_empty() {
@@ -123,7 +137,11 @@ fn text(m: &Model, file: &Path) -> String {
                 if lm.annotations.is_empty() {
                     "none".to_string()
                 } else {
-                    lm.annotations.iter().map(|(k, v)| format!("{k}={v:.3}")).collect::<Vec<_>>().join(" ")
+                    lm.annotations
+                        .iter()
+                        .map(|(k, v)| format!("{k}={v:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 }
             );
             let missing = lm.missing_standard();
@@ -132,7 +150,11 @@ fn text(m: &Model, file: &Path) -> String {
             }
         }
         None => {
-            let _ = writeln!(s, "  landmarks   none (no {} beside it)", io::sidecar_path(file).display());
+            let _ = writeln!(
+                s,
+                "  landmarks   none (no {} beside it)",
+                io::sidecar_path(file).display()
+            );
         }
     }
     for n in &m.notes {

@@ -30,9 +30,8 @@ pub fn read(path: &Path) -> Result<Model> {
 /// # Errors
 /// As [`read`].
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
-    let err = |line: usize, msg: String, hint: &str| {
-        Error::format(path, Location::Line(line), msg, hint)
-    };
+    let err =
+        |line: usize, msg: String, hint: &str| Error::format(path, Location::Line(line), msg, hint);
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
     let mut polys = Polygons::new();
@@ -47,7 +46,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     for (ln0, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = ln0 + 1;
         let line = std::str::from_utf8(raw).map_err(|_| {
-            err(line_no, "the line is not valid UTF-8 text".into(), "is this really an OBJ file?")
+            err(
+                line_no,
+                "the line is not valid UTF-8 text".into(),
+                "is this really an OBJ file?",
+            )
         })?;
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -60,10 +63,18 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
                 let mut xyz = [0.0f64; 3];
                 for (k, c) in xyz.iter_mut().enumerate() {
                     let tok = it.next().ok_or_else(|| {
-                        err(line_no, format!("`{tag}` needs 3 coordinates, found {k}"), "write `v x y z`")
+                        err(
+                            line_no,
+                            format!("`{tag}` needs 3 coordinates, found {k}"),
+                            "write `v x y z`",
+                        )
                     })?;
                     *c = tok.parse::<f64>().map_err(|_| {
-                        err(line_no, format!("coordinate {tok:?} is not a number"), "fix or re-export the model")
+                        err(
+                            line_no,
+                            format!("coordinate {tok:?} is not a number"),
+                            "fix or re-export the model",
+                        )
                     })?;
                     if !c.is_finite() {
                         return Err(err(
@@ -94,15 +105,26 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
                 face_n.clear();
                 for tok in it {
                     let mut parts = tok.split('/');
-                    let vi = parse_index(parts.next().unwrap_or(""), positions.len())
-                        .ok_or_else(|| {
-                            err(line_no, format!("face corner {tok:?} is not a valid index"), "use `f a b c` with 1-based or negative indices")
-                        })?;
+                    let vi = parse_index(parts.next().unwrap_or(""), positions.len()).ok_or_else(
+                        || {
+                            err(
+                                line_no,
+                                format!("face corner {tok:?} is not a valid index"),
+                                "use `f a b c` with 1-based or negative indices",
+                            )
+                        },
+                    )?;
                     let _vt = parts.next();
                     let ni = match parts.next() {
-                        Some(s) if !s.is_empty() => Some(parse_index(s, normals.len()).ok_or_else(|| {
-                            err(line_no, format!("normal index in {tok:?} is not valid"), "fix the face's normal indices")
-                        })?),
+                        Some(s) if !s.is_empty() => {
+                            Some(parse_index(s, normals.len()).ok_or_else(|| {
+                                err(
+                                    line_no,
+                                    format!("normal index in {tok:?} is not valid"),
+                                    "fix the face's normal indices",
+                                )
+                            })?)
+                        }
                         _ => None,
                     };
                     face.push(vi);
@@ -122,7 +144,10 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
                     if i < 0 {
                         return Err(err(
                             line_no,
-                            format!("face index {} points before the first vertex", face_token(line, k)),
+                            format!(
+                                "face index {} points before the first vertex",
+                                face_token(line, k)
+                            ),
                             "fix the relative (negative) index",
                         ));
                     }
@@ -145,10 +170,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
             "g" | "o" => {
                 let name = line[tag.len()..].trim().to_string();
                 let first = polys.face_count();
-                if let Some(last) = groups.last_mut() {
-                    if last.face_count == 0 && last.first_face == first {
-                        groups.pop();
-                    }
+                if let Some(last) = groups.last_mut()
+                    && last.face_count == 0
+                    && last.first_face == first
+                {
+                    groups.pop();
                 }
                 if let Some(last) = groups.last_mut() {
                     last.face_count = first - last.first_face;
@@ -193,7 +219,10 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
         if let Some(&bad) = f.iter().find(|&&i| i >= n) {
             return Err(err(
                 line as usize,
-                format!("face index {} is out of range: the file has {n} vertices", bad + 1),
+                format!(
+                    "face index {} is out of range: the file has {n} vertices",
+                    bad + 1
+                ),
                 "the face refers to a vertex that does not exist; re-export the model",
             ));
         }
@@ -344,15 +373,31 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let e = p("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap_err().to_string();
-        assert!(e.starts_with("t.obj:4: face index 9 is out of range"), "{e}");
+        let e = p("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.obj:4: face index 9 is out of range"),
+            "{e}"
+        );
         let e = p("v 0 0 0\nv 1 nan 0\n").unwrap_err().to_string();
-        assert!(e.starts_with("t.obj:2: coordinate \"nan\" is not finite"), "{e}");
+        assert!(
+            e.starts_with("t.obj:2: coordinate \"nan\" is not finite"),
+            "{e}"
+        );
         let e = p("v 0 0 0\nv 1 x 0\n").unwrap_err().to_string();
-        assert!(e.starts_with("t.obj:2: coordinate \"x\" is not a number"), "{e}");
+        assert!(
+            e.starts_with("t.obj:2: coordinate \"x\" is not a number"),
+            "{e}"
+        );
         let e = p("v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap_err().to_string();
         assert!(e.contains(":3: face has 2 vertices"), "{e}");
-        assert!(p("# nothing\n").unwrap_err().to_string().contains("no vertices"));
+        assert!(
+            p("# nothing\n")
+                .unwrap_err()
+                .to_string()
+                .contains("no vertices")
+        );
         assert!(p("v 0 0 0\n").unwrap_err().to_string().contains("no faces"));
     }
 

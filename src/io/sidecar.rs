@@ -49,7 +49,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Landmarks> {
         Error::format(path, Location::Pointer(ptr.to_string()), msg, hint)
     };
     let Value::Object(top) = v else {
-        return Err(bad("", "the top level is not a JSON object".into(), "write the sidecar as { \"format\": \"landmarks/1\", ... }"));
+        return Err(bad(
+            "",
+            "the top level is not a JSON object".into(),
+            "write the sidecar as { \"format\": \"landmarks/1\", ... }",
+        ));
     };
     match top.get("format") {
         Some(Value::String(f)) if f == FORMAT => {}
@@ -74,31 +78,54 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Landmarks> {
         Some(Value::String(u)) if u == "cm" => 0.01,
         Some(Value::String(u)) if u == "mm" => 0.001,
         Some(other) => {
-            return Err(bad("/units", format!("unknown units {other}"), "use \"m\", \"cm\" or \"mm\""));
+            return Err(bad(
+                "/units",
+                format!("unknown units {other}"),
+                "use \"m\", \"cm\" or \"mm\"",
+            ));
         }
     };
     let point = |ptr: &str, v: &Value| -> Result<Vec3> {
         let arr = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
-            bad(ptr, format!("expected [x, y, z], found {v}"), "write the point as three numbers")
+            bad(
+                ptr,
+                format!("expected [x, y, z], found {v}"),
+                "write the point as three numbers",
+            )
         })?;
         let mut p = [0.0; 3];
         for (k, c) in arr.iter().enumerate() {
             p[k] = c.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-                bad(&format!("{ptr}/{k}"), format!("{c} is not a finite number"), "write a number")
+                bad(
+                    &format!("{ptr}/{k}"),
+                    format!("{c} is not a finite number"),
+                    "write a number",
+                )
             })? * scale;
         }
         Ok(Vec3::new(p[0], p[1], p[2]))
     };
     let index = |ptr: &str, v: &Value| -> Result<u32> {
-        v.as_u64().filter(|&i| i <= u32::MAX as u64).map(|i| i as u32).ok_or_else(|| {
-            bad(ptr, format!("{v} is not a vertex index"), "vertex indices are 0-based whole numbers")
-        })
+        v.as_u64()
+            .filter(|&i| i <= u32::MAX as u64)
+            .map(|i| i as u32)
+            .ok_or_else(|| {
+                bad(
+                    ptr,
+                    format!("{v} is not a vertex index"),
+                    "vertex indices are 0-based whole numbers",
+                )
+            })
     };
     let section = |name: &str| -> Result<Option<&Map<String, Value>>> {
         match top.get(name) {
             None | Some(Value::Null) => Ok(None),
             Some(Value::Object(m)) => Ok(Some(m)),
-            Some(_) => Err(bad(&format!("/{name}"), format!("\"{name}\" is not an object"), "write it as { \"name\": ... }")),
+            Some(_) => Err(bad(
+                &format!("/{name}"),
+                format!("\"{name}\" is not an object"),
+                "write it as { \"name\": ... }",
+            )),
         }
     };
     let mut out = Landmarks::default();
@@ -109,7 +136,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Landmarks> {
                 (Some(i), None) => Anchor::Vertex(index(&format!("{ptr}/vertex"), i)?),
                 (None, Some(p)) => Anchor::Point(point(&format!("{ptr}/point"), p)?),
                 _ => {
-                    return Err(bad(&ptr, format!("landmark {name:?} needs exactly one of \"vertex\" or \"point\""), "write {\"vertex\": 12} or {\"point\": [x, y, z]}"));
+                    return Err(bad(
+                        &ptr,
+                        format!("landmark {name:?} needs exactly one of \"vertex\" or \"point\""),
+                        "write {\"vertex\": 12} or {\"point\": [x, y, z]}",
+                    ));
                 }
             };
             out.landmarks.insert(name.clone(), a);
@@ -120,17 +151,36 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Landmarks> {
             let ptr = format!("/contours/{}", escape(name));
             let c = match (v.get("vertices"), v.get("points")) {
                 (Some(Value::Array(a)), None) => Contour::Vertices(
-                    a.iter().enumerate().map(|(k, i)| index(&format!("{ptr}/vertices/{k}"), i)).collect::<Result<_>>()?,
+                    a.iter()
+                        .enumerate()
+                        .map(|(k, i)| index(&format!("{ptr}/vertices/{k}"), i))
+                        .collect::<Result<_>>()?,
                 ),
                 (None, Some(Value::Array(a))) => Contour::Points(
-                    a.iter().enumerate().map(|(k, p)| point(&format!("{ptr}/points/{k}"), p)).collect::<Result<_>>()?,
+                    a.iter()
+                        .enumerate()
+                        .map(|(k, p)| point(&format!("{ptr}/points/{k}"), p))
+                        .collect::<Result<_>>()?,
                 ),
                 _ => {
-                    return Err(bad(&ptr, format!("contour {name:?} needs exactly one array \"vertices\" or \"points\""), "write {\"vertices\": [1, 2, 3]} or {\"points\": [[x, y, z], ...]}"));
+                    return Err(bad(
+                        &ptr,
+                        format!(
+                            "contour {name:?} needs exactly one array \"vertices\" or \"points\""
+                        ),
+                        "write {\"vertices\": [1, 2, 3]} or {\"points\": [[x, y, z], ...]}",
+                    ));
                 }
             };
             if c.len() < 3 {
-                return Err(bad(&ptr, format!("contour {name:?} has {} members; a contour needs at least 3", c.len()), "add members around the limb or remove the contour"));
+                return Err(bad(
+                    &ptr,
+                    format!(
+                        "contour {name:?} has {} members; a contour needs at least 3",
+                        c.len()
+                    ),
+                    "add members around the limb or remove the contour",
+                ));
             }
             out.contours.insert(name.clone(), c);
         }
@@ -138,13 +188,20 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Landmarks> {
     if let Some(m) = section("annotations")? {
         for (name, v) in m {
             let x = v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-                bad(&format!("/annotations/{}", escape(name)), format!("annotation {name:?} is {v}, not a number"), "annotations are numbers, usually in [0, 1]")
+                bad(
+                    &format!("/annotations/{}", escape(name)),
+                    format!("annotation {name:?} is {v}, not a number"),
+                    "annotations are numbers, usually in [0, 1]",
+                )
             })?;
             out.annotations.insert(name.clone(), x);
         }
     }
     for (k, v) in &top {
-        if !matches!(k.as_str(), "format" | "units" | "landmarks" | "contours" | "annotations") {
+        if !matches!(
+            k.as_str(),
+            "format" | "units" | "landmarks" | "contours" | "annotations"
+        ) {
             out.extra.insert(k.clone(), v.clone());
         }
     }
@@ -230,10 +287,20 @@ mod tests {
     #[test]
     fn errors_carry_pointers() {
         let e = p(r#"{"format": "landmarks/2"}"#).unwrap_err().to_string();
-        assert!(e.contains("(at /format)") && e.contains("unknown landmarks format version"), "{e}");
-        let e = p(r#"{"format": "landmarks/1", "contours": {"neck": {"vertices": [1, 2]}}}"#).unwrap_err().to_string();
-        assert!(e.contains("(at /contours/neck)") && e.contains("at least 3"), "{e}");
-        let e = p(r#"{"format": "landmarks/1", "landmarks": {"a": {"point": [1, "x", 2]}}}"#).unwrap_err().to_string();
+        assert!(
+            e.contains("(at /format)") && e.contains("unknown landmarks format version"),
+            "{e}"
+        );
+        let e = p(r#"{"format": "landmarks/1", "contours": {"neck": {"vertices": [1, 2]}}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("(at /contours/neck)") && e.contains("at least 3"),
+            "{e}"
+        );
+        let e = p(r#"{"format": "landmarks/1", "landmarks": {"a": {"point": [1, "x", 2]}}}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/landmarks/a/point/1"), "{e}");
         let e = p("{\"format\": \n").unwrap_err().to_string();
         assert!(e.contains("x.landmarks.json:2: not valid JSON"), "{e}");

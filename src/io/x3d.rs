@@ -18,11 +18,17 @@ pub fn to_string(mesh: &Mesh, name: &str) -> String {
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     s.push_str("<!DOCTYPE X3D PUBLIC \"ISO//Web3D//DTD X3D 3.3//EN\" \"http://www.web3d.org/specifications/x3d-3.3.dtd\">\n");
     s.push_str("<X3D profile=\"Interchange\" version=\"3.3\">\n");
-    let _ = writeln!(s, "  <head><meta name=\"generator\" content=\"populace {}\"/></head>", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(
+        s,
+        "  <head><meta name=\"generator\" content=\"populace {}\"/></head>",
+        env!("CARGO_PKG_VERSION")
+    );
     s.push_str("  <Scene>\n");
     let _ = writeln!(s, "    <Shape DEF=\"{}\">", xml_escape(&sanitize(name)));
     s.push_str("      <Appearance><Material diffuseColor=\"0.8 0.7 0.6\"/></Appearance>\n");
-    s.push_str("      <IndexedFaceSet solid=\"false\" ccw=\"true\" normalPerVertex=\"true\" coordIndex=\"");
+    s.push_str(
+        "      <IndexedFaceSet solid=\"false\" ccw=\"true\" normalPerVertex=\"true\" coordIndex=\"",
+    );
     let faces = mesh.export_faces();
     for (k, f) in faces.iter().enumerate() {
         if k > 0 {
@@ -55,7 +61,13 @@ pub fn to_string(mesh: &Mesh, name: &str) -> String {
 fn sanitize(name: &str) -> String {
     let mut s: String = name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit() || c == '-') {
         s.insert(0, '_');
@@ -73,7 +85,13 @@ mod tests {
         let x = to_string(&cube(), "1 cube<&>");
         assert_eq!(x.matches("-1").count(), 6);
         assert!(x.contains("DEF=\"_1_cube___\""));
-        let pts = x.split("point=\"").nth(1).unwrap().split('"').next().unwrap();
+        let pts = x
+            .split("point=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
         assert_eq!(pts.split(", ").count(), 8);
     }
 }

@@ -106,10 +106,10 @@ impl Mesh {
         }
         let mut label = vec![u32::MAX; n];
         let mut roots: HashMap<u32, u32> = HashMap::new();
-        for v in 0..n {
+        for (v, l) in label.iter_mut().enumerate() {
             let r = find(&mut parent, v as u32);
             let next = roots.len() as u32;
-            label[v] = *roots.entry(r).or_insert(next);
+            *l = *roots.entry(r).or_insert(next);
         }
         (label, roots.len())
     }

@@ -166,6 +166,11 @@ mod tests {
         assert_eq!(v.duplicate, 1);
         assert_eq!(v.non_finite, 1);
         assert!(!v.is_usable());
-        assert!(t.ensure_usable("t.obj").unwrap_err().to_string().contains("out of range"));
+        assert!(
+            t.ensure_usable("t.obj")
+                .unwrap_err()
+                .to_string()
+                .contains("out of range")
+        );
     }
 }

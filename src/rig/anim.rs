@@ -90,9 +90,15 @@ impl Channel {
         }
         if self.times.iter().any(|t| !t.is_finite()) || self.times.windows(2).any(|w| w[1] <= w[0])
         {
-            return Err(bad("key times are not finite and strictly increasing".into()));
+            return Err(bad(
+                "key times are not finite and strictly increasing".into()
+            ));
         }
-        let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        let per_key = if self.interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
         if self.values.len() != self.times.len() * per_key {
             return Err(bad(format!(
                 "{} {} values for {} keys",
@@ -128,7 +134,13 @@ impl Channel {
                 if i == j {
                     return v[3 * i + 1];
                 }
-                hermite(v[3 * i + 1], v[3 * i + 2] * dt, v[3 * j + 1], v[3 * j] * dt, u)
+                hermite(
+                    v[3 * i + 1],
+                    v[3 * i + 2] * dt,
+                    v[3 * j + 1],
+                    v[3 * j] * dt,
+                    u,
+                )
             }
         }
     }
@@ -143,7 +155,13 @@ impl Channel {
                     return q[3 * i + 1];
                 }
                 let c = |k: usize| q[k].into_inner().coords;
-                let r = hermite4(c(3 * i + 1), c(3 * i + 2) * dt, c(3 * j + 1), c(3 * j) * dt, u);
+                let r = hermite4(
+                    c(3 * i + 1),
+                    c(3 * i + 2) * dt,
+                    c(3 * j + 1),
+                    c(3 * j) * dt,
+                    u,
+                );
                 Quat::new_normalize(na::Quaternion::from(r))
             }
         }
@@ -220,11 +238,9 @@ impl Clip {
     pub fn validate(&self, bone_count: usize) -> Result<()> {
         for (i, c) in self.channels.iter().enumerate() {
             c.validate(bone_count).map_err(|e| match e {
-                Error::Invalid { msg, hint, .. } => Error::invalid(
-                    format!("clip {:?} channel {i}", self.name),
-                    msg,
-                    hint,
-                ),
+                Error::Invalid { msg, hint, .. } => {
+                    Error::invalid(format!("clip {:?} channel {i}", self.name), msg, hint)
+                }
                 e => e,
             })?;
         }
@@ -278,7 +294,10 @@ mod tests {
                     bone: 0,
                     interpolation: interp,
                     times: vec![0.0, 2.0],
-                    values: ChannelValues::Translation(vec![Vec3::zeros(), Vec3::new(2.0, 0.0, 0.0)]),
+                    values: ChannelValues::Translation(vec![
+                        Vec3::zeros(),
+                        Vec3::new(2.0, 0.0, 0.0),
+                    ]),
                 },
             ],
         }
@@ -296,8 +315,16 @@ mod tests {
         let p = clip(Interpolation::Step).sample(&s, 0.5);
         assert_relative_eq!(p.bones[1].rotation.angle(), 0.0, epsilon = 1e-12);
         // Clamped past the end, wrapped when looped.
-        assert_relative_eq!(c.sample(&s, 5.0).bones[0].translation.x, 2.0, epsilon = 1e-12);
-        assert_relative_eq!(c.sample_looped(&s, 2.5).bones[0].translation.x, 0.5, epsilon = 1e-12);
+        assert_relative_eq!(
+            c.sample(&s, 5.0).bones[0].translation.x,
+            2.0,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            c.sample_looped(&s, 2.5).bones[0].translation.x,
+            0.5,
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -319,9 +346,16 @@ mod tests {
             values: ChannelValues::Translation(vec![v(0.), v(0.), v(0.), v(0.), v(1.), v(0.)]),
         };
         c.validate(3).unwrap();
-        let clip = Clip { name: "c".into(), channels: vec![c.clone()] };
+        let clip = Clip {
+            name: "c".into(),
+            channels: vec![c.clone()],
+        };
         assert_relative_eq!(clip.sample(&s, 1.0).bones[0].translation.x, 1.0);
-        assert_relative_eq!(clip.sample(&s, 0.5).bones[0].translation.x, 0.5, epsilon = 1e-12);
+        assert_relative_eq!(
+            clip.sample(&s, 0.5).bones[0].translation.x,
+            0.5,
+            epsilon = 1e-12
+        );
         let mut bad = c;
         bad.times = vec![0.0, 0.0];
         assert!(bad.validate(3).is_err());

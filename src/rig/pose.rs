@@ -149,7 +149,10 @@ mod tests {
     fn rotation_moves_descendants_about_head() {
         let s = chain3();
         let mut p = Pose::rest(&s);
-        p.rotate(1, &Quat::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2));
+        p.rotate(
+            1,
+            &Quat::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2),
+        );
         let h = s.posed(&p).heads();
         assert_relative_eq!(h[1], Vec3::new(0.0, 1.0, 0.0), epsilon = 1e-12);
         assert_relative_eq!(h[2], Vec3::new(-1.0, 1.0, 0.0), epsilon = 1e-12);

@@ -113,7 +113,8 @@ impl Skeleton {
     /// duplicate name, or an inverse bind count that differs from the bone count.
     pub fn new(bones: Vec<Bone>, frame: Mat4, inverse_bind: Option<Vec<Mat4>>) -> Result<Self> {
         let n = bones.len();
-        let bad = |msg: String| Error::invalid("skeleton", msg, "fix the rig in the modelling tool");
+        let bad =
+            |msg: String| Error::invalid("skeleton", msg, "fix the rig in the modelling tool");
         if n == 0 {
             return Err(bad("the skeleton has no bones".into()));
         }
@@ -133,7 +134,10 @@ impl Skeleton {
             }
         }
         let mut order = Vec::with_capacity(n);
-        let mut stack: Vec<usize> = (0..n).filter(|&i| bones[i].parent.is_none()).rev().collect();
+        let mut stack: Vec<usize> = (0..n)
+            .filter(|&i| bones[i].parent.is_none())
+            .rev()
+            .collect();
         while let Some(b) = stack.pop() {
             order.push(b);
             stack.extend(children[b].iter().rev());
@@ -172,7 +176,9 @@ impl Skeleton {
         s.axes = (0..n)
             .map(|b| {
                 let lin = s.rest_world[b].fixed_view::<3, 3>(0, 0).into_owned();
-                let inv = lin.try_inverse().unwrap_or_else(crate::geom::Mat3::identity);
+                let inv = lin
+                    .try_inverse()
+                    .unwrap_or_else(crate::geom::Mat3::identity);
                 (inv * (tails[b] - heads[b]))
                     .try_normalize(1e-12)
                     .unwrap_or_else(Vec3::y)
@@ -288,7 +294,11 @@ impl Skeleton {
         if rest.len() != self.bones.len() {
             return Err(Error::invalid(
                 "skeleton",
-                format!("{} rest transforms for {} bones", rest.len(), self.bones.len()),
+                format!(
+                    "{} rest transforms for {} bones",
+                    rest.len(),
+                    self.bones.len()
+                ),
                 "give one transform per bone",
             ));
         }
@@ -336,7 +346,11 @@ pub(crate) mod fixtures {
             rest: Transform::from_translation(Vec3::new(0.0, y, 0.0)),
         };
         Skeleton::new(
-            vec![bone("root", None, 0.0), bone("mid", Some(0), 1.0), bone("tip", Some(1), 1.0)],
+            vec![
+                bone("root", None, 0.0),
+                bone("mid", Some(0), 1.0),
+                bone("tip", Some(1), 1.0),
+            ],
             Mat4::identity(),
             None,
         )
@@ -379,8 +393,17 @@ mod tests {
             parent: p,
             rest: Transform::default(),
         };
-        assert!(Skeleton::new(vec![b("a", Some(1)), b("b", Some(0))], Mat4::identity(), None).is_err());
-        assert!(Skeleton::new(vec![b("a", None), b("a", Some(0))], Mat4::identity(), None).is_err());
+        assert!(
+            Skeleton::new(
+                vec![b("a", Some(1)), b("b", Some(0))],
+                Mat4::identity(),
+                None
+            )
+            .is_err()
+        );
+        assert!(
+            Skeleton::new(vec![b("a", None), b("a", Some(0))], Mat4::identity(), None).is_err()
+        );
         assert!(Skeleton::new(vec![], Mat4::identity(), None).is_err());
     }
 }

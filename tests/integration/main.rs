@@ -1,1 +1,8 @@
-//! Integration tests: the library and the built binary, on fixtures and ../shared data.
+//! Integration tests: the library on fixtures and on the MakeHuman set in `../shared/data`,
+//! and the built binary as a user runs it.
+//!
+//! Tests that need `../shared` call [`common::shared`]: with `CI=true` a missing folder fails
+//! the test; elsewhere the test prints why it skipped and passes.
+
+mod common;
+mod foundation;

@@ -34,17 +34,26 @@ fn check_glb_header(bytes: &[u8], path: &Path) -> Result<()> {
     if bytes.len() < 12 || &bytes[0..4] != b"glTF" {
         return Ok(()); // Not binary: parsed as JSON glTF.
     }
-    let u32_at = |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+    let u32_at =
+        |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
     let version = u32_at(4);
     if version != 2 {
-        return Err(fmt_err(path, Location::Byte(4), format!("GLB version {version}; only glTF 2.0 is supported"), "re-export as glTF 2.0 binary"));
+        return Err(fmt_err(
+            path,
+            Location::Byte(4),
+            format!("GLB version {version}; only glTF 2.0 is supported"),
+            "re-export as glTF 2.0 binary",
+        ));
     }
     let declared = u32_at(8) as usize;
     if declared > bytes.len() {
         return Err(fmt_err(
             path,
             Location::Byte(bytes.len() as u64),
-            format!("truncated GLB: the header declares {declared} bytes but the file has {}", bytes.len()),
+            format!(
+                "truncated GLB: the header declares {declared} bytes but the file has {}",
+                bytes.len()
+            ),
             "the download or copy was cut short; copy or export the file again",
         ));
     }
@@ -55,7 +64,9 @@ fn check_glb_header(bytes: &[u8], path: &Path) -> Result<()> {
             return Err(fmt_err(
                 path,
                 Location::Byte(off as u64),
-                format!("truncated GLB: chunk at byte {off} declares {len} bytes, past the end of the file"),
+                format!(
+                    "truncated GLB: chunk at byte {off} declares {len} bytes, past the end of the file"
+                ),
                 "the file was cut short; copy or export it again",
             ));
         }
@@ -84,13 +95,21 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         .find(|n| n.mesh().is_some() && n.skin().is_some())
         .or_else(|| nodes.iter().find(|n| n.mesh().is_some()))
         .ok_or_else(|| {
-            fmt_err(path, Location::Pointer("/nodes".into()), "the file has no mesh (no node references a mesh)", "export the character's mesh, not only its skeleton or animation")
+            fmt_err(
+                path,
+                Location::Pointer("/nodes".into()),
+                "the file has no mesh (no node references a mesh)",
+                "export the character's mesh, not only its skeleton or animation",
+            )
         })?;
     let gmesh = mesh_node.mesh().expect("checked above");
     let mut notes = Vec::new();
     let mesh_count = doc.meshes().count();
     if mesh_count > 1 {
-        notes.push(format!("{} other meshes in the file were ignored (populace reads one body mesh)", mesh_count - 1));
+        notes.push(format!(
+            "{} other meshes in the file were ignored (populace reads one body mesh)",
+            mesh_count - 1
+        ));
     }
 
     // World matrices of all nodes (for unskinned meshes and nested skeletons).
@@ -135,13 +154,21 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
     for prim in gmesh.primitives() {
         let pptr = format!("/meshes/{}/primitives/{}", gmesh.index(), prim.index());
         if prim.mode() != gltf::mesh::Mode::Triangles {
-            notes.push(format!("{pptr}: {:?} primitive ignored (only triangles are read)", prim.mode()));
+            notes.push(format!(
+                "{pptr}: {:?} primitive ignored (only triangles are read)",
+                prim.mode()
+            ));
             continue;
         }
         let reader = prim.reader(get);
         let base = positions.len() as u32;
         let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
-            fmt_err(path, Location::Pointer(format!("{pptr}/attributes")), "primitive has no POSITION", "export vertex positions")
+            fmt_err(
+                path,
+                Location::Pointer(format!("{pptr}/attributes")),
+                "primitive has no POSITION",
+                "export vertex positions",
+            )
         })?;
         let pos: Vec<[f32; 3]> = reader
             .read_positions()
@@ -151,21 +178,38 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
             return Err(outside(path, pos_acc.index()));
         }
         if positions.len() + pos.len() > MAX_VERTICES {
-            return Err(Error::limit(path.display().to_string(), "too many vertices", MAX_VERTICES, "decimate the model"));
+            return Err(Error::limit(
+                path.display().to_string(),
+                "too many vertices",
+                MAX_VERTICES,
+                "decimate the model",
+            ));
         }
         let n_new = pos.len();
         for (k, p) in pos.iter().enumerate() {
             let v = Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real);
             if !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite()) {
-                return Err(fmt_err(path, Location::Accessor(pos_acc.index()), format!("POSITION of vertex {k} is not finite"), "fix the model's geometry and export again"));
+                return Err(fmt_err(
+                    path,
+                    Location::Accessor(pos_acc.index()),
+                    format!("POSITION of vertex {k} is not finite"),
+                    "fix the model's geometry and export again",
+                ));
             }
-            positions.push(if skinned { v } else { crate::geom::transform_point(&world[mesh_node.index()], &v) });
+            positions.push(if skinned {
+                v
+            } else {
+                crate::geom::transform_point(&world[mesh_node.index()], &v)
+            });
         }
         match reader.read_normals() {
             Some(it) if have_normals => {
                 let ns: Vec<[f32; 3]> = it.collect();
                 if ns.len() == n_new {
-                    normals.extend(ns.iter().map(|n| Vec3::new(n[0] as Real, n[1] as Real, n[2] as Real)));
+                    normals.extend(
+                        ns.iter()
+                            .map(|n| Vec3::new(n[0] as Real, n[1] as Real, n[2] as Real)),
+                    );
                 } else {
                     have_normals = false;
                 }
@@ -175,23 +219,43 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         match reader.read_indices() {
             Some(idx) => {
                 let idx: Vec<u32> = idx.into_u32().collect();
-                if idx.len() % 3 != 0 {
+                if !idx.len().is_multiple_of(3) {
                     let a = prim.indices().map_or(0, |a| a.index());
-                    return Err(fmt_err(path, Location::Accessor(a), format!("{} indices is not a multiple of 3", idx.len()), "export triangulated geometry"));
+                    return Err(fmt_err(
+                        path,
+                        Location::Accessor(a),
+                        format!("{} indices is not a multiple of 3", idx.len()),
+                        "export triangulated geometry",
+                    ));
                 }
                 if let Some(&bad) = idx.iter().find(|&&i| i as usize >= n_new) {
                     let a = prim.indices().map_or(0, |a| a.index());
-                    return Err(fmt_err(path, Location::Accessor(a), format!("index {bad} is out of range for {n_new} vertices"), "the file is corrupt; export it again"));
+                    return Err(fmt_err(
+                        path,
+                        Location::Accessor(a),
+                        format!("index {bad} is out of range for {n_new} vertices"),
+                        "the file is corrupt; export it again",
+                    ));
                 }
-                triangles.extend(idx.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+                triangles.extend(
+                    idx.chunks_exact(3)
+                        .map(|t| [base + t[0], base + t[1], base + t[2]]),
+                );
             }
             None if prim.indices().is_some() => {
                 return Err(outside(path, prim.indices().map_or(0, |a| a.index())));
             }
-            None => triangles.extend((0..n_new as u32 / 3).map(|t| [base + 3 * t, base + 3 * t + 1, base + 3 * t + 2])),
+            None => triangles.extend(
+                (0..n_new as u32 / 3).map(|t| [base + 3 * t, base + 3 * t + 1, base + 3 * t + 2]),
+            ),
         }
         if triangles.len() > MAX_FACES {
-            return Err(Error::limit(path.display().to_string(), "too many triangles", MAX_FACES, "decimate the model"));
+            return Err(Error::limit(
+                path.display().to_string(),
+                "too many triangles",
+                MAX_FACES,
+                "decimate the model",
+            ));
         }
         if skinned {
             let mut rows: Vec<Vec<(u16, Real)>> = vec![Vec::new(); n_new];
@@ -202,7 +266,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                 let j: Vec<[u16; 4]> = j.into_u16().collect();
                 let w: Vec<[f32; 4]> = w.into_f32().collect();
                 if j.len() != n_new || w.len() != n_new {
-                    let a = prim.get(&gltf::Semantic::Weights(set)).map_or(0, |a| a.index());
+                    let a = prim
+                        .get(&gltf::Semantic::Weights(set))
+                        .map_or(0, |a| a.index());
                     return Err(outside(path, a));
                 }
                 for v in 0..n_new {
@@ -218,7 +284,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         for (t, target) in reader.read_morph_targets().enumerate() {
             let (p, _, _) = target;
             let deltas: Vec<Vec3> = match p {
-                Some(it) => it.map(|d| Vec3::new(d[0] as Real, d[1] as Real, d[2] as Real)).collect(),
+                Some(it) => it
+                    .map(|d| Vec3::new(d[0] as Real, d[1] as Real, d[2] as Real))
+                    .collect(),
                 None => vec![Vec3::zeros(); n_new],
             };
             if morphs.len() <= t {
@@ -231,7 +299,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         }
     }
     if positions.is_empty() || triangles.is_empty() {
-        return Err(fmt_err(path, Location::Pointer(format!("/meshes/{}", gmesh.index())), "the mesh has no triangles", "export the body as a triangle mesh"));
+        return Err(fmt_err(
+            path,
+            Location::Pointer(format!("/meshes/{}", gmesh.index())),
+            "the mesh has no triangles",
+            "export the body as a triangle mesh",
+        ));
     }
     let mut mesh = Mesh::from_triangles(positions, triangles);
     if have_normals && normals.len() == mesh.vertex_count() {
@@ -242,7 +315,10 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         .into_iter()
         .enumerate()
         .map(|(i, deltas)| MorphTarget {
-            name: target_names.get(i).cloned().unwrap_or_else(|| format!("target_{i}")),
+            name: target_names
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("target_{i}")),
             deltas,
         })
         .collect();
@@ -274,7 +350,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                     match frame {
                         None => frame = Some(f),
                         Some(prev) if (prev - f).abs().max() > 1e-6 => {
-                            return Err(fmt_err(path, Location::Pointer(sptr.clone()), "the skin's root joints hang from differently transformed nodes", "parent all root joints under one armature node"));
+                            return Err(fmt_err(
+                                path,
+                                Location::Pointer(sptr.clone()),
+                                "the skin's root joints hang from differently transformed nodes",
+                                "parent all root joints under one armature node",
+                            ));
                         }
                         _ => {}
                     }
@@ -282,7 +363,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                 }
             };
             bones.push(Bone {
-                name: j.name().map_or_else(|| format!("joint_{ji}"), str::to_string),
+                name: j
+                    .name()
+                    .map_or_else(|| format!("joint_{ji}"), str::to_string),
                 parent,
                 rest: Transform::from_matrix(&rest_m),
             });
@@ -295,7 +378,16 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                     .map(|it| it.map(|m| Mat4::from_fn(|r, c| m[c][r] as Real)).collect())
                     .ok_or_else(|| outside(path, acc.index()))?;
                 if m.len() != joints.len() {
-                    return Err(fmt_err(path, Location::Accessor(acc.index()), format!("{} inverse bind matrices for {} joints", m.len(), joints.len()), "export the skin again"));
+                    return Err(fmt_err(
+                        path,
+                        Location::Accessor(acc.index()),
+                        format!(
+                            "{} inverse bind matrices for {} joints",
+                            m.len(),
+                            joints.len()
+                        ),
+                        "export the skin again",
+                    ));
                 }
                 Some(m)
             }
@@ -304,14 +396,25 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         let skeleton = Skeleton::new(bones, frame.unwrap_or_else(Mat4::identity), ibm)
             .map_err(|e| e.in_file(path))?;
         if influences.len() != model.mesh.vertex_count() {
-            return Err(fmt_err(path, Location::Pointer(format!("/meshes/{}", gmesh.index())), "some primitives of the skinned mesh have no JOINTS_0/WEIGHTS_0", "weight every primitive"));
+            return Err(fmt_err(
+                path,
+                Location::Pointer(format!("/meshes/{}", gmesh.index())),
+                "some primitives of the skinned mesh have no JOINTS_0/WEIGHTS_0",
+                "weight every primitive",
+            ));
         }
         let (weights, report) = SkinWeights::from_influences(influences);
         if let Some(v) = report.first_unweighted {
             return Err(fmt_err(
                 path,
-                Location::Pointer(format!("/meshes/{}/primitives/0/attributes/WEIGHTS_0", gmesh.index())),
-                format!("the skin weights of vertex {v} are all zero ({} vertices have no weight)", report.unweighted),
+                Location::Pointer(format!(
+                    "/meshes/{}/primitives/0/attributes/WEIGHTS_0",
+                    gmesh.index()
+                )),
+                format!(
+                    "the skin weights of vertex {v} are all zero ({} vertices have no weight)",
+                    report.unweighted
+                ),
                 "weight every vertex to at least one bone (Blender: Weights > Normalize All, or assign to the nearest bone)",
             ));
         }
@@ -321,17 +424,29 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                 report.over_four, report.renormalized, report.trimmed
             ));
         }
-        if let Some(j) = weights.max_joint() {
-            if j as usize >= skeleton.bone_count() {
-                return Err(fmt_err(path, Location::Pointer(format!("/meshes/{}/primitives/0/attributes/JOINTS_0", gmesh.index())), format!("joint index {j} but the skin has {} joints", skeleton.bone_count()), "export the skin again"));
-            }
+        if let Some(j) = weights.max_joint()
+            && j as usize >= skeleton.bone_count()
+        {
+            return Err(fmt_err(
+                path,
+                Location::Pointer(format!(
+                    "/meshes/{}/primitives/0/attributes/JOINTS_0",
+                    gmesh.index()
+                )),
+                format!(
+                    "joint index {j} but the skin has {} joints",
+                    skeleton.bone_count()
+                ),
+                "export the skin again",
+            ));
         }
         let rig = Rig::new(skeleton, weights).map_err(|e| e.in_file(path))?;
         let node_to_bone: Vec<Option<usize>> = (0..nodes.len()).map(joint_of).collect();
         let (clips, anim_notes) = read_clips(doc, &get, &node_to_bone, path)?;
         notes.extend(anim_notes);
         for c in &clips {
-            c.validate(rig.skeleton.bone_count()).map_err(|e| e.in_file(path))?;
+            c.validate(rig.skeleton.bone_count())
+                .map_err(|e| e.in_file(path))?;
         }
         model.clips = clips;
         model.rig = Some(rig);
@@ -348,21 +463,67 @@ fn node_matrix(t: &gltf::scene::Transform) -> Mat4 {
 }
 
 fn outside(path: &Path, accessor: usize) -> Error {
-    Error::format(path, Location::Accessor(accessor), "the accessor's data lies outside its buffer (or has the wrong type)", "the file is truncated or corrupt; export it again")
+    Error::format(
+        path,
+        Location::Accessor(accessor),
+        "the accessor's data lies outside its buffer (or has the wrong type)",
+        "the file is truncated or corrupt; export it again",
+    )
 }
 
 fn gltf_error(e: gltf::Error, path: &Path) -> Error {
     match e {
         gltf::Error::Validation(errs) => {
             let (p, err) = &errs[0];
-            Error::format(path, Location::Pointer(format!("/{}", p.as_str().replace('.', "/").replace(['[', ']'], "/").replace("//", "/").trim_end_matches('/'))), format!("invalid glTF: {err} ({} problem(s) in all)", errs.len()), "validate the file (gltf-validator) and fix its exporter settings")
+            Error::format(
+                path,
+                Location::Pointer(format!(
+                    "/{}",
+                    p.as_str()
+                        .replace('.', "/")
+                        .replace(['[', ']'], "/")
+                        .replace("//", "/")
+                        .trim_end_matches('/')
+                )),
+                format!("invalid glTF: {err} ({} problem(s) in all)", errs.len()),
+                "validate the file (gltf-validator) and fix its exporter settings",
+            )
         }
-        gltf::Error::Binary(b) => Error::format(path, Location::File, format!("malformed GLB container: {b}"), "the file is truncated or not a GLB; export it again"),
-        gltf::Error::Deserialize(j) => Error::format(path, Location::Line(j.line()), format!("invalid glTF JSON: {j}"), "the file is corrupt or not glTF; export it again"),
-        gltf::Error::BufferLength { buffer, expected, actual } => Error::format(path, Location::Pointer(format!("/buffers/{buffer}")), format!("buffer {buffer} should hold {expected} bytes but has {actual}"), "the file (or its .bin) is truncated; copy or export it again"),
-        gltf::Error::MissingBlob => Error::format(path, Location::Pointer("/buffers/0".into()), "the GLB has no binary chunk but a buffer needs one", "export the file again"),
+        gltf::Error::Binary(b) => Error::format(
+            path,
+            Location::File,
+            format!("malformed GLB container: {b}"),
+            "the file is truncated or not a GLB; export it again",
+        ),
+        gltf::Error::Deserialize(j) => Error::format(
+            path,
+            Location::Line(j.line()),
+            format!("invalid glTF JSON: {j}"),
+            "the file is corrupt or not glTF; export it again",
+        ),
+        gltf::Error::BufferLength {
+            buffer,
+            expected,
+            actual,
+        } => Error::format(
+            path,
+            Location::Pointer(format!("/buffers/{buffer}")),
+            format!("buffer {buffer} should hold {expected} bytes but has {actual}"),
+            "the file (or its .bin) is truncated; copy or export it again",
+        ),
+        gltf::Error::MissingBlob => Error::format(
+            path,
+            Location::Pointer("/buffers/0".into()),
+            "the GLB has no binary chunk but a buffer needs one",
+            "export the file again",
+        ),
         gltf::Error::Io(io) => Error::io(path, io),
-        other => Error::format(path, Location::File, format!("cannot read glTF: {other}"), "export the file again as GLB"),
+        other => Error::format(
+            path,
+            Location::File,
+            format!("cannot read glTF: {other}"),
+            "export the file again as GLB",
+        ),
     }
 }
 
@@ -375,12 +536,16 @@ fn read_clips<'a>(
     let mut clips = Vec::new();
     let mut notes = Vec::new();
     for (ai, anim) in doc.animations().enumerate() {
-        let name = anim.name().map_or_else(|| format!("clip_{ai}"), str::to_string);
+        let name = anim
+            .name()
+            .map_or_else(|| format!("clip_{ai}"), str::to_string);
         let mut channels = Vec::new();
         for ch in anim.channels() {
             let node = ch.target().node().index();
             let Some(bone) = node_to_bone.get(node).copied().flatten() else {
-                notes.push(format!("clip {name:?}: a channel on node {node} (not a joint) was ignored"));
+                notes.push(format!(
+                    "clip {name:?}: a channel on node {node} (not a joint) was ignored"
+                ));
                 continue;
             };
             let interpolation = match ch.sampler().interpolation() {
@@ -391,14 +556,25 @@ fn read_clips<'a>(
             let r = ch.reader(get.clone());
             let in_acc = ch.sampler().input().index();
             let out_acc = ch.sampler().output().index();
-            let times: Vec<Real> = r.read_inputs().ok_or_else(|| outside(path, in_acc))?.map(|t| t as Real).collect();
+            let times: Vec<Real> = r
+                .read_inputs()
+                .ok_or_else(|| outside(path, in_acc))?
+                .map(|t| t as Real)
+                .collect();
             let v3 = |a: [f32; 3]| Vec3::new(a[0] as Real, a[1] as Real, a[2] as Real);
             let values = match r.read_outputs().ok_or_else(|| outside(path, out_acc))? {
                 ReadOutputs::Translations(it) => ChannelValues::Translation(it.map(v3).collect()),
                 ReadOutputs::Scales(it) => ChannelValues::Scale(it.map(v3).collect()),
                 ReadOutputs::Rotations(it) => ChannelValues::Rotation(
                     it.into_f32()
-                        .map(|q| Quat::new_normalize(na::Quaternion::new(q[3] as Real, q[0] as Real, q[1] as Real, q[2] as Real)))
+                        .map(|q| {
+                            Quat::new_normalize(na::Quaternion::new(
+                                q[3] as Real,
+                                q[0] as Real,
+                                q[1] as Real,
+                                q[2] as Real,
+                            ))
+                        })
                         .collect(),
                 ),
                 ReadOutputs::MorphTargetWeights(_) => {
@@ -406,7 +582,12 @@ fn read_clips<'a>(
                     continue;
                 }
             };
-            channels.push(Channel { bone, interpolation, times, values });
+            channels.push(Channel {
+                bone,
+                interpolation,
+                times,
+                values,
+            });
         }
         clips.push(Clip { name, channels });
     }

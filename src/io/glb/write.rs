@@ -22,10 +22,11 @@ struct Bin {
 
 impl Bin {
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
-        let mut v = json!({ "buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len() });
+        let mut v =
+            json!({ "buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len() });
         if let Some(t) = target {
             v["target"] = json!(t);
         }
@@ -35,11 +36,19 @@ impl Bin {
     }
 
     /// Adds an f32 accessor of `ty` ("SCALAR", "VEC3", ...) with `width` components.
-    fn floats(&mut self, values: &[f32], width: usize, ty: &str, target: Option<u32>, min_max: bool) -> usize {
+    fn floats(
+        &mut self,
+        values: &[f32],
+        width: usize,
+        ty: &str,
+        target: Option<u32>,
+        min_max: bool,
+    ) -> usize {
         let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
         let count = values.len() / width;
-        let mut a = json!({ "bufferView": view, "componentType": FLOAT, "count": count, "type": ty });
+        let mut a =
+            json!({ "bufferView": view, "componentType": FLOAT, "count": count, "type": ty });
         if min_max && count > 0 {
             let mut mn = vec![f32::INFINITY; width];
             let mut mx = vec![f32::NEG_INFINITY; width];
@@ -66,7 +75,10 @@ impl Bin {
     fn u32s(&mut self, values: &[u32], target: Option<u32>) -> usize {
         let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
-        let (mn, mx) = (values.iter().min().copied().unwrap_or(0), values.iter().max().copied().unwrap_or(0));
+        let (mn, mx) = (
+            values.iter().min().copied().unwrap_or(0),
+            values.iter().max().copied().unwrap_or(0),
+        );
         self.accessors.push(json!({ "bufferView": view, "componentType": UNSIGNED_INT, "count": values.len(), "type": "SCALAR", "min": [mn], "max": [mx] }));
         self.accessors.len() - 1
     }
@@ -113,10 +125,18 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
     if let Some(rig) = &model.rig {
         let sk = &rig.skeleton;
         if sk.bone_count() > u16::MAX as usize {
-            return Err(Error::invalid(format!("model {:?}", model.name), "more than 65,535 bones", "simplify the skeleton"));
+            return Err(Error::invalid(
+                format!("model {:?}", model.name),
+                "more than 65,535 bones",
+                "simplify the skeleton",
+            ));
         }
         if rig.skin.vertex_count() != nv {
-            return Err(Error::invalid(format!("model {:?}", model.name), format!("skin has {} vertices, mesh {nv}", rig.skin.vertex_count()), "re-bind the skin to this mesh"));
+            return Err(Error::invalid(
+                format!("model {:?}", model.name),
+                format!("skin has {} vertices, mesh {nv}", rig.skin.vertex_count()),
+                "re-bind the skin to this mesh",
+            ));
         }
         let mut joints = Vec::with_capacity(nv * 4);
         let mut weights = Vec::with_capacity(nv * 4);
@@ -157,7 +177,10 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
             }
             nodes.push(n);
         }
-        let roots: Vec<usize> = (0..sk.bone_count()).filter(|&b| sk.bones()[b].parent.is_none()).map(|b| first_joint + b).collect();
+        let roots: Vec<usize> = (0..sk.bone_count())
+            .filter(|&b| sk.bones()[b].parent.is_none())
+            .map(|b| first_joint + b)
+            .collect();
         match frame_node {
             Some(f) => nodes[f]["children"] = json!(roots),
             None => scene_roots.extend(&roots),
@@ -195,7 +218,9 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
                     ChannelValues::Rotation(q) => {
                         for r in q {
                             let c = r.into_inner().coords;
-                            out.extend_from_slice(&[c.x as f32, c.y as f32, c.z as f32, c.w as f32]);
+                            out.extend_from_slice(&[
+                                c.x as f32, c.y as f32, c.z as f32, c.w as f32,
+                            ]);
                         }
                         "VEC4"
                     }
@@ -211,23 +236,32 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
                 channels.push(json!({ "sampler": samplers.len() - 1, "target": { "node": first_joint + c.bone, "path": c.values.path() } }));
             }
             if !channels.is_empty() {
-                animations.push(json!({ "name": clip.name, "samplers": samplers, "channels": channels }));
+                animations
+                    .push(json!({ "name": clip.name, "samplers": samplers, "channels": channels }));
             }
         }
     }
 
-    let a_idx = bin.u32s(&mesh.triangles.iter().flatten().copied().collect::<Vec<_>>(), Some(ELEMENT_ARRAY_BUFFER));
+    let a_idx = bin.u32s(
+        &mesh.triangles.iter().flatten().copied().collect::<Vec<_>>(),
+        Some(ELEMENT_ARRAY_BUFFER),
+    );
     let mut prim = json!({ "attributes": attributes, "indices": a_idx, "mode": 4 });
     let mut gmesh = json!({ "name": model.name });
     if !model.morphs.is_empty() {
         let mut targets = Vec::new();
         for m in &model.morphs {
             if m.deltas.len() != nv {
-                return Err(Error::invalid(format!("morph target {:?}", m.name), format!("{} deltas for {nv} vertices", m.deltas.len()), "give one delta per vertex"));
+                return Err(Error::invalid(
+                    format!("morph target {:?}", m.name),
+                    format!("{} deltas for {nv} vertices", m.deltas.len()),
+                    "give one delta per vertex",
+                ));
             }
             let mut d = Vec::with_capacity(nv * 3);
             m.deltas.iter().for_each(|x| v3(&mut d, x));
-            targets.push(json!({ "POSITION": bin.floats(&d, 3, "VEC3", Some(ARRAY_BUFFER), true) }));
+            targets
+                .push(json!({ "POSITION": bin.floats(&d, 3, "VEC3", Some(ARRAY_BUFFER), true) }));
         }
         prim["targets"] = json!(targets);
         gmesh["weights"] = json!(vec![0.0; model.morphs.len()]);
@@ -253,7 +287,8 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
     if !animations.is_empty() {
         root["animations"] = json!(animations);
     }
-    let mut js = serde_json::to_vec(&root).map_err(|e| Error::invalid("GLB", e.to_string(), "report this as a bug"))?;
+    let mut js = serde_json::to_vec(&root)
+        .map_err(|e| Error::invalid("GLB", e.to_string(), "report this as a bug"))?;
     while js.len() % 4 != 0 {
         js.push(b' ');
     }
