@@ -58,6 +58,6 @@ impl Rig {
     /// O(V * influences); 13k vertices with 4 influences take well under a millisecond.
     pub fn deform(&self, rest: &[Vec3], pose: &Pose) -> Vec<Vec3> {
         let posed = self.skeleton.posed(pose);
-        self.skin.apply(rest, &posed.skin_matrices())
+        self.skin.apply(rest, posed.skin_matrices())
     }
 }

@@ -66,7 +66,8 @@ pub struct PosedSkeleton {
     pub world: Vec<Mat4>,
     /// `world * stretch`: the frame the bone's own vertices move with.
     pub deform: Vec<Mat4>,
-    inverse_bind: Vec<Mat4>,
+    /// Skinning matrices `deform_b * IBM_b`, mapping bind-space positions to posed world ones.
+    pub skin: Vec<Mat4>,
 }
 
 impl PosedSkeleton {
@@ -75,36 +76,52 @@ impl PosedSkeleton {
         self.world.iter().map(translation_of).collect()
     }
 
-    /// Skinning matrices `deform_b * IBM_b`, mapping bind-space positions to posed world ones.
-    pub fn skin_matrices(&self) -> Vec<Mat4> {
-        self.deform
-            .iter()
-            .zip(&self.inverse_bind)
-            .map(|(d, ibm)| d * ibm)
-            .collect()
+    /// The skinning matrices (one per bone).
+    pub fn skin_matrices(&self) -> &[Mat4] {
+        &self.skin
     }
 }
 
 impl Skeleton {
     /// Evaluates `pose` down the hierarchy.
-    ///
-    /// # Panics
-    /// Never for a pose made from this skeleton; a pose with fewer bones is padded with rest.
     pub fn posed(&self, pose: &Pose) -> PosedSkeleton {
         let n = self.bone_count();
+        let mut posed = PosedSkeleton {
+            world: vec![Mat4::identity(); n],
+            deform: vec![Mat4::identity(); n],
+            skin: vec![Mat4::identity(); n],
+        };
+        for b in 0..n {
+            if self.bones()[b].parent.is_none() {
+                self.repose(pose, b, &mut posed);
+            }
+        }
+        posed
+    }
+
+    /// Recomputes the matrices of bone `b` and its descendants in `posed` for `pose`, reading
+    /// the (unchanged) parent of `b` from `posed`. The skeleton fit calls this for the subtree
+    /// it is optimizing, so an evaluation costs the subtree, not the whole skeleton.
+    pub fn repose(&self, pose: &Pose, b: usize, posed: &mut PosedSkeleton) {
         let axes = self.axes();
-        let mut world = vec![Mat4::identity(); n];
-        let mut deform = vec![Mat4::identity(); n];
-        let mut stretch = vec![Mat4::identity(); n];
-        let rest = Pose::rest(self);
-        for &b in self.order() {
-            let bp = pose.bones.get(b).unwrap_or(&rest.bones[b]);
+        let rest = |k: usize| BonePose {
+            translation: self.bones()[k].rest.translation,
+            rotation: self.bones()[k].rest.rotation,
+            scale: self.bones()[k].rest.scale,
+            stretch: 1.0,
+        };
+        let mut stack = vec![b];
+        while let Some(k) = stack.pop() {
+            let bp = pose.bones.get(k).copied().unwrap_or_else(|| rest(k));
             let mut offset = bp.translation;
-            let parent = match self.bones()[b].parent {
+            let parent = match self.bones()[k].parent {
                 Some(p) => {
                     // The parent's stretch translates this bone instead of scaling it.
-                    offset = stretch[p].fixed_view::<3, 3>(0, 0) * offset;
-                    world[p]
+                    let ps = pose.bones.get(p).map_or(1.0, |q| q.stretch);
+                    if ps != 1.0 {
+                        offset = stretch_along(&axes[p], ps) * offset;
+                    }
+                    posed.world[p]
                 }
                 None => *self.frame(),
             };
@@ -114,18 +131,16 @@ impl Skeleton {
                 scale: bp.scale,
             }
             .matrix();
-            world[b] = parent * local;
+            posed.world[k] = parent * local;
+            posed.deform[k] = posed.world[k];
             if bp.stretch != 1.0 {
-                stretch[b]
-                    .fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&stretch_along(&axes[b], bp.stretch));
+                let mut st = Mat4::identity();
+                st.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&stretch_along(&axes[k], bp.stretch));
+                posed.deform[k] = posed.world[k] * st;
             }
-            deform[b] = world[b] * stretch[b];
-        }
-        PosedSkeleton {
-            world,
-            deform,
-            inverse_bind: self.inverse_bind().to_vec(),
+            posed.skin[k] = posed.deform[k] * self.inverse_bind()[k];
+            stack.extend(self.children(k).iter().rev());
         }
     }
 }
@@ -141,7 +156,7 @@ mod tests {
         let s = chain3();
         let posed = s.posed(&Pose::rest(&s));
         for m in posed.skin_matrices() {
-            assert_relative_eq!(m, Mat4::identity(), epsilon = 1e-12);
+            assert_relative_eq!(*m, Mat4::identity(), epsilon = 1e-12);
         }
     }
 

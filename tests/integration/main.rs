@@ -5,4 +5,5 @@
 //! the test; elsewhere the test prints why it skipped and passes.
 
 mod common;
+mod fit;
 mod foundation;

@@ -30,13 +30,9 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     out.push(measure(
         "sample walk + pose 53 joints",
         repeats * 10,
-        || {
-            rig.skeleton
-                .posed(&clip.sample(&rig.skeleton, 0.25))
-                .skin_matrices()
-        },
+        || rig.skeleton.posed(&clip.sample(&rig.skeleton, 0.25)).skin,
     ));
-    let mats = rig.skeleton.posed(&pose).skin_matrices();
+    let mats = rig.skeleton.posed(&pose).skin;
     let rest = &model.mesh.positions;
     let mut st = measure(
         "skin 13,380 vertices x 4 influences (LBS)",
