@@ -6,6 +6,7 @@
 mod bench;
 mod inspect;
 mod models;
+mod normalize;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -49,6 +50,8 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Fit the reference to every example and bring each back to the rest pose.
+    Normalize(normalize::NormalizeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -69,6 +72,7 @@ pub fn main() -> ExitCode {
             output,
         } => models::pose(&reference, &clip, time, &output),
         Command::Bench(args) => bench::run(&args),
+        Command::Normalize(args) => normalize::run(&args),
     };
     finish(result)
 }

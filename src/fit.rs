@@ -11,25 +11,79 @@
 //!    bone stretches and overall scale (shape) and removing rotations (pose).
 
 pub mod markers;
+pub mod mesh_fit;
 pub mod powell;
+pub mod relax;
+pub mod report;
 pub mod similarity;
 pub mod skeleton;
 pub mod unpose;
 
+use crate::bvh::Bvh;
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 use crate::job::Job;
+use crate::landmarks::{Anchor, Contour, Landmarks, Plane};
 use crate::model::Model;
-use crate::rig::Pose;
+use crate::rig::{Pose, Rig};
 use markers::Marker;
+use mesh_fit::{ContourTarget, MeshFitConfig};
+use report::{DistanceStats, FitReport};
 use similarity::Similarity;
 use skeleton::SkeletonFitConfig;
+use std::time::Instant;
 
 /// Settings of [`normalize`].
 #[derive(Debug, Clone, Default)]
 pub struct FitConfig {
     /// Skeleton fit settings.
     pub skeleton: SkeletonFitConfig,
+    /// Mesh fit settings.
+    pub mesh: MeshFitConfig,
+}
+
+/// One normalized example.
+#[derive(Debug, Clone)]
+pub struct Normalized {
+    /// The example's name.
+    pub name: String,
+    /// The example's shape in the reference's topology and rest pose, standing on the
+    /// reference's ground: what PCA analyzes.
+    pub rest: Vec<Vec3>,
+    /// The fitted reference in the example's own frame and pose (for comparing with it).
+    pub fitted: Vec<Vec3>,
+    /// The fitted pose (reference frame; rotations are the example's pose).
+    pub pose: Pose,
+    /// Joint heads of the normalized body at rest.
+    pub joints: Vec<Vec3>,
+    /// The example's annotations, carried to the normalized model.
+    pub annotations: std::collections::BTreeMap<String, Real>,
+    /// Quality report.
+    pub report: FitReport,
+}
+
+impl Normalized {
+    /// The normalized model: the reference's topology, skin, clips and landmarks with this
+    /// example's rest shape, a skeleton re-placed at its joints, and its annotations.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when `reference` is not the reference this was fitted with.
+    pub fn model(&self, reference: &Model) -> Result<Model> {
+        let rig = reference.require_rig()?;
+        let mut m = reference.clone();
+        m.name = self.name.clone();
+        m.mesh = reference.mesh.with_positions(self.rest.clone())?;
+        m.rig = Some(Rig::new(
+            rig.skeleton.with_heads(&self.joints)?,
+            rig.skin.clone(),
+        )?);
+        m.morphs.clear();
+        m.notes.clear();
+        if let Some(lm) = &mut m.landmarks {
+            lm.annotations = self.annotations.clone();
+        }
+        Ok(m)
+    }
 }
 
 /// Weight of a contour-centroid marker relative to a landmark in the skeleton fit.
@@ -120,4 +174,161 @@ pub fn fit_pose(reference: &Model, example: &Model, cfg: &FitConfig, job: &Job) 
         markers: mk,
         errors: fit.errors,
     })
+}
+
+/// Normalizes `example` with `reference` (steps 1-4) and measures the result.
+///
+/// # Errors
+/// As [`fit_pose`]; [`Error::Invalid`] for an unusable example mesh; [`Error::Cancelled`].
+///
+/// # Performance
+/// A 1.2k-vertex reference onto a 13k-vertex example: well under a second on one core
+/// (BENCHMARKS.md, `populace bench normalize`).
+pub fn normalize(
+    reference: &Model,
+    example: &Model,
+    cfg: &FitConfig,
+    job: &Job,
+) -> Result<Normalized> {
+    let t0 = Instant::now();
+    example
+        .mesh
+        .ensure_usable(&format!("example {}", example.name))?;
+    let rig = reference.require_rig()?;
+    let pf = fit_pose(reference, example, cfg, job)?;
+    let t1 = Instant::now();
+    let sim = pf.similarity;
+    let ex_pos: Vec<Vec3> = example
+        .mesh
+        .positions
+        .iter()
+        .map(|p| sim.rigid_inverse(p))
+        .collect();
+    let bvh = Bvh::new(&ex_pos, &example.mesh.triangles).map_err(|e| e.in_file(&example.name))?;
+    let rl = reference.require_landmarks()?;
+    let el = example.require_landmarks()?;
+    let contours = contour_targets(rl, el, &example.mesh.positions, &sim);
+    let landmarks: Vec<(u32, Vec3)> = pf
+        .markers
+        .iter()
+        .filter(|m| m.verts.len() == 1)
+        .map(|m| (m.verts[0].0, m.target))
+        .collect();
+    let edges = reference.mesh.edges();
+    let input = mesh_fit::MeshFitInput {
+        start: &pf.posed,
+        tris: &reference.mesh.triangles,
+        edges: &edges,
+        bvh: &bvh,
+        contours: &contours,
+        landmarks: &landmarks,
+    };
+    let mf = mesh_fit::fit(&input, &cfg.mesh, job)?;
+    let t2 = Instant::now();
+
+    // Back to rest, on the reference's ground.
+    let pose = pf.pose.clone();
+    let mut rest = unpose::unpose(rig, &mf.positions, &pose);
+    let feet = feet_vertices(rl);
+    let ground = unpose::ground_height(
+        &rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton)),
+        &feet,
+    );
+    let dy = unpose::stand_on(&mut rest, &feet, ground);
+    let shape = unpose::shape_pose(rig, &pf.pose);
+    let joints: Vec<Vec3> = rig
+        .skeleton
+        .posed(&shape)
+        .heads()
+        .into_iter()
+        .map(|h| h + Vec3::new(0.0, dy, 0.0))
+        .collect();
+
+    // Quality.
+    let to_ex: Vec<Real> = bvh
+        .closest_many(&mf.positions)
+        .iter()
+        .map(|h| h.distance())
+        .collect();
+    let fitted_bvh =
+        Bvh::new(&mf.positions, &reference.mesh.triangles).map_err(|e| e.in_file(&example.name))?;
+    let from_ex: Vec<Real> = fitted_bvh
+        .closest_many(&ex_pos)
+        .iter()
+        .map(|h| h.distance())
+        .collect();
+    let lm_sq: Vec<Real> = landmarks
+        .iter()
+        .map(|(v, p)| (mf.positions[*v as usize] - p).norm_squared())
+        .collect();
+    let fitted: Vec<Vec3> = mf
+        .positions
+        .iter()
+        .map(|p| sim.rotation * p + sim.translation)
+        .collect();
+    let report = FitReport {
+        name: example.name.clone(),
+        landmarks: landmarks.len(),
+        contours: contours.len(),
+        landmark_source: "sidecar".into(),
+        yaw_deg: sim.yaw_degrees(),
+        scale: sim.scale,
+        landmark_rms_mm: (lm_sq.iter().sum::<Real>() / lm_sq.len().max(1) as Real).sqrt() * 1e3,
+        to_example: DistanceStats::of(&to_ex),
+        from_example: DistanceStats::of(&from_ex),
+        flips: mf.flips,
+        skeleton_sweeps: pf.errors.len().saturating_sub(1),
+        skeleton_errors_mm: pf.errors.iter().map(|e| e * 1e3).collect(),
+        mesh_iterations: mf.iterations,
+        mesh_errors: mf.errors.clone(),
+        seconds: [
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+            t0.elapsed().as_secs_f64(),
+        ],
+    };
+    Ok(Normalized {
+        name: example.name.clone(),
+        rest,
+        fitted,
+        pose,
+        joints,
+        annotations: el.annotations.clone(),
+        report,
+    })
+}
+
+/// Reference vertices of the heel and toe landmarks (the feet a body stands on).
+fn feet_vertices(lm: &Landmarks) -> Vec<u32> {
+    ["l_heel", "r_heel", "l_toe", "r_toe"]
+        .iter()
+        .filter_map(|n| match lm.landmarks.get(*n) {
+            Some(Anchor::Vertex(v)) => Some(*v),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The reference's contours (by vertex) paired with the example's contour planes.
+fn contour_targets(
+    rl: &Landmarks,
+    el: &Landmarks,
+    ex_positions: &[Vec3],
+    sim: &Similarity,
+) -> Vec<ContourTarget> {
+    rl.contours
+        .iter()
+        .filter_map(|(name, c)| {
+            let Contour::Vertices(v) = c else { return None };
+            let pts: Vec<Vec3> = el
+                .contour_points(name, ex_positions)?
+                .iter()
+                .map(|p| sim.rigid_inverse(p))
+                .collect();
+            Plane::fit(&pts).map(|plane| ContourTarget {
+                vertices: v.clone(),
+                plane,
+            })
+        })
+        .collect()
 }

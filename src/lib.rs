@@ -11,12 +11,14 @@
 //! - [`landmarks`]: landmarks, contours, annotations; contour planes.
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
+//! - [`bvh`]: closest points and ray hits on triangle meshes.
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
 
+pub mod bvh;
 pub mod error;
 pub mod fit;
 pub mod geom;

@@ -255,6 +255,15 @@ pub fn fit(
     })
 }
 
+/// Smoothing length of the marker distance (m): `sqrt(d^2 + eps^2) - eps` is the thesis's
+/// distance (eq. 3.9) beyond a millimetre and smooth at zero, where a bare distance has a kink
+/// that stalls Powell's line searches once a marker is matched.
+const SMOOTHING: Real = 1e-3;
+
+fn charbonnier(d2: Real) -> Real {
+    (d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -277,12 +286,26 @@ mod tests {
             None,
         )
         .unwrap();
-        let mut rest: Vec<Vec3> = (0..=20).map(|i| Vec3::new(i as f64 * 0.1, 0.05, 0.0)).collect();
+        let mut rest: Vec<Vec3> = (0..=20)
+            .map(|i| Vec3::new(i as f64 * 0.1, 0.05, 0.0))
+            .collect();
         // A "torso": root vertices off the arm's axis, so the root's markers span 3D.
         rest.push(Vec3::new(0.1, -0.15, 0.1));
         rest.push(Vec3::new(0.05, 0.2, -0.1));
-        let bone_of = |i: usize, p: &Vec3| if i > 20 || p.x < 0.25 { 0 } else if p.x < 1.0 { 1 } else { 2 };
-        let rows: Vec<Vec<(u16, f64)>> = rest.iter().enumerate().map(|(i, p)| vec![(bone_of(i, p), 1.0)]).collect();
+        let bone_of = |i: usize, p: &Vec3| {
+            if i > 20 || p.x < 0.25 {
+                0
+            } else if p.x < 1.0 {
+                1
+            } else {
+                2
+            }
+        };
+        let rows: Vec<Vec<(u16, f64)>> = rest
+            .iter()
+            .enumerate()
+            .map(|(i, p)| vec![(bone_of(i, p), 1.0)])
+            .collect();
         let (skin, _) = SkinWeights::from_influences(rows);
         (Rig::new(sk, skin).unwrap(), rest)
     }
@@ -304,25 +327,37 @@ mod tests {
                 verts: vec![(v as u32, 1.0)],
                 target: posed[v],
                 weight: 1.0,
-                core: v < 3 || v > 20,
+                core: !(3..=20).contains(&v),
             })
             .collect();
         for (dw, sweeps) in [(0.0, 8), (0.3, 20)] {
-            let cfg = SkeletonFitConfig { descendant_weight: dw, sweeps, min_improvement: 1e-3, ..Default::default() };
-            let fit = fit(&rig, &rest, &markers, &Pose::rest(&rig.skeleton), &cfg, &Job::silent()).unwrap();
+            let cfg = SkeletonFitConfig {
+                descendant_weight: dw,
+                sweeps,
+                min_improvement: 1e-3,
+                ..Default::default()
+            };
+            let fit = fit(
+                &rig,
+                &rest,
+                &markers,
+                &Pose::rest(&rig.skeleton),
+                &cfg,
+                &Job::silent(),
+            )
+            .unwrap();
             let got = rig.deform(&rest, &fit.pose);
-            let worst = got.iter().zip(&posed).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+            let worst = got
+                .iter()
+                .zip(&posed)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
             eprintln!("descendant weight {dw}: errors {:?}", fit.errors);
-            assert!(worst < 1e-2 && fit.errors.last().unwrap() < &3e-3, "descendant weight {dw}: worst vertex error {worst} m, errors {:?}", fit.errors);
+            assert!(
+                worst < 1e-2 && fit.errors.last().unwrap() < &3e-3,
+                "descendant weight {dw}: worst vertex error {worst} m, errors {:?}",
+                fit.errors
+            );
         }
     }
-}
-
-/// Smoothing length of the marker distance (m): `sqrt(d^2 + eps^2) - eps` is the thesis's
-/// distance (eq. 3.9) beyond a millimetre and smooth at zero, where a bare distance has a kink
-/// that stalls Powell's line searches once a marker is matched.
-const SMOOTHING: Real = 1e-3;
-
-fn charbonnier(d2: Real) -> Real {
-    (d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING
 }

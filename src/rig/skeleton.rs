@@ -314,6 +314,50 @@ impl Skeleton {
         Skeleton::new(bones, self.frame, None)
     }
 
+    /// A copy whose rest pose puts each bone's head at `heads` (world positions), keeping the
+    /// rest rotations and unit scales, and binding in that new rest pose. This is how a body of
+    /// other proportions gets its own skeleton (normalized examples, synthesized bodies).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when the count differs from the bone count.
+    pub fn with_heads(&self, heads: &[Vec3]) -> Result<Skeleton> {
+        if heads.len() != self.bones.len() {
+            return Err(Error::invalid(
+                "skeleton",
+                format!(
+                    "{} joint positions for {} bones",
+                    heads.len(),
+                    self.bones.len()
+                ),
+                "give one position per bone",
+            ));
+        }
+        // World rotation of every bone at rest, without scale.
+        let rot: Vec<crate::geom::Mat3> = self
+            .rest_world
+            .iter()
+            .map(|m| {
+                let t = Transform::from_matrix(m);
+                *t.rotation.to_rotation_matrix().matrix()
+            })
+            .collect();
+        let frame_inv = self.frame.try_inverse().unwrap_or_else(Mat4::identity);
+        let rest = (0..self.bones.len())
+            .map(|b| {
+                let translation = match self.bones[b].parent {
+                    Some(p) => rot[p].transpose() * (heads[b] - heads[p]),
+                    None => crate::geom::transform_point(&frame_inv, &heads[b]),
+                };
+                Transform {
+                    translation,
+                    rotation: self.bones[b].rest.rotation,
+                    scale: Vec3::repeat(1.0),
+                }
+            })
+            .collect();
+        self.with_rest(rest)
+    }
+
     /// A text tree of the bones (two spaces per level), for `inspect`.
     pub fn tree(&self) -> String {
         let depth = self.depths();

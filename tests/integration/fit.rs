@@ -1,84 +1,88 @@
-//! The normalizer on the MakeHuman set.
+//! The normalizer on the MakeHuman set: correspondence against the truth bodies.
 
-use crate::common::makehuman;
+use crate::common::{makehuman, obj_vertices};
 use populace::fit::{self, FitConfig};
 use populace::io;
 use populace::job::Job;
+use rayon::prelude::*;
 
-#[test]
-fn skeleton_fit_reaches_the_landmarks() {
-    let Some(mh) = makehuman() else { return };
-    let reference = io::load(mh.join("reference-low.glb")).unwrap();
-    for i in [0, 5, 11, 17, 23] {
-        let ex = io::load(mh.join(format!("examples/body_{i:03}.obj"))).unwrap();
-        let t = std::time::Instant::now();
-        let f = fit::fit_pose(&reference, &ex, &FitConfig::default(), &Job::silent()).unwrap();
-        eprintln!(
-            "body_{i:03}: errors {:?} in {:?}, yaw {:.1}",
-            f.errors
+/// Normalizes every example of `dir` with `reference` and returns, per body, the distances of
+/// each normalized vertex to the truth (`truth/NAME{suffix}.obj`) and the report.
+fn run(
+    reference: &str,
+    dir: &str,
+    suffix: &str,
+) -> Option<Vec<(Vec<f64>, fit::report::FitReport)>> {
+    let mh = makehuman()?;
+    let reference = io::load(mh.join(reference)).unwrap();
+    let out = (0..24)
+        .into_par_iter()
+        .map(|i| {
+            let name = format!("body_{i:03}");
+            let ex = io::load(mh.join(format!("{dir}/{name}.obj"))).unwrap();
+            let n = fit::normalize(&reference, &ex, &FitConfig::default(), &Job::silent()).unwrap();
+            let truth = obj_vertices(&mh.join(format!("truth/{name}{suffix}.obj")));
+            let d: Vec<f64> = n
+                .rest
                 .iter()
-                .map(|e| (e * 1000.0).round())
-                .collect::<Vec<_>>(),
-            t.elapsed(),
-            f.similarity.yaw_degrees()
+                .zip(&truth)
+                .map(|(a, t)| {
+                    ((a.x - t[0]).powi(2) + (a.y - t[1]).powi(2) + (a.z - t[2]).powi(2)).sqrt()
+                })
+                .collect();
+            (d, n.report)
+        })
+        .collect();
+    Some(out)
+}
+
+fn summarize(label: &str, bodies: &[(Vec<f64>, fit::report::FitReport)]) -> (f64, f64, f64, usize) {
+    let mut all: Vec<f64> = bodies.iter().flat_map(|(d, _)| d.iter().copied()).collect();
+    all.sort_by(f64::total_cmp);
+    let mean_of_means = bodies
+        .iter()
+        .map(|(d, _)| d.iter().sum::<f64>() / d.len() as f64)
+        .sum::<f64>()
+        / bodies.len() as f64;
+    let p95 = all[(all.len() as f64 * 0.95) as usize];
+    let surf = bodies
+        .iter()
+        .map(|(_, r)| r.to_example.mean_mm)
+        .sum::<f64>()
+        / bodies.len() as f64;
+    let flips: usize = bodies.iter().map(|(_, r)| r.flips).sum();
+    for (d, r) in bodies {
+        eprintln!(
+            "{label} {}: truth mean {:.1} mm max {:.1} | lm {:.1} mm, to-ex {:.2}/{:.2} mm, from-ex {:.2} mm, flips {}, sweeps {}, iters {}, {:.2} s",
+            r.name,
+            d.iter().sum::<f64>() / d.len() as f64 * 1e3,
+            d.iter().fold(0.0f64, |a, &b| a.max(b)) * 1e3,
+            r.landmark_rms_mm,
+            r.to_example.mean_mm,
+            r.to_example.max_mm,
+            r.from_example.mean_mm,
+            r.flips,
+            r.skeleton_sweeps,
+            r.mesh_iterations,
+            r.seconds[2]
         );
-        assert!(*f.errors.last().unwrap() < 0.03);
     }
+    eprintln!(
+        "{label}: correspondence mean {:.2} mm, p95 {:.2} mm; surface mean {surf:.2} mm; flips {flips}",
+        mean_of_means * 1e3,
+        p95 * 1e3
+    );
+    (mean_of_means, p95, surf, flips)
 }
 
 #[test]
-fn skeleton_only_correspondence() {
-    let Some(mh) = makehuman() else { return };
-    let reference = io::load(mh.join("reference-low.glb")).unwrap();
-    let rig = reference.rig.as_ref().unwrap();
-    let mut all = Vec::new();
-    for i in 0..24 {
-        let name = format!("body_{i:03}");
-        let ex = io::load(mh.join(format!("examples/{name}.obj"))).unwrap();
-        let f = fit::fit_pose(&reference, &ex, &FitConfig::default(), &Job::silent()).unwrap();
-        let mut rest = fit::unpose::unpose(rig, &f.posed, &f.pose);
-        let lm = reference.landmarks.as_ref().unwrap();
-        let feet: Vec<u32> = ["l_heel", "r_heel", "l_toe", "r_toe"]
-            .iter()
-            .filter_map(|n| match lm.landmarks.get(*n) {
-                Some(populace::landmarks::Anchor::Vertex(v)) => Some(*v),
-                _ => None,
-            })
-            .collect();
-        let g = fit::unpose::ground_height(&reference.mesh.positions, &feet);
-        fit::unpose::stand_on(&mut rest, &feet, g);
-        let truth = crate::common::obj_vertices(&mh.join(format!("truth/{name}.rest-low.obj")));
-        let d: Vec<f64> = rest
-            .iter()
-            .zip(&truth)
-            .map(|(a, t)| {
-                ((a.x - t[0]).powi(2) + (a.y - t[1]).powi(2) + (a.z - t[2]).powi(2)).sqrt()
-            })
-            .collect();
-        let mean = d.iter().sum::<f64>() / d.len() as f64;
-        let off: Vec<f64> = (0..3)
-            .map(|k| {
-                rest.iter()
-                    .zip(&truth)
-                    .map(|(a, t)| a[k] - t[k])
-                    .sum::<f64>()
-                    / truth.len() as f64
-            })
-            .collect();
-        let ymin_t = truth.iter().map(|t| t[1]).fold(f64::INFINITY, f64::min);
-        let ymax_t = truth.iter().map(|t| t[1]).fold(f64::NEG_INFINITY, f64::max);
-        let ymin = rest.iter().map(|t| t[1]).fold(f64::INFINITY, f64::min);
-        let ymax = rest.iter().map(|t| t[1]).fold(f64::NEG_INFINITY, f64::max);
-        eprintln!(
-            "{name}: skeleton-only correspondence mean {:.1} mm, max {:.1} mm, offset {:?} mm, y truth {ymin_t:.3}..{ymax_t:.3} ours {ymin:.3}..{ymax:.3}",
-            mean * 1e3,
-            d.iter().fold(0.0f64, |a, &b| a.max(b)) * 1e3,
-            off.iter().map(|x| (x * 1e3).round()).collect::<Vec<_>>()
-        );
-        all.push(mean);
-    }
-    eprintln!(
-        "mean over bodies {:.1} mm",
-        all.iter().sum::<f64>() / all.len() as f64 * 1e3
-    );
+fn low_reference_onto_full_examples_matches_truth() {
+    let Some(bodies) = run("reference-low.glb", "examples", ".rest-low") else {
+        return;
+    };
+    let (mean, p95, surf, flips) = summarize("low->full", &bodies);
+    assert!(mean <= 0.010, "correspondence mean {mean}");
+    assert!(p95 <= 0.025, "correspondence p95 {p95}");
+    assert!(surf <= 3.0, "surface distance mean {surf} mm");
+    assert_eq!(flips, 0);
 }

@@ -1,0 +1,147 @@
+//! `populace normalize`: fit the reference to every example, in parallel.
+
+use super::{Outcome, out};
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use populace::fit::{self, FitConfig};
+use populace::io;
+use populace::job::Job;
+use rayon::prelude::*;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `populace normalize`.
+#[derive(Args, Debug)]
+pub struct NormalizeArgs {
+    /// The rigged reference (GLB with skin and landmarks sidecar).
+    #[arg(long)]
+    reference: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Example models (OBJ or GLB, each with NAME.landmarks.json beside it).
+    #[arg(required = true)]
+    examples: Vec<PathBuf>,
+    /// Also write each normalized model as OBJ.
+    #[arg(long)]
+    obj: bool,
+    /// Print the reports as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
+pub fn run(args: &NormalizeArgs) -> Outcome {
+    if let Some(t) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()
+            .ok();
+    }
+    let reference = io::load(&args.reference)?;
+    reference
+        .require_rig()
+        .map_err(|e| e.in_file(&args.reference))?;
+    reference
+        .require_landmarks()
+        .map_err(|e| e.in_file(&args.reference))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| populace::Error::io(&args.out, e))?;
+    let bar = ProgressBar::new(args.examples.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix("normalize");
+    let cfg = FitConfig::default();
+    let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = args
+        .examples
+        .par_iter()
+        .map(|path| {
+            let r = one(&reference, path, &args.out, args.obj, &cfg);
+            bar.inc(1);
+            bar.set_message(io::model_name(path));
+            (path.clone(), r)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut reports = Vec::new();
+    let mut failures = Vec::new();
+    for (path, r) in results {
+        match r {
+            Ok(rep) => reports.push(rep),
+            Err(e) => failures
+                .push(json!({ "example": path.display().to_string(), "error": format!("{e:#}") })),
+        }
+    }
+    let report = json!({
+        "reference": args.reference.display().to_string(),
+        "examples": reports,
+        "failures": failures,
+    });
+    let report_path = args.out.join("report.json");
+    io::write_atomic(
+        &report_path,
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    let mut text = String::new();
+    if args.json {
+        text = serde_json::to_string_pretty(&report)? + "\n";
+    } else {
+        for r in &reports {
+            text.push_str(&format!("{r}\n"));
+        }
+        for f in &failures {
+            text.push_str(&format!(
+                "FAILED {}: {}\n",
+                f["example"].as_str().unwrap_or("?"),
+                f["error"].as_str().unwrap_or("?")
+            ));
+        }
+        text.push_str(&format!(
+            "normalized {} of {} examples into {} (report: {})\n",
+            reports.len(),
+            args.examples.len(),
+            args.out.display(),
+            report_path.display()
+        ));
+    }
+    out(&text)?;
+    if !failures.is_empty() {
+        return Err(populace::Error::invalid(
+            "normalize",
+            format!(
+                "{} of {} examples failed (see above and report.json)",
+                failures.len(),
+                args.examples.len()
+            ),
+            "fix or remove the failed examples; the others were written",
+        )
+        .into());
+    }
+    Ok(())
+}
+
+fn one(
+    reference: &populace::Model,
+    path: &Path,
+    out_dir: &Path,
+    obj: bool,
+    cfg: &FitConfig,
+) -> anyhow::Result<fit::report::FitReport> {
+    let example = io::load(path)?;
+    let n = fit::normalize(reference, &example, cfg, &Job::silent())
+        .with_context(|| format!("normalizing {}", path.display()))?;
+    let model = n.model(reference)?;
+    io::save(&model, out_dir.join(format!("{}.glb", n.name)))?;
+    if obj {
+        let mut m = model.clone();
+        m.landmarks = None;
+        io::save(&m, out_dir.join(format!("{}.obj", n.name)))?;
+    }
+    Ok(n.report)
+}

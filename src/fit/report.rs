@@ -1,0 +1,120 @@
+//! The per-example quality report of the normalizer.
+
+use crate::geom::Real;
+use std::fmt;
+
+/// Distribution of distances, in millimetres.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct DistanceStats {
+    /// Mean.
+    pub mean_mm: Real,
+    /// 95th percentile.
+    pub p95_mm: Real,
+    /// Largest.
+    pub max_mm: Real,
+}
+
+impl DistanceStats {
+    /// Statistics of `d` (metres).
+    pub fn of(d: &[Real]) -> DistanceStats {
+        if d.is_empty() {
+            return DistanceStats::default();
+        }
+        let mut s: Vec<Real> = d.to_vec();
+        s.sort_by(Real::total_cmp);
+        let p95 = s[((s.len() as Real * 0.95).ceil() as usize).clamp(1, s.len()) - 1];
+        DistanceStats {
+            mean_mm: s.iter().sum::<Real>() / s.len() as Real * 1e3,
+            p95_mm: p95 * 1e3,
+            max_mm: s[s.len() - 1] * 1e3,
+        }
+    }
+}
+
+impl fmt::Display for DistanceStats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "mean {:.2} mm, p95 {:.2} mm, max {:.2} mm",
+            self.mean_mm, self.p95_mm, self.max_mm
+        )
+    }
+}
+
+/// How one example normalized.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct FitReport {
+    /// Example name.
+    pub name: String,
+    /// Landmarks used (shared by reference and example).
+    pub landmarks: usize,
+    /// Contours used.
+    pub contours: usize,
+    /// Where the example's landmarks came from (`sidecar` or `automatic`).
+    pub landmark_source: String,
+    /// Rotation of the example about +Y found by the similarity fit (degrees).
+    pub yaw_deg: Real,
+    /// Overall scale found by the similarity fit.
+    pub scale: Real,
+    /// RMS distance between the fitted reference's landmarks and the example's (mm).
+    pub landmark_rms_mm: Real,
+    /// Distance of the fitted reference's vertices to the example's surface.
+    pub to_example: DistanceStats,
+    /// Distance of the example's vertices to the fitted reference's surface.
+    pub from_example: DistanceStats,
+    /// Triangles folded over relative to the skeleton-fitted mesh.
+    pub flips: usize,
+    /// Skeleton-fit sweeps.
+    pub skeleton_sweeps: usize,
+    /// Mean marker error (mm) before and after each skeleton sweep.
+    pub skeleton_errors_mm: Vec<Real>,
+    /// Mesh-fit iterations.
+    pub mesh_iterations: usize,
+    /// Mesh-fit energy after each iteration.
+    pub mesh_errors: Vec<Real>,
+    /// Seconds spent: skeleton fit, mesh fit, total.
+    pub seconds: [Real; 3],
+}
+
+impl fmt::Display for FitReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "{}", self.name)?;
+        writeln!(
+            f,
+            "  input        {} landmarks, {} contours ({}), turned {:.1} deg, scale {:.3}",
+            self.landmarks, self.contours, self.landmark_source, self.yaw_deg, self.scale
+        )?;
+        writeln!(f, "  landmarks    RMS {:.2} mm", self.landmark_rms_mm)?;
+        writeln!(f, "  to example   {}", self.to_example)?;
+        writeln!(f, "  from example {}", self.from_example)?;
+        writeln!(f, "  flips        {}", self.flips)?;
+        writeln!(
+            f,
+            "  iterations   skeleton {} sweeps ({:.1} -> {:.1} mm), mesh {}",
+            self.skeleton_sweeps,
+            self.skeleton_errors_mm.first().copied().unwrap_or(0.0),
+            self.skeleton_errors_mm.last().copied().unwrap_or(0.0),
+            self.mesh_iterations
+        )?;
+        write!(
+            f,
+            "  time         {:.3} s (skeleton {:.3} s, mesh {:.3} s)",
+            self.seconds[2], self.seconds[0], self.seconds[1]
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_of_known_values() {
+        let d: Vec<Real> = (1..=100).map(|i| i as Real * 1e-3).collect();
+        let s = DistanceStats::of(&d);
+        assert!((s.mean_mm - 50.5).abs() < 1e-9);
+        assert!((s.p95_mm - 95.0).abs() < 1e-9);
+        assert!((s.max_mm - 100.0).abs() < 1e-9);
+        assert_eq!(DistanceStats::of(&[]), DistanceStats::default());
+    }
+}
