@@ -141,6 +141,7 @@ pub fn fit(input: &MeshFitInput, cfg: &MeshFitConfig, job: &Job) -> Result<MeshF
     // cannot follow without folding).
     let mut damp = vec![1.0; n];
     let mut stiff = vec![1.0; n];
+    let mut solver = relax::Solver::new();
     let mut projected_at: Vec<Option<Vec3>> = vec![None; n];
     let mut hit: Vec<Option<Vec3>> = vec![None; n];
     let mut errors = Vec::new();
@@ -196,21 +197,44 @@ pub fn fit(input: &MeshFitInput, cfg: &MeshFitConfig, job: &Job) -> Result<MeshF
         }
         let before = x.clone();
         let rots = relax::local_rotations(&g, start, &x);
-        for _ in 0..MAX_UNFOLD_TRIES {
+        let mut reverted = false;
+        // Local stiffening relaxes again over the iterations, so a region that had to be held
+        // back can follow the surface once its neighbours have settled.
+        for (d, k) in damp.iter_mut().zip(stiff.iter_mut()) {
+            *d = (*d * RECOVERY).min(1.0);
+            *k = (*k / RECOVERY).max(1.0);
+        }
+        for _try in 0..MAX_UNFOLD_TRIES {
             let wd: Vec<Real> = w.iter().zip(&damp).map(|(a, b)| a * b).collect();
             x.copy_from_slice(&before);
-            relax::solve(&g, start, &rots, alpha, &stiff, &wd, &t, &mut x);
-            let folded = folded_triangles(start, &x, tris);
+            let solved = solver.solve(&g, start, &rots, alpha, &stiff, &wd, &t, &mut x);
+            let folded = if solved {
+                folded_triangles(start, &x, tris)
+            } else {
+                Vec::new()
+            };
+            if !solved {
+                x.copy_from_slice(&before);
+                reverted = true;
+            }
             if folded.is_empty() {
+                break;
+            }
+            if _try + 1 == MAX_UNFOLD_TRIES {
+                // Never accept a folded state: keep the last one without folds.
+                x.copy_from_slice(&before);
+                reverted = true;
                 break;
             }
             for tri in folded {
                 for &v in &tris[tri] {
-                    damp[v as usize] *= 0.25;
-                    stiff[v as usize] *= 4.0;
-                    for &u in g.of(v as usize) {
-                        damp[u as usize] *= 0.5;
-                        stiff[u as usize] *= 2.0;
+                    let v = v as usize;
+                    damp[v] = (damp[v] * 0.25).max(MIN_DAMP);
+                    stiff[v] = (stiff[v] * 4.0).min(MAX_STIFF);
+                    for &u in g.of(v) {
+                        let u = u as usize;
+                        damp[u] = (damp[u] * 0.5).max(MIN_DAMP);
+                        stiff[u] = (stiff[u] * 2.0).min(MAX_STIFF);
                     }
                 }
             }
@@ -223,7 +247,7 @@ pub fn fit(input: &MeshFitInput, cfg: &MeshFitConfig, job: &Job) -> Result<MeshF
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, Real::max);
         job.progress(it + 1, cfg.max_iterations, "mesh fit");
-        if it + 1 >= cfg.schedule && moved < cfg.tolerance {
+        if it + 1 >= cfg.schedule && moved < cfg.tolerance && !reverted {
             break;
         }
     }
@@ -273,6 +297,13 @@ fn vertex_normals(x: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
     }
     n
 }
+
+/// Bounds of the local stiffening, so the system stays well conditioned.
+const MIN_DAMP: Real = 1e-3;
+const MAX_STIFF: Real = 1e3;
+
+/// Per-iteration factor by which local damping and stiffening return towards 1.
+const RECOVERY: Real = 1.5;
 
 /// Re-solves of one iteration allowed while triangles fold.
 const MAX_UNFOLD_TRIES: usize = 12;

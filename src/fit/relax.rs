@@ -4,10 +4,14 @@
 //!
 //! For fixed targets and rotations the energy
 //! `alpha * sum_e |(x_i - x_j) - R_e (r_i - r_j)|^2 + sum_i w_i |x_i - t_i|^2`
-//! is quadratic with the same matrix `alpha * L + diag(w)` for x, y and z: three conjugate
-//! gradient solves, warm-started from the current positions.
+//! is quadratic with the same matrix `alpha * L + diag(w)` for x, y and z: one sparse
+//! Cholesky factorization, three right-hand sides.
 
 use crate::geom::{Mat3, Real, Vec3};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
 use rayon::prelude::*;
 
 /// The mesh's edge graph in compressed-row form (each undirected edge stored both ways).
@@ -91,100 +95,83 @@ pub fn local_rotations(g: &Graph, rest: &[Vec3], cur: &[Vec3]) -> Vec<Mat3> {
         .collect()
 }
 
-/// Solves `(alpha * L + diag(w)) x = alpha * b + w .* t` for each coordinate, where `L` is the
-/// uniform graph Laplacian and `b_i = sum_j (R_i + R_j) / 2 (r_i - r_j)`. `x` holds the warm
-/// start and receives the solution. Returns the conjugate-gradient iterations used.
-///
-/// `stiff[i]` scales the stiffness of the edges at vertex `i` (an edge weighs the mean of its
-/// two ends), so the fit can stiffen the mesh locally where it folded.
-#[allow(clippy::too_many_arguments)]
-pub fn solve(
-    g: &Graph,
-    rest: &[Vec3],
-    rotations: &[Mat3],
-    alpha: Real,
-    stiff: &[Real],
-    weights: &[Real],
-    targets: &[Vec3],
-    x: &mut [Vec3],
-) -> usize {
-    let n = g.len();
-    let ew = |i: usize, j: usize| alpha * 0.5 * (stiff[i] + stiff[j]);
-    let rhs: Vec<Vec3> = (0..n)
-        .into_par_iter()
-        .map(|i| {
+/// The linear solve of the relaxation: a sparse Cholesky factorization (faer) of
+/// `alpha * L_k + diag(w)`, whose sparsity pattern is the mesh's and never changes, so the
+/// symbolic analysis (fill-reducing ordering, elimination tree) is done once per fit and only
+/// the numeric factorization is redone per iteration. Direct rather than iterative: the system
+/// is dominated by the Laplacian at high stiffness, where conjugate gradients crawl on a 13k
+/// vertex mesh.
+#[derive(Debug, Default)]
+pub struct Solver {
+    symbolic: Option<SymbolicLlt<usize>>,
+}
+
+/// A vanishing pull of every vertex to where it is, so a piece of mesh with no target at all
+/// still has a unique (unmoved) solution.
+const ANCHOR: Real = 1e-9;
+
+impl Solver {
+    /// A solver with no cached analysis.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Solves `(alpha * L_k + diag(w)) x = alpha * b + w .* t` for x, y and z, where `L_k` is
+    /// the graph Laplacian with edge weights `(stiff_i + stiff_j) / 2` and
+    /// `b_i = sum_j k_ij (R_i + R_j) / 2 (r_i - r_j)`. `x` holds the current positions and
+    /// receives the solution (unchanged if the factorization fails).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        g: &Graph,
+        rest: &[Vec3],
+        rotations: &[Mat3],
+        alpha: Real,
+        stiff: &[Real],
+        weights: &[Real],
+        targets: &[Vec3],
+        x: &mut [Vec3],
+    ) -> bool {
+        let n = g.len();
+        let ew = |i: usize, j: usize| alpha * 0.5 * (stiff[i] + stiff[j]);
+        let mut trip = Vec::with_capacity(n + g.neighbors.len() / 2);
+        let mut rhs = Mat::<Real>::zeros(n, 3);
+        for i in 0..n {
             let mut b = Vec3::zeros();
+            let mut d = weights[i] + ANCHOR * alpha;
             for &j in g.of(i) {
                 let j = j as usize;
-                b += (rotations[i] + rotations[j]) * (rest[i] - rest[j]) * (0.5 * ew(i, j));
+                let k = ew(i, j);
+                b += (rotations[i] + rotations[j]) * (rest[i] - rest[j]) * (0.5 * k);
+                d += k;
+                if j < i {
+                    trip.push(Triplet::new(i, j, -k));
+                }
             }
-            b + targets[i] * weights[i]
-        })
-        .collect();
-    let diag: Vec<Real> = (0..n)
-        .map(|i| g.of(i).iter().map(|&j| ew(i, j as usize)).sum::<Real>() + weights[i])
-        .collect();
-    let mut iters = 0;
-    for k in 0..3 {
-        let b: Vec<Real> = rhs.iter().map(|v| v[k]).collect();
-        let mut xk: Vec<Real> = x.iter().map(|v| v[k]).collect();
-        iters += cg(g, alpha, stiff, &diag, &b, &mut xk);
-        for (v, xv) in x.iter_mut().zip(&xk) {
-            v[k] = *xv;
+            trip.push(Triplet::new(i, i, d));
+            let r = b + targets[i] * weights[i] + x[i] * (ANCHOR * alpha);
+            for c in 0..3 {
+                rhs[(i, c)] = r[c];
+            }
         }
+        let Ok(mat) = SparseColMat::<usize, Real>::try_new_from_triplets(n, n, &trip) else {
+            return false;
+        };
+        if self.symbolic.is_none() {
+            self.symbolic = SymbolicLlt::try_new(mat.symbolic(), Side::Lower).ok();
+        }
+        let Some(sym) = self.symbolic.clone() else {
+            return false;
+        };
+        let Ok(llt) = Llt::try_new_with_symbolic(sym, mat.as_ref(), Side::Lower) else {
+            return false;
+        };
+        llt.solve_in_place(rhs.as_mut());
+        for (i, p) in x.iter_mut().enumerate() {
+            *p = Vec3::new(rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]);
+        }
+        true
     }
-    iters
-}
-
-fn matvec(g: &Graph, alpha: Real, stiff: &[Real], diag: &[Real], x: &[Real], out: &mut [Real]) {
-    out.par_iter_mut()
-        .enumerate()
-        .with_min_len(512)
-        .for_each(|(i, o)| {
-            let s: Real = g
-                .of(i)
-                .iter()
-                .map(|&j| alpha * 0.5 * (stiff[i] + stiff[j as usize]) * x[j as usize])
-                .sum();
-            *o = diag[i] * x[i] - s;
-        });
-}
-
-/// Jacobi-preconditioned conjugate gradients on the SPD system.
-fn cg(g: &Graph, alpha: Real, stiff: &[Real], diag: &[Real], b: &[Real], x: &mut [Real]) -> usize {
-    let n = b.len();
-    let mut ax = vec![0.0; n];
-    matvec(g, alpha, stiff, diag, x, &mut ax);
-    let mut r: Vec<Real> = (0..n).map(|i| b[i] - ax[i]).collect();
-    let bnorm = b.iter().map(|v| v * v).sum::<Real>().sqrt().max(1e-30);
-    let mut z: Vec<Real> = (0..n).map(|i| r[i] / diag[i]).collect();
-    let mut p = z.clone();
-    let mut rz: Real = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-    let mut ap = vec![0.0; n];
-    for it in 0..500 {
-        let rnorm = r.iter().map(|v| v * v).sum::<Real>().sqrt();
-        if rnorm <= 1e-10 * bnorm {
-            return it;
-        }
-        matvec(g, alpha, stiff, diag, &p, &mut ap);
-        let pap: Real = p.iter().zip(&ap).map(|(a, b)| a * b).sum();
-        if pap <= 0.0 {
-            return it;
-        }
-        let a = rz / pap;
-        for i in 0..n {
-            x[i] += a * p[i];
-            r[i] -= a * ap[i];
-            z[i] = r[i] / diag[i];
-        }
-        let rz2: Real = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-        let beta = rz2 / rz;
-        rz = rz2;
-        for i in 0..n {
-            p[i] = z[i] + beta * p[i];
-        }
-    }
-    500
 }
 
 #[cfg(test)]
@@ -210,9 +197,10 @@ mod tests {
             .map(|p| r * p + Vec3::new(1.0, 2.0, 3.0))
             .collect();
         let mut x = rest.clone();
+        let mut solver = Solver::new();
         for _ in 0..30 {
             let rots = local_rotations(&g, &rest, &x);
-            solve(&g, &rest, &rots, 10.0, &[1.0; 4], &[1.0; 4], &t, &mut x);
+            assert!(solver.solve(&g, &rest, &rots, 10.0, &[1.0; 4], &[1.0; 4], &t, &mut x));
         }
         for (a, b) in x.iter().zip(&t) {
             assert_relative_eq!(a, b, epsilon = 1e-6);
