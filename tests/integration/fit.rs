@@ -93,3 +93,71 @@ fn low_reference_onto_full_examples_matches_truth() {
     assert!(surf <= 3.0, "surface distance mean {surf} mm");
     assert_eq!(flips, 0, "folded triangles");
 }
+
+#[test]
+fn cli_normalize_writes_models_and_report_and_skips_failures() {
+    let Some(mh) = makehuman() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    // An example without a landmarks sidecar fails; the others complete.
+    std::fs::copy(
+        mh.join("examples-low/body_002.obj"),
+        dir.path().join("bare.obj"),
+    )
+    .unwrap();
+    let r = mh.join("reference-low.glb");
+    let a = mh.join("examples-low/body_000.obj");
+    let b = mh.join("examples-low/body_001.obj");
+    let o = crate::common::populace(
+        dir.path(),
+        &[
+            "normalize",
+            "--reference",
+            r.to_str().unwrap(),
+            "--out",
+            "out",
+            "--obj",
+            a.to_str().unwrap(),
+            "bare.obj",
+            b.to_str().unwrap(),
+        ],
+    );
+    let (stdout, stderr) = crate::common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(stderr.contains("1 of 3 examples failed"), "{stderr}");
+    assert!(
+        stdout.contains("FAILED bare.obj") && stdout.contains("has no landmarks"),
+        "{stdout}"
+    );
+    for f in [
+        "body_000.glb",
+        "body_000.obj",
+        "body_000.landmarks.json",
+        "body_001.glb",
+        "report.json",
+    ] {
+        assert!(dir.path().join("out").join(f).exists(), "{f} missing");
+    }
+    assert!(!dir.path().join("out/bare.glb").exists());
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/report.json")).unwrap())
+            .unwrap();
+    assert_eq!(rep["examples"].as_array().unwrap().len(), 2);
+    assert_eq!(rep["failures"].as_array().unwrap().len(), 1);
+    let e0 = &rep["examples"][0];
+    assert!(e0["to_example"]["mean_mm"].as_f64().unwrap() < 5.0);
+    assert_eq!(e0["flips"], 0);
+    assert!(!e0["mesh_errors"].as_array().unwrap().is_empty());
+    // The normalized model is rigged in the reference topology, carries the annotations,
+    // and plays the reference's walk.
+    let m = io::load(dir.path().join("out/body_000.glb")).unwrap();
+    assert_eq!(m.mesh.vertex_count(), 1229);
+    assert_eq!(m.rig.as_ref().unwrap().skeleton.bone_count(), 53);
+    assert!(
+        m.landmarks
+            .as_ref()
+            .unwrap()
+            .annotations
+            .contains_key("muscle")
+    );
+    assert!(m.animated_mesh("walk", 0.3).is_ok());
+}
