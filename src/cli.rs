@@ -5,6 +5,7 @@
 
 mod bench;
 mod inspect;
+mod measure;
 mod models;
 mod normalize;
 
@@ -50,6 +51,14 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Measure a model: stature, lengths, girths, volume, mass, BMI (cm, L, kg).
+    Measure {
+        /// An OBJ or GLB with its landmarks sidecar.
+        file: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Fit the reference to every example and bring each back to the rest pose.
     Normalize(normalize::NormalizeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
@@ -73,6 +82,7 @@ pub fn main() -> ExitCode {
         } => models::pose(&reference, &clip, time, &output),
         Command::Bench(args) => bench::run(&args),
         Command::Normalize(args) => normalize::run(&args),
+        Command::Measure { file, json } => measure::run(&file, json),
     };
     finish(result)
 }

@@ -7,3 +7,4 @@
 mod common;
 mod fit;
 mod foundation;
+mod measure;

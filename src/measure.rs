@@ -1,0 +1,602 @@
+//! Anthropometric measurements from landmarks and contours.
+//!
+//! Lengths follow the landmarks (segment sums, so a bent elbow does not shorten the arm);
+//! girths are tape measures: the perimeter of the convex hull of the mesh's cross-section in
+//! the contour's plane, near the contour; stature is the head top's height above the lowest
+//! point; volume is the enclosed volume, mass `volume * 980 kg/m^3`, BMI `mass / stature^2`.
+//! Values are reported in cm, litres, kg and kg/m^2.
+//!
+//! [`Measurer`] is built once for a topology (the reference's: normalized and synthesized
+//! bodies share it) and measures a set of positions in a few hundred microseconds, cutting only
+//! a precomputed band of triangles around each contour; [`measure_model`] measures any model
+//! (an example as given, with point landmarks and contours).
+
+pub mod section;
+
+use crate::error::{Error, Result};
+use crate::geom::{Real, Vec3};
+use crate::landmarks::{Anchor, Contour, Landmarks, Plane};
+use crate::mesh::Mesh;
+use crate::model::Model;
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Density of the human body used for mass (kg/m^3).
+pub const BODY_DENSITY: Real = 980.0;
+
+/// What a measurement measures.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Kind {
+    /// Height of the `head_top` landmark (else the highest vertex) above the lowest vertex.
+    Stature,
+    /// Mean over the paths of the summed distances between consecutive landmarks.
+    Path(Vec<Vec<String>>),
+    /// Height of a landmark above the lowest vertex (e.g. the inseam at the crotch).
+    Height(String),
+    /// Mean tape-measure girth of the named contours.
+    Girth(Vec<String>),
+    /// Enclosed volume.
+    Volume,
+    /// Volume times [`BODY_DENSITY`].
+    Mass,
+    /// Mass over stature squared.
+    Bmi,
+}
+
+/// A named measurement.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Definition {
+    /// Name used by the CLI, scripts and sliders (`stature`, `waist`, ...).
+    pub name: String,
+    /// What it measures.
+    pub kind: Kind,
+    /// Unit of the reported value (`cm`, `L`, `kg`, `kg/m2`).
+    pub unit: String,
+}
+
+fn def(name: &str, kind: Kind, unit: &str) -> Definition {
+    Definition {
+        name: name.into(),
+        kind,
+        unit: unit.into(),
+    }
+}
+
+fn sides(parts: &[&str]) -> Vec<Vec<String>> {
+    ["l", "r"]
+        .iter()
+        .map(|s| parts.iter().map(|p| format!("{s}_{p}")).collect())
+        .collect()
+}
+
+/// The standard set: stature, arm and leg length, inseam, shoulder width, the girths of the
+/// MakeHuman contour set (paired contours averaged over both sides), volume, mass and BMI.
+pub fn standard() -> Vec<Definition> {
+    let g = |name: &str, c: &[&str]| {
+        def(
+            name,
+            Kind::Girth(c.iter().map(|s| s.to_string()).collect()),
+            "cm",
+        )
+    };
+    let pair = |name: &str, c: &str| {
+        def(
+            name,
+            Kind::Girth(vec![format!("l_{c}"), format!("r_{c}")]),
+            "cm",
+        )
+    };
+    vec![
+        def("stature", Kind::Stature, "cm"),
+        def(
+            "arm_length",
+            Kind::Path(sides(&["shoulder", "elbow", "wrist"])),
+            "cm",
+        ),
+        def(
+            "leg_length",
+            Kind::Path(sides(&["hip", "knee", "ankle"])),
+            "cm",
+        ),
+        def("inseam", Kind::Height("crotch".into()), "cm"),
+        def(
+            "shoulder_width",
+            Kind::Path(vec![vec!["l_shoulder".into(), "r_shoulder".into()]]),
+            "cm",
+        ),
+        g("neck", &["neck"]),
+        g("chest", &["chest"]),
+        g("waist", &["waist"]),
+        g("hips", &["hips"]),
+        pair("upper_arm", "upper_arm"),
+        pair("forearm", "forearm"),
+        pair("wrist", "wrist"),
+        pair("thigh", "thigh"),
+        pair("knee", "knee"),
+        pair("calf", "calf"),
+        pair("ankle", "ankle"),
+        def("volume", Kind::Volume, "L"),
+        def("mass", Kind::Mass, "kg"),
+        def("bmi", Kind::Bmi, "kg/m2"),
+    ]
+}
+
+/// Measured values, in the order of their definitions (`NaN` when a needed landmark or contour
+/// is missing).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Measurements {
+    /// The definitions.
+    pub definitions: Vec<Definition>,
+    /// The values, in each definition's unit.
+    pub values: Vec<Real>,
+}
+
+impl Measurements {
+    /// The value named `name`.
+    pub fn get(&self, name: &str) -> Option<Real> {
+        self.definitions
+            .iter()
+            .position(|d| d.name == name)
+            .map(|i| self.values[i])
+    }
+
+    /// Name -> value.
+    pub fn to_map(&self) -> BTreeMap<String, Real> {
+        self.definitions
+            .iter()
+            .zip(&self.values)
+            .map(|(d, v)| (d.name.clone(), *v))
+            .collect()
+    }
+}
+
+impl fmt::Display for Measurements {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (d, v) in self.definitions.iter().zip(&self.values) {
+            if v.is_nan() {
+                writeln!(f, "  {:<15} n/a (landmarks or contours missing)", d.name)?;
+            } else {
+                writeln!(f, "  {:<15} {:>8.1} {}", d.name, v, d.unit)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Where a measurement's inputs come from: landmark and contour positions, and the triangles
+/// to cut for a contour's girth.
+trait Source {
+    fn landmark(&self, name: &str) -> Option<Vec3>;
+    fn contour(&self, name: &str) -> Option<Vec<Vec3>>;
+    fn pieces(&self, contour: &str, plane: &Plane) -> Vec<Vec<Vec3>>;
+}
+
+fn evaluate(
+    defs: &[Definition],
+    src: &dyn Source,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+) -> Vec<Real> {
+    let floor = positions
+        .iter()
+        .map(|p| p.y)
+        .fold(Real::INFINITY, Real::min);
+    let top = src.landmark("head_top").map_or_else(
+        || {
+            positions
+                .iter()
+                .map(|p| p.y)
+                .fold(Real::NEG_INFINITY, Real::max)
+        },
+        |p| p.y,
+    );
+    let stature_m = top - floor;
+    let volume_m3 = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            a.dot(&b.cross(&c)) / 6.0
+        })
+        .sum::<Real>()
+        .abs();
+    let mass = volume_m3 * BODY_DENSITY;
+    defs.iter()
+        .map(|d| match &d.kind {
+            Kind::Stature => stature_m * 100.0,
+            Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
+            Kind::Path(paths) => mean(paths.iter().map(|path| {
+                let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
+                pts.map_or(Real::NAN, |p| {
+                    p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
+                })
+            })),
+            Kind::Girth(names) => mean(names.iter().map(|n| {
+                let Some(pts) = src.contour(n) else {
+                    return Real::NAN;
+                };
+                let Some(plane) = girth_plane(n, &pts, src) else {
+                    return Real::NAN;
+                };
+                let pieces = src.pieces(n, &plane);
+                section::tape(&pieces, &pts, &plane).map_or(Real::NAN, |g| g * 100.0)
+            })),
+            Kind::Volume => volume_m3 * 1000.0,
+            Kind::Mass => mass,
+            Kind::Bmi => mass / (stature_m * stature_m),
+        })
+        .collect()
+}
+
+/// The body axis a contour's tape runs across, as two sets of landmarks (from the mean of the
+/// first to the mean of the second), for the standard contour names.
+fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
+    let (side, base) = match name.split_once('_') {
+        Some((s @ ("l" | "r"), rest)) => (s, rest),
+        _ => ("", name),
+    };
+    let l = |n: &str| format!("{side}_{n}");
+    let v = |a: &[String]| a.to_vec();
+    Some(match base {
+        "neck" => (
+            v(&["throat".into(), "nape".into()]),
+            v(&["head_top".into()]),
+        ),
+        "chest" | "waist" | "hips" => (v(&["crotch".into()]), v(&["nape".into(), "throat".into()])),
+        "upper_arm" => (v(&[l("shoulder")]), v(&[l("elbow")])),
+        "elbow" => (v(&[l("shoulder")]), v(&[l("wrist")])),
+        "forearm" | "wrist" => (v(&[l("elbow")]), v(&[l("wrist")])),
+        "thigh" | "mid_thigh" => (v(&[l("hip")]), v(&[l("knee")])),
+        "knee" => (v(&[l("hip")]), v(&[l("ankle")])),
+        "calf" | "ankle" => (v(&[l("knee")]), v(&[l("ankle")])),
+        _ => return None,
+    })
+}
+
+/// True when contour members outline a plane well: enough of them, spread in two directions.
+fn well_conditioned(pts: &[Vec3]) -> bool {
+    if pts.len() < 8 {
+        return false;
+    }
+    let c: Vec3 = pts.iter().sum::<Vec3>() / pts.len() as Real;
+    let mut cov = crate::geom::Mat3::zeros();
+    for p in pts {
+        let d = p - c;
+        cov += d * d.transpose();
+    }
+    let mut e: Vec<Real> = cov.symmetric_eigen().eigenvalues.iter().copied().collect();
+    e.sort_by(|a, b| b.total_cmp(a));
+    e[1] >= 0.2 * e[0] && e[2] <= 0.1 * e[1]
+}
+
+/// The plane a girth is taken in: the contour's own least-squares plane when its members
+/// outline one well (a full ring, as on the MakeHuman examples), else the plane through their
+/// centre across the body axis given by the landmarks (a sparse arc, as on a low-poly
+/// reference, fixes no plane of its own).
+fn girth_plane(name: &str, pts: &[Vec3], src: &dyn Source) -> Option<Plane> {
+    if well_conditioned(pts) {
+        return Plane::fit(pts);
+    }
+    let (from, to) = contour_axis(name)?;
+    let m = |names: &[String]| -> Option<Vec3> {
+        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
+        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
+    };
+    let normal = (m(&to)? - m(&from)?).try_normalize(1e-9)?;
+    Some(Plane {
+        point: pts.iter().sum::<Vec3>() / pts.len() as Real,
+        normal,
+    })
+}
+
+fn mean(it: impl Iterator<Item = Real>) -> Real {
+    let v: Vec<Real> = it.collect();
+    if v.is_empty() || v.iter().any(|x| x.is_nan()) {
+        Real::NAN
+    } else {
+        v.iter().sum::<Real>() / v.len() as Real
+    }
+}
+
+/// Measures any model from its own landmarks and contours (vertices or points), cutting the
+/// whole mesh for girths.
+///
+/// # Errors
+/// [`Error::Invalid`] when the model has no landmarks.
+pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements> {
+    let lm = model.require_landmarks()?;
+    struct Free<'a> {
+        mesh: &'a Mesh,
+        lm: &'a Landmarks,
+    }
+    impl Source for Free<'_> {
+        fn landmark(&self, name: &str) -> Option<Vec3> {
+            self.lm.point(name, &self.mesh.positions)
+        }
+        fn contour(&self, name: &str) -> Option<Vec<Vec3>> {
+            self.lm
+                .contour_points(name, &self.mesh.positions)
+                .filter(|p| p.len() >= 3)
+        }
+        fn pieces(&self, _: &str, plane: &Plane) -> Vec<Vec<Vec3>> {
+            section::section_pieces(
+                &self.mesh.positions,
+                self.mesh.triangles.iter().copied(),
+                plane,
+            )
+        }
+    }
+    let src = Free {
+        mesh: &model.mesh,
+        lm,
+    };
+    Ok(Measurements {
+        definitions: defs.to_vec(),
+        values: evaluate(defs, &src, &model.mesh.positions, &model.mesh.triangles),
+    })
+}
+
+/// Measurements of one topology (the reference's), precomputed for speed.
+#[derive(Debug, Clone)]
+pub struct Measurer {
+    defs: Vec<Definition>,
+    triangles: Vec<[u32; 3]>,
+    landmarks: BTreeMap<String, u32>,
+    contours: BTreeMap<String, Vec<u32>>,
+    bands: BTreeMap<String, Vec<[u32; 3]>>,
+}
+
+/// Half-thickness (m) of the slab around a contour's rest plane whose triangles are cut.
+const BAND_SLAB: Real = 0.08;
+/// Radius of the band around a contour's centre, in multiples of the contour's own radius.
+const BAND_RADIUS: Real = 2.5;
+
+impl Measurer {
+    /// Prepares `defs` for meshes with `mesh`'s topology and `landmarks` (vertex anchors;
+    /// point anchors are snapped to the nearest vertex of `mesh`).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when the landmarks do not fit the mesh.
+    pub fn new(mesh: &Mesh, landmarks: &Landmarks, defs: Vec<Definition>) -> Result<Measurer> {
+        landmarks.check(mesh.vertex_count())?;
+        let nearest = |p: &Vec3| -> u32 {
+            mesh.positions
+                .iter()
+                .enumerate()
+                .min_by(|a, b| {
+                    (a.1 - p)
+                        .norm_squared()
+                        .total_cmp(&(b.1 - p).norm_squared())
+                })
+                .map_or(0, |(i, _)| i as u32)
+        };
+        let lms: BTreeMap<String, u32> = landmarks
+            .landmarks
+            .iter()
+            .map(|(n, a)| {
+                (
+                    n.clone(),
+                    match a {
+                        Anchor::Vertex(v) => *v,
+                        Anchor::Point(p) => nearest(p),
+                    },
+                )
+            })
+            .collect();
+        let contours: BTreeMap<String, Vec<u32>> = landmarks
+            .contours
+            .iter()
+            .map(|(n, c)| {
+                (
+                    n.clone(),
+                    match c {
+                        Contour::Vertices(v) => v.clone(),
+                        Contour::Points(p) => p.iter().map(nearest).collect(),
+                    },
+                )
+            })
+            .collect();
+        // A band of triangles around each contour, wide enough that the contour's plane still
+        // cuts inside it when the body changes shape: within BAND_SLAB of the plane at rest
+        // and BAND_RADIUS times the contour's radius of its centre.
+        let mut bands = BTreeMap::new();
+        for (name, verts) in &contours {
+            let pts: Vec<Vec3> = verts.iter().map(|&v| mesh.positions[v as usize]).collect();
+            let rest = RestSource { mesh, lms: &lms };
+            let Some(plane) = girth_plane(name, &pts, &rest) else {
+                continue;
+            };
+            let c = pts.iter().sum::<Vec3>() / pts.len() as Real;
+            let r = pts.iter().map(|p| (p - c).norm()).fold(0.0, Real::max) * BAND_RADIUS;
+            let near = |v: u32| {
+                let p = mesh.positions[v as usize];
+                plane.distance(&p).abs() < BAND_SLAB && (p - c).norm() < r + BAND_SLAB
+            };
+            let band: Vec<[u32; 3]> = mesh
+                .triangles
+                .iter()
+                .filter(|t| t.iter().any(|&v| near(v)))
+                .copied()
+                .collect();
+            bands.insert(name.clone(), band);
+        }
+        Ok(Measurer {
+            defs,
+            triangles: mesh.triangles.clone(),
+            landmarks: lms,
+            contours,
+            bands,
+        })
+    }
+}
+
+/// Landmark positions of the rest mesh while a [`Measurer`] is being prepared.
+struct RestSource<'a> {
+    mesh: &'a Mesh,
+    lms: &'a BTreeMap<String, u32>,
+}
+
+impl Source for RestSource<'_> {
+    fn landmark(&self, name: &str) -> Option<Vec3> {
+        self.lms
+            .get(name)
+            .and_then(|&v| self.mesh.positions.get(v as usize).copied())
+    }
+    fn contour(&self, _: &str) -> Option<Vec<Vec3>> {
+        None
+    }
+    fn pieces(&self, _: &str, _: &Plane) -> Vec<Vec<Vec3>> {
+        Vec::new()
+    }
+}
+
+impl Measurer {
+    /// The definitions, in the order of [`Measurer::measure`]'s values.
+    pub fn definitions(&self) -> &[Definition] {
+        &self.defs
+    }
+
+    /// Measures `positions` (this topology).
+    ///
+    /// # Performance
+    /// O(V + F) for volume plus the contour bands: about 0.3 ms for the 13k-vertex reference.
+    pub fn measure(&self, positions: &[Vec3]) -> Measurements {
+        struct Fixed<'a> {
+            m: &'a Measurer,
+            p: &'a [Vec3],
+        }
+        impl Source for Fixed<'_> {
+            fn landmark(&self, name: &str) -> Option<Vec3> {
+                self.m
+                    .landmarks
+                    .get(name)
+                    .and_then(|&v| self.p.get(v as usize).copied())
+            }
+            fn contour(&self, name: &str) -> Option<Vec<Vec3>> {
+                self.m
+                    .contours
+                    .get(name)
+                    .map(|v| v.iter().map(|&i| self.p[i as usize]).collect())
+            }
+            fn pieces(&self, name: &str, plane: &Plane) -> Vec<Vec<Vec3>> {
+                self.m.bands.get(name).map_or_else(Vec::new, |b| {
+                    section::section_pieces(self.p, b.iter().copied(), plane)
+                })
+            }
+        }
+        let src = Fixed {
+            m: self,
+            p: positions,
+        };
+        Measurements {
+            definitions: self.defs.clone(),
+            values: evaluate(&self.defs, &src, positions, &self.triangles),
+        }
+    }
+}
+
+/// The definition named `name` in `defs`.
+///
+/// # Errors
+/// [`Error::Invalid`] listing the known names.
+pub fn find<'a>(defs: &'a [Definition], name: &str) -> Result<&'a Definition> {
+    defs.iter().find(|d| d.name == name).ok_or_else(|| {
+        Error::invalid(
+            format!("measurement {name:?}"),
+            "no such measurement",
+            format!(
+                "known: {}",
+                defs.iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Polygons;
+
+    /// A closed elliptic cylinder along +Y (semi-axes `a` along x, `b` along z), height 1, with
+    /// `n` segments and 11 rings; its middle ring is the contour `waist`.
+    fn elliptic_cylinder(a: f64, b: f64, n: usize) -> Model {
+        let rings = 11;
+        let mut pos = Vec::new();
+        for r in 0..rings {
+            for k in 0..n {
+                let t = k as f64 / n as f64 * std::f64::consts::TAU;
+                pos.push(Vec3::new(
+                    a * t.cos(),
+                    r as f64 / (rings - 1) as f64,
+                    b * t.sin(),
+                ));
+            }
+        }
+        let mut polys = Polygons::new();
+        for r in 0..rings - 1 {
+            for k in 0..n {
+                let i = |rr: usize, kk: usize| (rr * n + kk % n) as u32;
+                polys.push(&[i(r, k), i(r + 1, k), i(r + 1, k + 1), i(r, k + 1)]);
+            }
+        }
+        let (bottom, top) = (pos.len() as u32, pos.len() as u32 + 1);
+        pos.push(Vec3::new(0.0, 0.0, 0.0));
+        pos.push(Vec3::new(0.0, 1.0, 0.0));
+        for k in 0..n as u32 {
+            polys.push(&[bottom, k, (k + 1) % n as u32]);
+            let base = ((rings - 1) * n) as u32;
+            polys.push(&[top, base + (k + 1) % n as u32, base + k]);
+        }
+        let mut m = Model::new("cyl", Mesh::from_polygons(pos, polys));
+        let mut lm = Landmarks::default();
+        lm.landmarks.insert("head_top".into(), Anchor::Vertex(top));
+        lm.contours.insert(
+            "waist".into(),
+            Contour::Vertices((5 * n as u32..6 * n as u32).collect()),
+        );
+        m.landmarks = Some(lm);
+        m
+    }
+
+    #[test]
+    fn cylinder_and_ellipse_girths_within_half_a_percent() {
+        let defs = standard();
+        let c = elliptic_cylinder(0.15, 0.15, 128);
+        let m = measure_model(&c, &defs).unwrap();
+        let want = std::f64::consts::TAU * 15.0;
+        assert!(
+            (m.get("waist").unwrap() / want - 1.0).abs() < 0.005,
+            "{}",
+            m.get("waist").unwrap()
+        );
+        assert!((m.get("stature").unwrap() - 100.0).abs() < 1e-9);
+        // Volume of the 128-gon prism, and mass and BMI from it.
+        let vol = 0.5 * 128.0 * 0.15f64.powi(2) * (std::f64::consts::TAU / 128.0).sin();
+        assert!((m.get("volume").unwrap() - vol * 1000.0).abs() < 1e-6);
+        assert!((m.get("bmi").unwrap() - vol * 980.0).abs() < 1e-6);
+        assert!(m.get("arm_length").unwrap().is_nan());
+        let e = elliptic_cylinder(0.16, 0.09, 256);
+        let (a, b) = (16.0f64, 9.0f64);
+        let h = ((a - b) / (a + b)).powi(2);
+        let ramanujan =
+            std::f64::consts::PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
+        let fixed = Measurer::new(&e.mesh, e.landmarks.as_ref().unwrap(), defs.clone()).unwrap();
+        for got in [
+            measure_model(&e, &defs).unwrap().get("waist").unwrap(),
+            fixed.measure(&e.mesh.positions).get("waist").unwrap(),
+        ] {
+            assert!(
+                (got / ramanujan - 1.0).abs() < 0.005,
+                "{got} vs {ramanujan}"
+            );
+        }
+    }
+
+    #[test]
+    fn unknown_names_list_the_known_ones() {
+        let e = find(&standard(), "hat").unwrap_err().to_string();
+        assert!(e.contains("stature") && e.contains("waist"));
+    }
+}

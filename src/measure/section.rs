@@ -1,0 +1,178 @@
+//! Plane sections of a triangle mesh and the tape-measure girth (convex hull perimeter).
+
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+
+/// The cross-section of `triangles` (indices into `positions`) with `plane`, as its
+/// connected pieces: each piece is the set of points where mesh edges cross the plane, joined
+/// through the triangles they share (a torso, an arm and the other arm are three pieces).
+pub fn section_pieces(
+    positions: &[Vec3],
+    triangles: impl Iterator<Item = [u32; 3]>,
+    plane: &Plane,
+) -> Vec<Vec<Vec3>> {
+    use std::collections::HashMap;
+    let mut point_of: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut points: Vec<Vec3> = Vec::new();
+    let mut links: Vec<(usize, usize)> = Vec::new();
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        let d = p.map(|q| plane.distance(&q));
+        let mut ends = [0usize; 2];
+        let mut k_end = 0;
+        for k in 0..3 {
+            let (a, b) = (k, (k + 1) % 3);
+            // Half-open test so a vertex exactly on the plane counts on one side only.
+            if (d[a] < 0.0) != (d[b] < 0.0) && k_end < 2 {
+                let key = (t[a].min(t[b]), t[a].max(t[b]));
+                let idx = *point_of.entry(key).or_insert_with(|| {
+                    let s = d[a] / (d[a] - d[b]);
+                    points.push(p[a] + (p[b] - p[a]) * s);
+                    points.len() - 1
+                });
+                ends[k_end] = idx;
+                k_end += 1;
+            }
+        }
+        if k_end == 2 {
+            links.push((ends[0], ends[1]));
+        }
+    }
+    // Union-find over the section points.
+    let mut parent: Vec<usize> = (0..points.len()).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for (a, b) in links {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            parent[ra] = rb;
+        }
+    }
+    let mut pieces: HashMap<usize, Vec<Vec3>> = HashMap::new();
+    for (i, p) in points.iter().enumerate() {
+        let r = find(&mut parent, i);
+        pieces.entry(r).or_default().push(*p);
+    }
+    let mut out: Vec<Vec<Vec3>> = pieces.into_values().collect();
+    // Deterministic order: by size, then by first coordinate.
+    out.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].x.total_cmp(&b[0].x)));
+    out
+}
+
+/// How much farther (m) than the nearest piece another piece may pass from a contour and
+/// still be the one the tape goes around.
+const PIECE_SLACK: Real = 0.015;
+
+/// The tape-measure girth of the section `pieces` that a contour's `points` go around: among
+/// the pieces passing near the points (the nearest one, and any within [`PIECE_SLACK`] more),
+/// the largest. A sparse contour on the front of the neck is nearest to a small fold under the
+/// chin, but the tape goes around the whole neck; an arm beside the waist stays out.
+pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane) -> Option<Real> {
+    let dist: Vec<Real> = pieces
+        .iter()
+        .map(|piece| {
+            points
+                .iter()
+                .map(|c| {
+                    piece
+                        .iter()
+                        .map(|q| (q - c).norm_squared())
+                        .fold(Real::INFINITY, Real::min)
+                        .sqrt()
+                })
+                .sum::<Real>()
+                / points.len().max(1) as Real
+        })
+        .collect();
+    let best = dist.iter().copied().fold(Real::INFINITY, Real::min);
+    pieces
+        .iter()
+        .zip(&dist)
+        .filter(|(_, d)| **d <= best + PIECE_SLACK)
+        .map(|(p, _)| girth(p, plane))
+        .fold(None, |acc: Option<Real>, g| {
+            Some(acc.map_or(g, |a| a.max(g)))
+        })
+}
+
+/// Perimeter of the 2D convex hull of `points` (monotone chain).
+pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
+    let mut p: Vec<[Real; 2]> = points.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 2 {
+        return 0.0;
+    }
+    let cross = |o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[Real; 2]> = Vec::with_capacity(p.len() * 2);
+    for q in &p {
+        while hull.len() >= 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(*q);
+    }
+    // The upper chain may only pop its own points.
+    let lower = hull.len() + 1;
+    for q in p.iter().rev().skip(1) {
+        while hull.len() >= lower && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(*q);
+    }
+    hull.windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum()
+}
+
+/// The tape-measure girth of a section piece: the perimeter of its convex hull in `plane`.
+pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
+    let n = plane.normal;
+    let u = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let u = (u - n * n.dot(&u)).normalize();
+    let v = n.cross(&u);
+    let pts: Vec<[Real; 2]> = piece
+        .iter()
+        .map(|p| {
+            let d = p - plane.point;
+            [d.dot(&u), d.dot(&v)]
+        })
+        .collect();
+    hull_perimeter(&pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn square_and_circle_perimeters() {
+        let sq = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+            [0.2, 0.7],
+        ];
+        assert_relative_eq!(hull_perimeter(&sq), 4.0, epsilon = 1e-12);
+        let c: Vec<[f64; 2]> = (0..1000)
+            .map(|i| {
+                let a = i as f64 / 1000.0 * std::f64::consts::TAU;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert_relative_eq!(hull_perimeter(&c), std::f64::consts::TAU, epsilon = 1e-4);
+    }
+}
