@@ -11,11 +11,13 @@
 
 mod anim;
 mod pose;
+mod regressor;
 mod skeleton;
 mod skin;
 
 pub use anim::{Channel, ChannelValues, Clip, Interpolation};
 pub use pose::{BonePose, Pose, PosedSkeleton};
+pub use regressor::JointRegressor;
 pub use skeleton::{Bone, Skeleton, Transform};
 pub use skin::{MAX_INFLUENCES, SkinReport, SkinWeights};
 

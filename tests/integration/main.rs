@@ -8,3 +8,4 @@ mod common;
 mod fit;
 mod foundation;
 mod measure;
+mod regressor;
