@@ -234,7 +234,7 @@ pub fn normalize(
         &rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton)),
         &feet,
     );
-    let dy = unpose::stand_on(&mut rest, &feet, ground);
+    unpose::stand_on(&mut rest, &feet, ground);
     let shape = unpose::shape_pose(rig, &pf.pose);
     let joints: Vec<Vec3> = rig
         .skeleton
