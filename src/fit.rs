@@ -230,19 +230,12 @@ pub fn normalize(
     let pose = pf.pose.clone();
     let mut rest = unpose::unpose(rig, &mf.positions, &pose);
     let feet = feet_vertices(rl);
-    let ground = unpose::ground_height(
-        &rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton)),
-        &feet,
-    );
+    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    let ground = unpose::ground_height(&rest_ref, &feet);
     unpose::stand_on(&mut rest, &feet, ground);
-    let shape = unpose::shape_pose(rig, &pf.pose);
-    let joints: Vec<Vec3> = rig
-        .skeleton
-        .posed(&shape)
-        .heads()
-        .into_iter()
-        .map(|h| h + Vec3::new(0.0, dy, 0.0))
-        .collect();
+    // The normalized body's own joints, from the regressor learned on the reference (the
+    // fitted skeleton's stretches only approximate where its joints are).
+    let joints = crate::rig::JointRegressor::learn(rig, &rest_ref).apply(&rest);
 
     // Quality.
     let to_ex: Vec<Real> = bvh
