@@ -9,6 +9,7 @@
 //! - [`mesh`]: [`mesh::Mesh`] (positions, triangles, kept polygons), `validate()`, topology.
 //! - [`rig`]: skeleton, skin weights, poses (the thesis's bone operations), LBS, clips.
 //! - [`landmarks`]: landmarks, contours, annotations; contour planes.
+//! - [`mapping`]: intuitive parameters to components: the thesis's GA, the constrained mapping, artistic parameters.
 //! - [`measure`]: anthropometric measurements (stature, lengths, tape-measure girths, mass, BMI).
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
@@ -26,6 +27,7 @@ pub mod geom;
 pub mod io;
 pub mod job;
 pub mod landmarks;
+pub mod mapping;
 pub mod measure;
 pub mod mesh;
 pub mod model;

@@ -1,0 +1,119 @@
+//! Intuitive parameters mapped to principal components (thesis 3.3), so that a slider moves
+//! what it says.
+//!
+//! - [`ga`]: the thesis's genetic algorithm (eq. 3.19), reproduced as designed, with its
+//!   convergence recorded; its crosstalk (the thesis's "it also changes a lot of other stuff")
+//!   is measured, not hidden.
+//! - [`constrained`]: the mapping users get by default: move one measurement to a target in
+//!   cm while pinning others, inside the PCA space, from a regression of measurements on the
+//!   coordinates (Allen et al. 2003) refined by Gauss-Newton on the true measurements of the
+//!   synthesized mesh, with a bound on `|y_i / sigma_i|` so the body stays plausible.
+//! - [`artistic`]: annotations (`weight`, `muscle`, `orcish`, ...) to coordinates by linear
+//!   regression and by a radial basis function network (the thesis's proposal), each with its
+//!   leave-one-out error.
+//!
+//! All of it works on a [`ShapeSpace`]: the mean, the components and their standard deviations,
+//! and a [`Measurer`] for the space's topology.
+
+pub mod artistic;
+pub mod constrained;
+pub mod ga;
+pub mod regression;
+
+use crate::error::{Error, Result};
+use crate::geom::{Real, Vec3};
+use crate::measure::{Measurements, Measurer};
+
+/// A PCA shape space with measurements: what the mappings search.
+#[derive(Debug, Clone)]
+pub struct ShapeSpace {
+    mean: Vec<Real>,
+    /// k x M, row-major.
+    components: Vec<Real>,
+    sigma: Vec<Real>,
+    measurer: Measurer,
+}
+
+impl ShapeSpace {
+    /// A space of `mean` (M = 3V values), `components` (k x M, row-major), component standard
+    /// deviations `sigma` (k), measured by `measurer` (built for the same topology).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when the sizes disagree.
+    pub fn new(
+        mean: Vec<Real>,
+        components: Vec<Real>,
+        sigma: Vec<Real>,
+        measurer: Measurer,
+    ) -> Result<Self> {
+        let m = mean.len();
+        if m == 0 || !m.is_multiple_of(3) || components.len() != sigma.len() * m {
+            return Err(Error::invalid(
+                "shape space",
+                format!(
+                    "mean of {m} values, {} component values for {} components",
+                    components.len(),
+                    sigma.len()
+                ),
+                "build the space from one PCA model",
+            ));
+        }
+        Ok(ShapeSpace {
+            mean,
+            components,
+            sigma,
+            measurer,
+        })
+    }
+
+    /// Number of components k.
+    pub fn dim(&self) -> usize {
+        self.sigma.len()
+    }
+
+    /// Standard deviation of each component.
+    pub fn sigma(&self) -> &[Real] {
+        &self.sigma
+    }
+
+    /// The measurer.
+    pub fn measurer(&self) -> &Measurer {
+        &self.measurer
+    }
+
+    /// The body at coordinates `y` (missing trailing coordinates are 0): `x = mean + A^T y`.
+    ///
+    /// # Performance
+    /// Memory-bound: one pass over the components (0.3 ms for 40k values x 23 components).
+    pub fn synthesize(&self, y: &[Real]) -> Vec<Vec3> {
+        let m = self.mean.len();
+        let mut x = self.mean.clone();
+        for (i, &yi) in y.iter().enumerate().take(self.dim()) {
+            if yi == 0.0 {
+                continue;
+            }
+            let row = &self.components[i * m..(i + 1) * m];
+            for (xv, a) in x.iter_mut().zip(row) {
+                *xv += yi * a;
+            }
+        }
+        x.chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect()
+    }
+
+    /// The measurements of the body at `y`.
+    pub fn measure(&self, y: &[Real]) -> Measurements {
+        self.measurer.measure(&self.synthesize(y))
+    }
+
+    /// Index of the measurement named `name`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] listing the known names.
+    pub fn measurement_index(&self, name: &str) -> Result<usize> {
+        let defs = self.measurer.definitions();
+        crate::measure::find(defs, name)?;
+        Ok(defs.iter().position(|d| d.name == name).unwrap_or(0))
+    }
+}

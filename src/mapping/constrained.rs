@@ -1,0 +1,280 @@
+//! The constrained mapping: move measurements to targets in cm while pinning others, inside
+//! the PCA space.
+//!
+//! Work is done in whitened coordinates `z = y / sigma`, where the smallest change `|dz|` is the
+//! most plausible one (the Mahalanobis norm of the data), so unpinned measurements follow the
+//! data's correlations. Each step solves the linearized constraints `J dz = r` for the
+//! minimum-norm `dz` (`r` = what the targets and pins still miss, measured on the synthesized
+//! mesh). The first step uses the regression of measurements on the examples' coordinates
+//! (Allen et al. 2003); the following are Gauss-Newton steps with the measurements' own
+//! Jacobian (finite differences at the mean, learned once), updated by Broyden's rule as the
+//! body moves. Components that would leave `|z_i| <= bound` are clamped at the bound and
+//! dropped from the next steps; the solution says which.
+
+use super::ShapeSpace;
+use super::regression::LinearMap;
+use crate::error::{Error, Result};
+use crate::geom::Real;
+use nalgebra::{DMatrix, DVector};
+use std::collections::BTreeMap;
+
+/// Settings of a solve.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SolveConfig {
+    /// Largest `|y_i / sigma_i|` allowed.
+    pub bound: Real,
+    /// Most Gauss-Newton steps.
+    pub max_steps: usize,
+    /// Stop when every target and pin is met within this (cm).
+    pub tolerance_cm: Real,
+}
+
+impl Default for SolveConfig {
+    fn default() -> Self {
+        SolveConfig {
+            bound: 3.0,
+            max_steps: 12,
+            tolerance_cm: 0.02,
+        }
+    }
+}
+
+/// The learned part of the mapping: the regression start and the measurement Jacobian.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConstrainedMapping {
+    /// Measurements (cm, kg, ...) as a linear function of whitened coordinates `z`, fitted to
+    /// the examples.
+    pub regression: LinearMap,
+    /// d(measurement)/dz at the mean, P x k row-major.
+    pub jacobian: Vec<Real>,
+    /// Number of measurements P.
+    pub measurements: usize,
+}
+
+/// A request: targets and pins by measurement name.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Request {
+    /// Measurements to move, with their targets (in the measurement's unit).
+    pub targets: BTreeMap<String, Real>,
+    /// Measurements to keep at their current value.
+    pub pinned: Vec<String>,
+}
+
+/// What a solve reached.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Solution {
+    /// The coordinates found.
+    pub y: Vec<Real>,
+    /// (name, target, reached) for each target.
+    pub targets: Vec<(String, Real, Real)>,
+    /// (name, before, after) for each pin.
+    pub pinned: Vec<(String, Real, Real)>,
+    /// Every measurement before and after: (name, before, after).
+    pub measurements: Vec<(String, Real, Real)>,
+    /// Components held at the plausibility bound.
+    pub clamped: Vec<usize>,
+    /// Steps taken.
+    pub steps: usize,
+    /// True when every target and pin is met within the tolerance.
+    pub converged: bool,
+}
+
+impl Solution {
+    /// Largest |reached - target| over the targets (measurement units).
+    pub fn target_error(&self) -> Real {
+        self.targets
+            .iter()
+            .map(|(_, t, r)| (t - r).abs())
+            .fold(0.0, Real::max)
+    }
+
+    /// Largest drift of a pinned measurement (measurement units).
+    pub fn pinned_drift(&self) -> Real {
+        self.pinned
+            .iter()
+            .map(|(_, a, b)| (a - b).abs())
+            .fold(0.0, Real::max)
+    }
+}
+
+/// Measurements a request pins by default: every length and girth (cm) it does not target.
+/// Volume, mass and BMI follow from the shape and are left free.
+pub fn default_pins(space: &ShapeSpace, targets: &BTreeMap<String, Real>) -> Vec<String> {
+    space
+        .measurer()
+        .definitions()
+        .iter()
+        .filter(|d| d.unit == "cm" && !targets.contains_key(&d.name))
+        .map(|d| d.name.clone())
+        .collect()
+}
+
+/// Relative finite-difference step in whitened units.
+const FD_STEP: Real = 0.05;
+/// Ridge of the regression in whitened units (the examples' z have unit variance).
+const RIDGE: Real = 1e-3;
+
+impl ConstrainedMapping {
+    /// Learns the mapping from the examples' coordinates `examples` (N vectors of k).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] with fewer than 3 examples or coordinates of the wrong length.
+    pub fn learn(space: &ShapeSpace, examples: &[Vec<Real>]) -> Result<ConstrainedMapping> {
+        let k = space.dim();
+        if examples.len() < 3 || examples.iter().any(|y| y.len() < k) {
+            return Err(Error::invalid(
+                "constrained mapping",
+                format!("{} examples", examples.len()),
+                "analyze at least 3 examples",
+            ));
+        }
+        let z: Vec<Vec<Real>> = examples
+            .iter()
+            .map(|y| (0..k).map(|i| y[i] / space.sigma()[i]).collect())
+            .collect();
+        let m: Vec<Vec<Real>> = examples
+            .iter()
+            .map(|y| finite(space.measure(y).values))
+            .collect();
+        let regression = LinearMap::fit(&z, &m, RIDGE)?;
+        let base = finite(space.measure(&vec![0.0; k]).values);
+        let p = base.len();
+        let mut jacobian = vec![0.0; p * k];
+        for i in 0..k {
+            let mut y = vec![0.0; k];
+            y[i] = FD_STEP * space.sigma()[i];
+            let plus = finite(space.measure(&y).values);
+            y[i] = -FD_STEP * space.sigma()[i];
+            let minus = finite(space.measure(&y).values);
+            for r in 0..p {
+                jacobian[r * k + i] = (plus[r] - minus[r]) / (2.0 * FD_STEP);
+            }
+        }
+        Ok(ConstrainedMapping {
+            regression,
+            jacobian,
+            measurements: p,
+        })
+    }
+
+    /// Moves the body at `y0` to meet `request`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for an unknown measurement name or one that cannot be measured.
+    pub fn solve(
+        &self,
+        space: &ShapeSpace,
+        y0: &[Real],
+        request: &Request,
+        cfg: &SolveConfig,
+    ) -> Result<Solution> {
+        let k = space.dim();
+        let sigma = space.sigma();
+        let defs = space.measurer().definitions();
+        let before = space.measure(y0).values;
+        // Constraint rows: targets, then pins.
+        let mut rows: Vec<(usize, Real)> = Vec::new();
+        for (name, &t) in &request.targets {
+            let i = space.measurement_index(name)?;
+            if !before[i].is_finite() {
+                return Err(Error::invalid(
+                    format!("target {name}"),
+                    "cannot be measured on this body",
+                    "check its landmarks and contours",
+                ));
+            }
+            rows.push((i, t));
+        }
+        let n_targets = rows.len();
+        for name in &request.pinned {
+            let i = space.measurement_index(name)?;
+            if before[i].is_finite() && !request.targets.contains_key(name) {
+                rows.push((i, before[i]));
+            }
+        }
+        let mut z: Vec<Real> = (0..k)
+            .map(|i| y0.get(i).copied().unwrap_or(0.0) / sigma[i])
+            .collect();
+        let mut free = vec![true; k];
+        let mut clamped = Vec::new();
+        // Start: the regression's gradients; then the measurement Jacobian.
+        let mut jac =
+            DMatrix::from_fn(rows.len(), k, |r, c| self.regression.gradient(rows[r].0)[c]);
+        let true_jac = DMatrix::from_fn(rows.len(), k, |r, c| self.jacobian[rows[r].0 * k + c]);
+        let mut m = before.clone();
+        let mut steps = 0;
+        let mut converged = false;
+        for step in 0..=cfg.max_steps {
+            let r = DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
+            if r.iter().all(|v| v.abs() <= cfg.tolerance_cm) {
+                converged = true;
+                break;
+            }
+            if step == cfg.max_steps {
+                break;
+            }
+            steps = step + 1;
+            let jf = DMatrix::from_fn(
+                rows.len(),
+                k,
+                |a, b| if free[b] { jac[(a, b)] } else { 0.0 },
+            );
+            let gram = &jf * jf.transpose() + DMatrix::identity(rows.len(), rows.len()) * 1e-9;
+            let Some(inv) = gram.pseudo_inverse(1e-12).ok() else {
+                break;
+            };
+            let dz = jf.transpose() * (inv * &r);
+            let mut z_new = z.clone();
+            for i in 0..k {
+                z_new[i] += dz[i];
+                if z_new[i].abs() > cfg.bound {
+                    z_new[i] = z_new[i].clamp(-cfg.bound, cfg.bound);
+                    if free[i] {
+                        free[i] = false;
+                        clamped.push(i);
+                    }
+                }
+            }
+            let y_new: Vec<Real> = (0..k).map(|i| z_new[i] * sigma[i]).collect();
+            let m_new = space.measure(&y_new).values;
+            // Broyden update of the Jacobian towards the true change just seen.
+            let dzv = DVector::from_fn(k, |i, _| z_new[i] - z[i]);
+            let dm = DVector::from_fn(rows.len(), |i, _| m_new[rows[i].0] - m[rows[i].0]);
+            let n2 = dzv.norm_squared();
+            if step == 0 {
+                jac = true_jac.clone();
+            } else if n2 > 1e-18 {
+                jac += (&dm - &jac * &dzv) * dzv.transpose() / n2;
+            }
+            z = z_new;
+            m = m_new;
+        }
+        let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
+        let name = |i: usize| defs[i].name.clone();
+        Ok(Solution {
+            targets: rows[..n_targets]
+                .iter()
+                .map(|&(i, t)| (name(i), t, m[i]))
+                .collect(),
+            pinned: rows[n_targets..]
+                .iter()
+                .map(|&(i, _)| (name(i), before[i], m[i]))
+                .collect(),
+            measurements: (0..defs.len())
+                .map(|i| (name(i), before[i], m[i]))
+                .collect(),
+            y,
+            clamped,
+            steps,
+            converged,
+        })
+    }
+}
+
+/// NaN (a measurement missing its landmarks) becomes 0 so regressions stay defined; such a
+/// measurement is then constant and never a useful constraint.
+fn finite(v: Vec<Real>) -> Vec<Real> {
+    v.into_iter()
+        .map(|x| if x.is_finite() { x } else { 0.0 })
+        .collect()
+}

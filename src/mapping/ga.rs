@@ -1,0 +1,222 @@
+//! The thesis's genetic algorithm for mapping a measurement to components (section 3.3.1).
+//!
+//! A specimen `s` weighs the coordinates `y` of one example, `c = s * y` (element-wise); its
+//! body is `x = A^T c + mu`. Fitness (eq. 3.19) is `f(s) = |t - p| + sum_i |p_i - p'_i|`: the
+//! distance of the learned measurement `p` from its target `t` (120% of the example's value)
+//! plus how much every other measurement moved. Defaults are the thesis's Table 4.5:
+//! population 1000, 100 crossovers and 100 random specimens per generation, mutation 50%.
+//! The best specimen is kept until a better one appears (elitism), so best fitness never rises.
+
+use super::ShapeSpace;
+use crate::error::{Error, Result};
+use crate::geom::Real;
+use crate::job::Job;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Settings of the GA (the thesis's Table 4.5 by default).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GaConfig {
+    /// Specimens per generation.
+    pub population: usize,
+    /// Children made by crossover per generation.
+    pub crossovers: usize,
+    /// Fresh random specimens per generation.
+    pub randoms: usize,
+    /// Probability that a specimen is mutated.
+    pub mutation: Real,
+    /// Generations.
+    pub iterations: usize,
+    /// Target as a multiple of the example's value.
+    pub target_factor: Real,
+    /// Random seed.
+    pub seed: u64,
+}
+
+impl Default for GaConfig {
+    fn default() -> Self {
+        GaConfig {
+            population: 1000,
+            crossovers: 100,
+            randoms: 100,
+            mutation: 0.5,
+            iterations: 100,
+            target_factor: 1.2,
+            seed: 7,
+        }
+    }
+}
+
+/// What a GA run found.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GaResult {
+    /// The measurement learned.
+    pub parameter: String,
+    /// Its value on the example and its target.
+    pub start: Real,
+    /// The target.
+    pub target: Real,
+    /// The best specimen (weights of the example's coordinates).
+    pub weights: Vec<Real>,
+    /// The coordinates it gives, `s * y`.
+    pub coords: Vec<Real>,
+    /// Best fitness after each generation.
+    pub best_fitness: Vec<Real>,
+    /// Seconds per generation.
+    pub seconds: Vec<Real>,
+    /// Every measurement: (name, value on the example, value of the best body).
+    pub measurements: Vec<(String, Real, Real)>,
+}
+
+impl GaResult {
+    /// Largest change (cm) of a measurement other than the learned one: the crosstalk.
+    pub fn crosstalk_cm(&self) -> Real {
+        self.measurements
+            .iter()
+            .filter(|(n, a, b)| *n != self.parameter && a.is_finite() && b.is_finite())
+            .map(|(_, a, b)| (b - a).abs())
+            .fold(0.0, Real::max)
+    }
+}
+
+/// Runs the GA for measurement `parameter` from the example at coordinates `y`.
+///
+/// # Errors
+/// [`Error::Invalid`] for an unknown measurement, a population of 0, or a learned measurement
+/// that cannot be measured on the example; [`Error::Cancelled`] between generations.
+///
+/// # Performance
+/// One synthesis and one measurement per specimen per generation, in parallel.
+pub fn run(
+    space: &ShapeSpace,
+    y: &[Real],
+    parameter: &str,
+    cfg: &GaConfig,
+    job: &Job,
+) -> Result<GaResult> {
+    let target_i = space.measurement_index(parameter)?;
+    if cfg.population == 0 {
+        return Err(Error::invalid(
+            "GA",
+            "population of 0",
+            "use a population of at least 1",
+        ));
+    }
+    let defs = space.measurer().definitions().to_vec();
+    // Compare only centimetre measurements: kilograms and litres do not add to centimetres.
+    let cm: Vec<bool> = defs.iter().map(|d| d.unit == "cm").collect();
+    let base = space.measure(y).values;
+    let start = base[target_i];
+    if !start.is_finite() {
+        return Err(Error::invalid(
+            format!("GA {parameter}"),
+            "the measurement is not defined on this model",
+            "check its landmarks and contours",
+        ));
+    }
+    let target = start * cfg.target_factor;
+    let k = y.len().min(space.dim());
+    let fitness = |s: &[Real]| -> Real {
+        let c: Vec<Real> = (0..k).map(|i| s[i] * y[i]).collect();
+        let m = space.measure(&c).values;
+        let mut f = (target - m[target_i]).abs();
+        for i in 0..m.len() {
+            if i != target_i && cm[i] && base[i].is_finite() {
+                f += if m[i].is_finite() {
+                    (base[i] - m[i]).abs()
+                } else {
+                    1e3
+                };
+            }
+        }
+        if f.is_finite() { f } else { Real::MAX }
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let random_specimen = |rng: &mut ChaCha8Rng| -> Vec<Real> {
+        (0..k).map(|_| rng.random_range(-1.0..3.0)).collect()
+    };
+    let mut pop: Vec<Vec<Real>> = std::iter::once(vec![1.0; k])
+        .chain((1..cfg.population).map(|_| random_specimen(&mut rng)))
+        .collect();
+    let mut scores: Vec<Real> = pop.par_iter().map(|s| fitness(s)).collect();
+    let mut best_fitness = Vec::with_capacity(cfg.iterations);
+    let mut seconds = Vec::with_capacity(cfg.iterations);
+    for it in 0..cfg.iterations {
+        job.check()?;
+        let t0 = Instant::now();
+        let mut order: Vec<usize> = (0..pop.len()).collect();
+        order.sort_by(|&a, &b| scores[a].total_cmp(&scores[b]).then(a.cmp(&b)));
+        let keep = cfg
+            .population
+            .saturating_sub(cfg.crossovers + cfg.randoms)
+            .max(1);
+        let survivors: Vec<Vec<Real>> = order.iter().take(keep).map(|&i| pop[i].clone()).collect();
+        let surv_scores: Vec<Real> = order.iter().take(keep).map(|&i| scores[i]).collect();
+        let tournament = |rng: &mut ChaCha8Rng| -> usize {
+            let (a, b) = (rng.random_range(0..keep), rng.random_range(0..keep));
+            if surv_scores[a] <= surv_scores[b] {
+                a
+            } else {
+                b
+            }
+        };
+        let mut next = survivors.clone();
+        while next.len() < keep + cfg.crossovers && next.len() < cfg.population {
+            let (a, b) = (tournament(&mut rng), tournament(&mut rng));
+            let child: Vec<Real> = (0..k)
+                .map(|g| {
+                    if rng.random_bool(0.5) {
+                        survivors[a][g]
+                    } else {
+                        survivors[b][g]
+                    }
+                })
+                .collect();
+            next.push(child);
+        }
+        while next.len() < cfg.population {
+            next.push(random_specimen(&mut rng));
+        }
+        // Mutation spares the best specimen (elitism).
+        for s in next.iter_mut().skip(1) {
+            if rng.random_bool(cfg.mutation.clamp(0.0, 1.0)) && k > 0 {
+                let g = rng.random_range(0..k);
+                let step: Real = rng.random_range(-0.5..0.5);
+                s[g] += step;
+            }
+        }
+        pop = next;
+        scores = pop.par_iter().map(|s| fitness(s)).collect();
+        let best = scores.iter().copied().fold(Real::INFINITY, Real::min);
+        best_fitness.push(best);
+        seconds.push(t0.elapsed().as_secs_f64());
+        job.progress(
+            it + 1,
+            cfg.iterations,
+            format!("GA {parameter}: best fitness {best:.3}"),
+        );
+    }
+    let bi = (0..pop.len())
+        .min_by(|&a, &b| scores[a].total_cmp(&scores[b]))
+        .unwrap_or(0);
+    let weights = pop[bi].clone();
+    let coords: Vec<Real> = (0..k).map(|i| weights[i] * y[i]).collect();
+    let after = space.measure(&coords).values;
+    let measurements = defs
+        .iter()
+        .zip(base.iter().zip(&after))
+        .map(|(d, (a, b))| (d.name.clone(), *a, *b))
+        .collect();
+    Ok(GaResult {
+        parameter: parameter.to_string(),
+        start,
+        target,
+        weights,
+        coords,
+        best_fitness,
+        seconds,
+        measurements,
+    })
+}
