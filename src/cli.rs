@@ -6,6 +6,7 @@
 mod bench;
 mod inspect;
 mod models;
+mod samples;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -49,6 +50,18 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
+    Samples {
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of examples.
+        #[arg(long, default_value_t = 12)]
+        count: usize,
+        /// Random seed (the same seed gives byte-identical files).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -68,6 +81,7 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Bench(args) => bench::run(&args),
     };
     finish(result)

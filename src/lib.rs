@@ -12,6 +12,7 @@
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`samples`]: the built-in procedural reference humanoid and example population.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
@@ -24,6 +25,7 @@ pub mod landmarks;
 pub mod mesh;
 pub mod model;
 pub mod rig;
+pub mod samples;
 
 pub use error::{Error, Location, Result};
 pub use mesh::Mesh;
