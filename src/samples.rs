@@ -279,7 +279,9 @@ fn body_mesh(
             }
             "triangles" => Mesh::from_triangles(pos, mesher::triangulate(&quads)),
             _ => {
-                let (p, t) = simplify::simplify(&pos, &mesher::triangulate(&quads), target);
+                // Edges at most 4 cells long: an even enough net for skinning at the joints.
+                let (p, t) =
+                    simplify::simplify(&pos, &mesher::triangulate(&quads), target, 4.0 * g.cell);
                 Mesh::from_triangles(p, t)
             }
         };
@@ -287,13 +289,18 @@ fn body_mesh(
             None => return Ok((mesh, g)),
             Some(p) => last = p,
         }
-        g.shift = (g.shift + Vec3::new(0.31, 0.17, 0.43)).map(|x| x.fract());
+        g.shift = next_shift(&g.shift);
     }
     Err(Error::invalid(
         format!("sample {what}"),
         format!("no clean surface after 6 grid shifts: {last}"),
         "report this with the seed; another seed avoids it",
     ))
+}
+
+/// The grid offset to try after `s` failed: steps that do not repeat for many tries.
+fn next_shift(s: &Vec3) -> Vec3 {
+    (s + Vec3::new(0.31, 0.17, 0.43)).map(|x| x.fract())
 }
 
 /// Euler `Rx Ry Rz` angles (degrees) to a rotation.

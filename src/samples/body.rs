@@ -205,7 +205,7 @@ impl Layout {
         let ankle_y = 0.045 * h;
         let calf_len = 0.240 * h * p.legs;
         let thigh_len = 0.245 * h * p.legs;
-        let hip_x = 0.050 * h * p.hips;
+        let hip_x = 0.054 * h * p.hips * (0.6 + 0.4 * p.girth);
         let ankle_x = hip_x + 0.028 * h;
         let knee_y = ankle_y + calf_len;
         let hip_y = knee_y + thigh_len;

@@ -1,11 +1,13 @@
 //! One example: a body drawn from the seed, meshed its own way, skinned and posed.
 
 use super::body::{BodyParams, Layout};
-use super::marks::{contour_planes, find_landmarks, section, spread};
+use super::marks::{MAX_OFFSET, contour_planes, find_landmarks, section, spread};
 use super::mesher::Grid;
 use super::motion::PoseParams;
 use super::shape::BodyShape;
-use super::{Sample, Tessellation, body_mesh, rotation_deg, round_to, skeleton, weights};
+use super::{
+    Sample, Tessellation, body_mesh, check, next_shift, rotation_deg, round_to, skeleton, weights,
+};
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3, transform_point, transform_vector};
 use crate::landmarks::{Anchor, Contour, Landmarks};
@@ -15,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 
 /// Most points kept per contour.
-const CONTOUR_POINTS: usize = 16;
+const CONTOUR_POINTS: usize = 12;
 
 /// The file stem of example `i`.
 pub fn name(i: usize) -> String {
@@ -31,8 +33,8 @@ pub fn build(seed: u64, i: usize) -> Result<Sample> {
     // Three tessellations in turn, each on a grid of its own size, tilt and offset.
     let kind = ["quads", "triangles", "simplified"][i % 3];
     let cell = match kind {
-        "quads" => rng.random_range(0.017..0.021),
-        "triangles" => rng.random_range(0.016..0.020),
+        "quads" => rng.random_range(0.018..0.022),
+        "triangles" => rng.random_range(0.018..0.022),
         _ => rng.random_range(0.012..0.0145),
     };
     let target = if kind == "simplified" {
@@ -54,20 +56,45 @@ pub fn build(seed: u64, i: usize) -> Result<Sample> {
     let layout = Layout::new(&params);
     let shape = BodyShape::new(&layout);
     let nm = name(i);
-    let (mut mesh, grid) = body_mesh(&shape, &grid, kind, target, &nm)?;
-    let tris = mesh.triangles.clone();
-    let rest = mesh.positions.clone();
-    let marks = find_landmarks(&layout, &rest, &tris);
     let sk = skeleton(&layout)?;
-    let skin = weights::skin_weights(&shape, &rest, &mesh.vertex_neighbors());
     let posed = sk.posed(&pose_params.to_pose(&sk));
     let mats = posed.skin_matrices();
-    let positions: Vec<Vec3> = skin
-        .apply(&rest, &mats)
-        .into_iter()
-        .map(|p| p.map(|x| round_to(x, 1e5)))
-        .collect();
-    mesh.set_positions(positions)?;
+    // The posed, rounded surface is checked too: posing can crush a sliver of the rest net;
+    // then the body is meshed again on a shifted grid.
+    let mut grid = grid;
+    let mut last = String::new();
+    let mut found = None;
+    for _ in 0..4 {
+        let (rest_mesh, g) = body_mesh(&shape, &grid, kind, target, &nm)?;
+        let skin =
+            weights::skin_weights(&shape, &rest_mesh.positions, &rest_mesh.vertex_neighbors());
+        let positions: Vec<Vec3> = skin
+            .apply(&rest_mesh.positions, &mats)
+            .into_iter()
+            .map(|p| p.map(|x| round_to(x, 1e5)))
+            .collect();
+        let mut mesh = rest_mesh.clone();
+        mesh.set_positions(positions)?;
+        match check::surface_problem(&mesh) {
+            None => {
+                found = Some((rest_mesh, mesh, g));
+                break;
+            }
+            Some(p) => {
+                last = p;
+                grid.shift = next_shift(&g.shift);
+            }
+        }
+    }
+    let Some((rest_mesh, mesh, grid)) = found else {
+        return Err(Error::invalid(
+            format!("sample {nm}"),
+            format!("the posed surface is not clean on any grid tried: {last}"),
+            "report this with the seed; another seed avoids it",
+        ));
+    };
+    let tris = mesh.triangles.clone();
+    let marks = find_landmarks(&layout, &rest_mesh.positions, &tris);
     let mut lm = Landmarks::default();
     for (n, sp) in marks {
         let p = sp.at(&mesh.positions, &tris).map(|x| round_to(x, 1e6));
@@ -81,7 +108,7 @@ pub fn build(seed: u64, i: usize) -> Result<Sample> {
             .map(|(b, d)| transform_vector(&mats[*b], d).normalize())
             .sum::<Vec3>()
             .normalize();
-        let cut = section(&mesh.positions, &tris, &center, &normal).map_err(|m| {
+        let cut = section(&mesh.positions, &tris, &center, &normal, MAX_OFFSET).map_err(|m| {
             Error::invalid(
                 format!("{nm} contour {}", plane.name),
                 m,

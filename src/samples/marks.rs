@@ -286,7 +286,7 @@ pub fn contour_planes(l: &Layout) -> Vec<ContourPlane> {
             joint(n("l_elbow", "r_elbow"), ua, la),
             plane(n("l_forearm", "r_forearm"), la, 0.35),
             plane(n("l_wrist", "r_wrist"), la, 0.93),
-            plane(n("l_thigh", "r_thigh"), th, 0.25),
+            plane(n("l_thigh", "r_thigh"), th, 0.33),
             plane(n("l_mid_thigh", "r_mid_thigh"), th, 0.5),
             joint(n("l_knee", "r_knee"), th, ca),
             plane(n("l_calf", "r_calf"), ca, 0.3),
@@ -296,6 +296,10 @@ pub fn contour_planes(l: &Layout) -> Vec<ContourPlane> {
     out
 }
 
+/// How far (m) a contour's centroid may lie from its plane point: a limb's own section is
+/// centred within a few centimetres of its bone; one around two limbs is not.
+pub const MAX_OFFSET: Real = 0.06;
+
 /// A crossed mesh edge (its two vertices, smaller first) and where the plane crosses it.
 pub type Crossing = ((u32, u32), Vec3);
 
@@ -303,12 +307,14 @@ pub type Crossing = ((u32, u32), Vec3);
 /// their crossing points, ordered by angle around the section's centroid.
 ///
 /// # Errors
-/// A message when the plane misses the mesh.
+/// A message when the plane misses the mesh, or the nearest section's centroid is more than
+/// `max_offset` from `center` (the section joins two limbs, or misses the intended one).
 pub fn section(
     positions: &[Vec3],
     tris: &[[u32; 3]],
     center: &Vec3,
     normal: &Vec3,
+    max_offset: Real,
 ) -> Result<Vec<Crossing>, String> {
     let s: Vec<Real> = positions.iter().map(|p| (p - center).dot(normal)).collect();
     let below = |v: u32| s[v as usize] < 0.0;
@@ -372,6 +378,12 @@ pub fn section(
         .map(|g| g.1.clone())
         .unwrap_or_default();
     let c = centroid(&best);
+    if (c - center).norm() > max_offset {
+        return Err(format!(
+            "the nearest section is centred {:.3} m from the plane point (more than {max_offset} m): it goes round more than one limb",
+            (c - center).norm()
+        ));
+    }
     let helper = if normal.x.abs() < 0.9 {
         Vec3::x()
     } else {

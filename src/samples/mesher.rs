@@ -122,7 +122,7 @@ pub fn surface_nets(shape: &BodyShape, grid: &Grid) -> (Vec<Vec3>, Vec<[u32; 4]>
         n,
         origin,
     } = sample(shape, grid);
-    disambiguate(&mut values, n);
+    disambiguate(&mut values, n, h);
     let (nx, ny, nz) = (n[0], n[1], n[2]);
     let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
     let (cx, cy, cz) = (nx - 1, ny - 1, nz - 1);
@@ -268,13 +268,13 @@ fn bad_masks() -> [bool; 256] {
     table
 }
 
-/// Moves single outside samples (the one nearest the surface in each offending cell) just
-/// inside until no cell has a configuration of [`bad_masks`]. Samples only ever turn from
+/// Moves single outside samples (the one nearest the surface in each offending cell) a tenth
+/// of a cell inside until no cell has a configuration of [`bad_masks`]. Samples only ever turn from
 /// outside to inside, so this ends (at worst after one flip per sample); in practice a handful
 /// of flips, where the surface passes a cell face as a saddle or two sheets come within a
 /// cell of each other, each moving the surface by less than a cell. The net is then a closed
 /// 2-manifold.
-fn disambiguate(values: &mut [Real], n: [usize; 3]) {
+fn disambiguate(values: &mut [Real], n: [usize; 3], cell: Real) {
     let table = bad_masks();
     let (nx, ny, nz) = (n[0], n[1], n[2]);
     let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
@@ -312,7 +312,9 @@ fn disambiguate(values: &mut [Real], n: [usize; 3]) {
                 })
                 .unwrap_or(0);
             let at = corner(i, j, k, c);
-            values[at] = -1e-9;
+            // A tenth of a cell inside: the new crossings sit clear of the sample, so the
+            // cells around it do not get vertices piled on one spot.
+            values[at] = -0.1 * cell;
             let (pi, pj, pk) = (i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
             for d in 0..8usize {
                 let (ci, cj, ck) = (

@@ -20,14 +20,14 @@ fn rot(axis: Vec3, deg: Real) -> Quat {
     Quat::from_axis_angle(&na::Unit::new_normalize(axis), deg.to_radians())
 }
 
-/// A looping 1 s walk: thighs swing 25 degrees each way, knees bend up to 35 degrees during
+/// A looping 1 s walk: thighs swing 22 degrees each way, knees bend up to 35 degrees during
 /// the swing, arms swing 20 degrees against the legs with elbows bending 0-15 degrees, and
 /// the upper spine twists 6 degrees. Rotation channels, LINEAR, first key equal to last.
 pub fn walk_clip() -> Clip {
     type Curve = fn(Real) -> Quat;
     let curves: [(usize, Curve); 9] = [
-        (THIGH_L, |p| rot(Vec3::x(), -25.0 * p.sin())),
-        (THIGH_R, |p| rot(Vec3::x(), 25.0 * p.sin())),
+        (THIGH_L, |p| rot(Vec3::x(), -22.0 * p.sin())),
+        (THIGH_R, |p| rot(Vec3::x(), 22.0 * p.sin())),
         (CALF_L, |p| rot(Vec3::x(), 35.0 * p.cos().max(0.0))),
         (CALF_R, |p| rot(Vec3::x(), 35.0 * (-p.cos()).max(0.0))),
         (UPPERARM_L, |p| rot(Vec3::x(), 20.0 * p.sin())),
@@ -83,8 +83,8 @@ impl PoseParams {
         put(UPPERARM_R, [r(-20.0, 20.0), 0.0, -raise_r]);
         put(LOWERARM_L, [-r(0.0, 45.0), 0.0, 0.0]);
         put(LOWERARM_R, [-r(0.0, 45.0), 0.0, 0.0]);
-        put(THIGH_L, [r(-15.0, 12.0), 0.0, r(-3.0, 8.0)]);
-        put(THIGH_R, [r(-15.0, 12.0), 0.0, -r(-3.0, 8.0)]);
+        put(THIGH_L, [r(-10.0, 8.0), 0.0, r(-2.0, 7.0)]);
+        put(THIGH_R, [r(-10.0, 8.0), 0.0, -r(-2.0, 7.0)]);
         put(CALF_L, [r(0.0, 35.0), 0.0, 0.0]);
         put(CALF_R, [r(0.0, 35.0), 0.0, 0.0]);
         put(SPINE_02, [r(-8.0, 12.0), r(-10.0, 10.0), 0.0]);

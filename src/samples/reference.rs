@@ -1,7 +1,7 @@
 //! The reference: a rigged, animated, landmarked low-poly body in the rest A-pose.
 
 use super::body::{BodyParams, Layout};
-use super::marks::{contour_planes, find_landmarks, section};
+use super::marks::{MAX_OFFSET, contour_planes, find_landmarks, section};
 use super::mesher::Grid;
 use super::shape::BodyShape;
 use super::{Sample, Tessellation, body_mesh, motion, skeleton, weights};
@@ -89,7 +89,7 @@ fn snap_contours(
     let mut out = BTreeMap::new();
     for plane in contour_planes(layout) {
         let n: Vec3 = plane.axes.iter().map(|(_, d)| *d).sum::<Vec3>().normalize();
-        let cut = section(positions, tris, &plane.point, &n).map_err(|m| {
+        let cut = section(positions, tris, &plane.point, &n, MAX_OFFSET).map_err(|m| {
             Error::invalid(
                 format!("reference contour {}", plane.name),
                 m,

@@ -162,10 +162,10 @@ impl BodyShape {
         // Torso, bottom up.
         add(
             ell(
-                v(0.0, hip_y + 0.012 * h, -0.008 * h),
+                v(0.0, hip_y + 0.024 * h, -0.008 * h),
                 v(
                     0.088 * h * p.hips * g.powf(0.6),
-                    0.080 * h,
+                    0.074 * h,
                     0.060 * h * g.powf(0.8),
                 ),
             ),
@@ -175,10 +175,12 @@ impl BodyShape {
         for s in [1.0, -1.0] {
             add(
                 ell(
-                    v(s * 0.046 * h * p.hips, hip_y - 0.006 * h, -0.036 * h),
+                    v(s * 0.046 * h * p.hips, hip_y + 0.002 * h, -0.036 * h),
                     Vec3::repeat(0.048 * h * g.powf(0.7)),
                 ),
-                PELVIS,
+                // The glutes move with the thigh (as in game rigs): the pelvis-to-thigh seam
+                // then lies on the flat of the hip instead of in the buttock crease.
+                if s > 0.0 { THIGH_L } else { THIGH_R },
                 kt,
             );
         }
@@ -340,7 +342,7 @@ impl BodyShape {
         );
         add(
             ell(
-                v(0.0, hy + 0.024 * hs, 0.018 * hs),
+                v(0.0, hy + 0.022 * hs, 0.024 * hs),
                 v(0.037 * p.jaw, 0.036, 0.042) * hs,
             ),
             HEAD,
@@ -365,7 +367,7 @@ impl BodyShape {
                 cone(
                     hd[th],
                     hd[ca],
-                    0.052 * h * g.powf(0.8) * m.powf(0.3),
+                    0.046 * h * g.powf(0.6) * m.powf(0.3),
                     0.033 * h * g.powf(0.5),
                 ),
                 th,

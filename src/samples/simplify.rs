@@ -130,7 +130,7 @@ impl State {
     }
 
     /// Whether collapsing `b` into `a` at `p` keeps the surface manifold and well shaped.
-    fn allowed(&self, a: u32, b: u32, p: &Vec3, min_quality: Real) -> bool {
+    fn allowed(&self, a: u32, b: u32, p: &Vec3, min_quality: Real, max_edge: Real) -> bool {
         let (na, nb) = (self.neighbors(a), self.neighbors(b));
         let common = na.iter().filter(|v| nb.binary_search(v).is_ok()).count();
         if common != 2 || na.len() + nb.len() <= 6 {
@@ -156,9 +156,15 @@ impl State {
                 if l1 <= 1e-18 || n0.dot(&n1) <= 0.2 * n0.norm() * l1 {
                     return false;
                 }
-                let e2 = (new[1] - new[0]).norm_squared()
-                    + (new[2] - new[1]).norm_squared()
-                    + (new[0] - new[2]).norm_squared();
+                let sq = [
+                    (new[1] - new[0]).norm_squared(),
+                    (new[2] - new[1]).norm_squared(),
+                    (new[0] - new[2]).norm_squared(),
+                ];
+                if sq.iter().any(|&e| e > max_edge * max_edge) {
+                    return false;
+                }
+                let e2 = sq[0] + sq[1] + sq[2];
                 // 2 sqrt(3) area / sum of squared edges: 1 for an equilateral triangle.
                 if 2.0 * 3f64.sqrt() * l1 / e2 < min_quality {
                     return false;
@@ -198,9 +204,13 @@ impl State {
     }
 }
 
+/// Least shape quality (`2 sqrt(3) area / sum of squared edges`, 1 for an equilateral
+/// triangle) a collapse may leave: long slivers along a limb deform badly at the joints.
+const MIN_QUALITY: Real = 0.3;
+
 /// Collapses edges of the closed triangle mesh (`positions`, `triangles`) until at most
-/// `target` vertices remain (or no allowed collapse is left). Vertices keep their relative
-/// order.
+/// `target` vertices remain (or no allowed collapse is left), never making an edge longer
+/// than `max_edge`. Vertices keep their relative order.
 ///
 /// # Performance
 /// O(E log E): one heap entry per edge and per edge touched by a collapse.
@@ -208,6 +218,7 @@ pub fn simplify(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     target: usize,
+    max_edge: Real,
 ) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let n = positions.len();
     let mut st = State {
@@ -252,7 +263,7 @@ pub fn simplify(
         {
             continue;
         }
-        if !st.allowed(a, b, &c.target, 0.15) {
+        if !st.allowed(a, b, &c.target, MIN_QUALITY, max_edge) {
             continue;
         }
         st.collapse(a, b, c.target);
@@ -298,7 +309,7 @@ mod tests {
         };
         let (pos, quads) = surface_nets(&shape, &grid);
         let before = Mesh::from_triangles(pos.clone(), triangulate(&quads));
-        let (p2, t2) = simplify(&pos, &triangulate(&quads), pos.len() / 3);
+        let (p2, t2) = simplify(&pos, &triangulate(&quads), pos.len() / 3, 0.1);
         let after = Mesh::from_triangles(p2, t2);
         assert!(after.vertex_count() <= pos.len() / 3 + 1);
         assert!(after.edge_topology().is_closed());
