@@ -321,3 +321,42 @@ fn round_map(m: &BTreeMap<String, [Real; 3]>) -> BTreeMap<String, [Real; 3]> {
         .map(|(k, v)| (k.clone(), v.map(|x| round_to(x, 1e6))))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::Cancel;
+
+    #[test]
+    fn cancelled_and_oversized_requests_fail_cleanly() {
+        let c = Cancel::new();
+        c.cancel();
+        let r = generate(&SampleOptions { count: 2, seed: 1 }, &Job::with_cancel(c));
+        assert!(matches!(r, Err(Error::Cancelled)));
+        let r = generate(
+            &SampleOptions {
+                count: MAX_COUNT + 1,
+                seed: 1,
+            },
+            &Job::silent(),
+        );
+        assert!(matches!(r, Err(Error::Limit { .. })));
+    }
+
+    #[test]
+    fn reference_skin_covers_every_vertex() {
+        let s = reference::build().unwrap();
+        let rig = s.model.rig.as_ref().unwrap();
+        assert_eq!(rig.skin.vertex_count(), s.model.mesh.vertex_count());
+        for v in 0..rig.skin.vertex_count() {
+            let (j, w) = rig.skin.influences(v);
+            assert!(!j.is_empty() && j.len() <= weights::KEPT);
+            assert!((w.iter().sum::<Real>() - 1.0).abs() < 1e-9);
+        }
+        assert_eq!(
+            s.model.landmarks.as_ref().unwrap().missing_standard().len(),
+            0
+        );
+        assert!(round_to(0.1234567, 1e5) == 0.12346);
+    }
+}

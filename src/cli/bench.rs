@@ -4,6 +4,7 @@
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
 mod io_suite;
+mod samples_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -31,6 +32,8 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// Generating the built-in samples (reference + 12 examples).
+    Samples,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -120,6 +123,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Samples => samples_suite::run(args.repeats)?,
     };
     report(&stats, args.json)
 }
