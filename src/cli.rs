@@ -8,6 +8,7 @@ mod inspect;
 mod measure;
 mod models;
 mod normalize;
+mod samples;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -61,6 +62,18 @@ enum Command {
     },
     /// Fit the reference to every example and bring each back to the rest pose.
     Normalize(normalize::NormalizeArgs),
+    /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
+    Samples {
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of examples.
+        #[arg(long, default_value_t = 12)]
+        count: usize,
+        /// Random seed (the same seed gives byte-identical files).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -80,6 +93,7 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Bench(args) => bench::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),

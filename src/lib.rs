@@ -16,6 +16,7 @@
 //! - [`bvh`]: closest points and ray hits on triangle meshes.
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`samples`]: the built-in procedural reference humanoid and example population.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
@@ -32,6 +33,7 @@ pub mod measure;
 pub mod mesh;
 pub mod model;
 pub mod rig;
+pub mod samples;
 
 pub use error::{Error, Location, Result};
 pub use mesh::Mesh;

@@ -5,6 +5,7 @@
 
 mod io_suite;
 mod normalize_suite;
+mod samples_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -34,6 +35,8 @@ enum Suite {
     Io,
     /// Normalizing MakeHuman examples (one on one core, all 24 on all cores).
     Normalize,
+    /// Generating the built-in samples (reference + 12 examples).
+    Samples,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -124,6 +127,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
+        Suite::Samples => samples_suite::run(args.repeats)?,
     };
     report(&stats, args.json)
 }

@@ -9,3 +9,4 @@ mod fit;
 mod foundation;
 mod measure;
 mod regressor;
+mod samples;
