@@ -69,7 +69,7 @@ pub fn build(seed: u64, i: usize) -> Result<Sample> {
         let skin =
             weights::skin_weights(&shape, &rest_mesh.positions, &rest_mesh.vertex_neighbors());
         let positions: Vec<Vec3> = skin
-            .apply(&rest_mesh.positions, &mats)
+            .apply(&rest_mesh.positions, mats)
             .into_iter()
             .map(|p| p.map(|x| round_to(x, 1e5)))
             .collect();

@@ -161,3 +161,25 @@ fn cli_normalize_writes_models_and_report_and_skips_failures() {
     );
     assert!(m.animated_mesh("walk", 0.3).is_ok());
 }
+
+#[test]
+fn built_in_samples_normalize_with_landmarks_under_5_mm() {
+    let root = crate::common::root().join("samples");
+    let reference = io::load(root.join("reference.glb")).unwrap();
+    let mut worst: f64 = 0.0;
+    for i in 0..12 {
+        let ex = io::load(root.join(format!("example_{i:03}.obj"))).unwrap();
+        let n = fit::normalize(&reference, &ex, &FitConfig::default(), &Job::silent()).unwrap();
+        let r = &n.report;
+        assert_eq!(r.flips, 0, "{}: folded triangles", r.name);
+        assert!(
+            r.to_example.mean_mm < 1.0,
+            "{}: surface {}",
+            r.name,
+            r.to_example
+        );
+        assert_eq!(r.landmarks, 22);
+        worst = worst.max(r.landmark_rms_mm);
+    }
+    assert!(worst < 5.0, "worst landmark RMS {worst} mm");
+}

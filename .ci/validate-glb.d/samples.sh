@@ -1,0 +1,2 @@
+# The built-in sample reference, as `populace samples` writes it.
+"$BIN" samples --out "$OUT/s" --count 0 >/dev/null && cp "$OUT/s/reference.glb" "$OUT/samples-reference.glb"
