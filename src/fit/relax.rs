@@ -198,9 +198,9 @@ mod tests {
             .collect();
         let mut x = rest.clone();
         let mut solver = Solver::new();
-        for _ in 0..30 {
+        for _ in 0..100 {
             let rots = local_rotations(&g, &rest, &x);
-            assert!(solver.solve(&g, &rest, &rots, 10.0, &[1.0; 4], &[1.0; 4], &t, &mut x));
+            assert!(solver.solve(&g, &rest, &rots, 1.0, &[1.0; 4], &[1.0; 4], &t, &mut x));
         }
         for (a, b) in x.iter().zip(&t) {
             assert_relative_eq!(a, b, epsilon = 1e-6);
