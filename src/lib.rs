@@ -15,6 +15,7 @@
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
 //! - [`bvh`]: closest points and ray hits on triangle meshes.
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
+//! - [`synth`]: synthesis from coordinates, rigged by the joint regressor; random draws; the shape-space model.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
 //!
@@ -34,6 +35,7 @@ pub mod mesh;
 pub mod model;
 pub mod rig;
 pub mod samples;
+pub mod synth;
 
 pub use error::{Error, Location, Result};
 pub use mesh::Mesh;
