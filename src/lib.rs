@@ -16,12 +16,14 @@
 //! - [`bvh`]: closest points and ray hits on triangle meshes.
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`synth`]: synthesis from coordinates, rigged by the joint regressor; random draws; the shape-space model.
+//! - [`batch`]: batch specs (random draws, grids, lists), member names, farm shards.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
 
+pub mod batch;
 pub mod bvh;
 pub mod error;
 pub mod fit;
