@@ -5,6 +5,7 @@
 //! returns; every writer goes through [`write_atomic`], so a failed or interrupted save never
 //! leaves a half-written file behind.
 
+pub mod db;
 pub mod glb;
 pub mod obj;
 pub mod sidecar;
