@@ -3,6 +3,7 @@
 //! Exit codes: 0 success (also when stdout is closed early, as by `| head`), 1 a script or
 //! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
 
+mod analyze;
 mod bench;
 mod inspect;
 mod models;
@@ -49,6 +50,8 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// PCA over normalized models into a database file (components, reference, quality).
+    Analyze(analyze::AnalyzeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -68,6 +71,7 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
     };
     finish(result)

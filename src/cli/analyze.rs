@@ -1,0 +1,342 @@
+//! `populace analyze`: PCA over normalized models into a database file.
+
+use super::{Outcome, out};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use populace::error::{Error, Location};
+use populace::io::{self, db::Database};
+use populace::job::Job;
+use populace::pca::{
+    DataMatrix, Pca, PcaConfig, PcaModel, Quality, QualityConfig, Rule, expand, quality,
+};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `populace analyze`.
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// Normalized models in the reference's topology (OBJ or GLB), at least 2.
+    #[arg(required = true)]
+    models: Vec<PathBuf>,
+    /// The database to write (a .safetensors file numpy can read).
+    #[arg(long)]
+    out: PathBuf,
+    /// The rigged reference (GLB) the models were normalized to: its skeleton, skin, clips and
+    /// landmarks go into the database.
+    #[arg(long)]
+    reference: PathBuf,
+    /// Keep the fewest components holding this fraction of the variance (the thesis's m-method).
+    #[arg(long, default_value_t = 0.99)]
+    energy: f64,
+    /// Apply --energy to the standardized data (every coordinate scaled to unit variance),
+    /// so that overall size does not decide alone.
+    #[arg(long, conflicts_with = "min_std_mm")]
+    standardized: bool,
+    /// Instead of --energy: keep every component whose per-vertex RMS standard deviation is at
+    /// least this many millimetres.
+    #[arg(long)]
+    min_std_mm: Option<f64>,
+    /// Keep at most this many components.
+    #[arg(long)]
+    max_components: Option<usize>,
+    /// Also measure compactness, generalization and specificity for k = 1..K, print them and
+    /// write them beside the database as NAME.quality.json and NAME.quality.csv.
+    #[arg(long)]
+    report: bool,
+    /// K of the report curves (default: every component, at most 50).
+    #[arg(long)]
+    report_max_k: Option<usize>,
+    /// Sampled models per k for the specificity.
+    #[arg(long, default_value_t = 1000)]
+    draws: usize,
+    /// Seed of the specificity's sampling.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A progress bar (drawn only on a terminal) and a job feeding it.
+fn progress(total: u64, what: &str) -> (ProgressBar, Job) {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:40} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    let b = bar.clone();
+    let job = Job::new(populace::job::Cancel::new(), move |p| {
+        b.set_length(p.total as u64);
+        b.set_position(p.done as u64);
+        b.set_message(p.message.clone());
+    });
+    (bar, job)
+}
+
+/// Loads the models, checking each against the reference's vertex count and the first
+/// model's triangles.
+fn load_models(
+    paths: &[PathBuf],
+    reference: &populace::Model,
+    ref_path: &Path,
+) -> anyhow::Result<(Vec<String>, DataMatrix)> {
+    if paths.len() < 2 {
+        return Err(Error::invalid(
+            "populace analyze",
+            format!("{} model given; a PCA needs at least 2", paths.len()),
+            "list two or more normalized models",
+        )
+        .into());
+    }
+    let v = reference.mesh.vertex_count();
+    let (bar, _) = progress(paths.len() as u64, "loading models");
+    let mut names = Vec::with_capacity(paths.len());
+    let mut flat = Vec::with_capacity(paths.len() * 3 * v);
+    let mut first: Option<(PathBuf, Vec<[u32; 3]>)> = None;
+    for (i, p) in paths.iter().enumerate() {
+        bar.set_position(i as u64);
+        let m = io::load(p)?;
+        if m.mesh.vertex_count() != v {
+            return Err(Error::format(
+                p,
+                Location::File,
+                format!(
+                    "has {} vertices but the reference {} has {v}",
+                    m.mesh.vertex_count(),
+                    ref_path.display()
+                ),
+                "analyze models normalized to this reference (same vertex count and order)",
+            )
+            .into());
+        }
+        match &first {
+            None => first = Some((p.clone(), m.mesh.triangles.clone())),
+            Some((fp, tris)) if *tris != m.mesh.triangles => {
+                return Err(Error::format(
+                    p,
+                    Location::File,
+                    format!(
+                        "its {} triangles differ from those of the first model {} ({} triangles): another topology",
+                        m.mesh.triangles.len(),
+                        fp.display(),
+                        tris.len()
+                    ),
+                    "analyze models that all share the reference's topology",
+                )
+                .into());
+            }
+            Some(_) => {}
+        }
+        flat.extend(m.mesh.positions.iter().flat_map(|q| [q.x, q.y, q.z]));
+        names.push(io::model_name(p));
+    }
+    bar.finish_and_clear();
+    let data = DataMatrix::from_column_major(3 * v, paths.len(), flat)?;
+    Ok((names, data))
+}
+
+fn rule_of(args: &AnalyzeArgs) -> Rule {
+    match args.min_std_mm {
+        Some(mm) => Rule::MinStd { mm },
+        None if args.standardized => Rule::Standardized {
+            threshold: args.energy,
+        },
+        None => Rule::Energy {
+            threshold: args.energy,
+        },
+    }
+}
+
+/// `populace analyze`.
+pub fn run(args: &AnalyzeArgs) -> Outcome {
+    let rule = rule_of(args);
+    rule.check()?;
+    let reference = io::load(&args.reference)?;
+    reference
+        .require_rig()
+        .map_err(|e| e.in_file(&args.reference))?;
+    let (names, data) = load_models(&args.models, &reference, &args.reference)?;
+    let (bar, job) = progress(4, "PCA");
+    let (model, q) = if args.report {
+        // Every component first, so the curves can run past the selection, then select.
+        let all = PcaConfig {
+            rule: Rule::Energy { threshold: 1.0 },
+            max_components: None,
+            alternatives: true,
+        };
+        let full = Pca::fit_matrix(&data, &all, &job)?;
+        let model = full.reselect(&rule, args.max_components, true)?;
+        let r = full.eigenvalues().len();
+        let kmax = args
+            .report_max_k
+            .unwrap_or(50)
+            .clamp(1, r)
+            .max(model.kept());
+        let mut qc = QualityConfig::curves(kmax);
+        (qc.draws, qc.seed) = (args.draws, args.seed);
+        (model, quality::evaluate(&data, &full, &qc, &job)?)
+    } else {
+        let cfg = PcaConfig {
+            rule,
+            max_components: args.max_components,
+            alternatives: true,
+        };
+        let model = Pca::fit_matrix(&data, &cfg, &job)?;
+        let mut qc = QualityConfig::at(model.kept());
+        (qc.draws, qc.seed) = (args.draws, args.seed);
+        let q = quality::evaluate(&data, &model, &qc, &job)?;
+        (model, q)
+    };
+    bar.finish_and_clear();
+    let db = Database::new(model, names, reference, Some(q))?;
+    db.save(&args.out)?;
+    let mut text = summary(&db, args);
+    if args.report {
+        let q = db.quality().expect("quality was measured");
+        let (jp, cp) = report_paths(&args.out);
+        io::write_atomic(
+            &jp,
+            serde_json::to_string_pretty(&report_json(&db, q))?.as_bytes(),
+        )?;
+        io::write_atomic(&cp, csv(q).as_bytes())?;
+        text.push_str(&curve_table(q));
+        let _ = writeln!(text, "wrote {} and {}", jp.display(), cp.display());
+    }
+    if args.json {
+        out(&(serde_json::to_string_pretty(&summary_json(&db, args))? + "\n"))
+    } else {
+        out(&text)
+    }
+}
+
+/// `DB.quality.json` and `DB.quality.csv` beside the database.
+fn report_paths(db: &Path) -> (PathBuf, PathBuf) {
+    let stem = io::model_name(db);
+    (
+        db.with_file_name(format!("{stem}.quality.json")),
+        db.with_file_name(format!("{stem}.quality.csv")),
+    )
+}
+
+fn at_k(q: &Quality, k: usize) -> Option<(f64, f64, f64, f64)> {
+    let i = q.index_of(k)?;
+    Some((
+        q.generalization_mm[i],
+        q.generalization_sd_mm[i],
+        q.specificity_mm[i],
+        q.specificity_sd_mm[i],
+    ))
+}
+
+fn summary(db: &Database, args: &AnalyzeArgs) -> String {
+    let p: &PcaModel = db.pca();
+    let sel = p.selection();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "analyzed {} models ({} vertices, M = {}) -> {}",
+        p.example_count(),
+        p.vertex_count(),
+        p.dimension(),
+        args.out.display()
+    );
+    let _ = writeln!(
+        s,
+        "  components   {} of {} kept ({}{}), {:.4}% of the variance",
+        p.kept(),
+        p.eigenvalues().len(),
+        sel.rule,
+        sel.cap.map_or(String::new(), |c| format!(", cap {c}")),
+        100.0 * sel.energy
+    );
+    let alts: Vec<String> = sel
+        .alternatives
+        .iter()
+        .map(|c| format!("{}: {}", c.rule, c.kept))
+        .collect();
+    for chunk in alts.chunks(4) {
+        let _ = writeln!(s, "  would keep   {}", chunk.join(", "));
+    }
+    if let Some((g, gs, sp, ss)) = db.quality().and_then(|q| at_k(q, p.kept())) {
+        let _ = writeln!(
+            s,
+            "  quality k={}  generalization G = {g:.2} mm (sd {gs:.2}), specificity S = {sp:.2} mm (sd {ss:.2})",
+            p.kept()
+        );
+    }
+    if let Some(t) = db.growth_threshold_mm() {
+        let _ = writeln!(
+            s,
+            "  growth       a new body whose mean reconstruction error exceeds {t:.2} mm should be added"
+        );
+    }
+    s
+}
+
+fn curve_table(q: &Quality) -> String {
+    let mut s = String::from("   k  compactness   G (mm)   sd     S (mm)   sd\n");
+    for i in 0..q.k.len() {
+        let _ = writeln!(
+            s,
+            "{:>4}  {:>10.6}  {:>8.3} {:>6.3}  {:>8.3} {:>6.3}",
+            q.k[i],
+            q.compactness[i],
+            q.generalization_mm[i],
+            q.generalization_sd_mm[i],
+            q.specificity_mm[i],
+            q.specificity_sd_mm[i]
+        );
+    }
+    s
+}
+
+fn csv(q: &Quality) -> String {
+    let mut s = String::from(
+        "k,compactness,variance_mm2,generalization_mm,generalization_sd_mm,specificity_mm,specificity_sd_mm\n",
+    );
+    for i in 0..q.k.len() {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            q.k[i],
+            q.compactness[i],
+            q.variance_mm2[i],
+            q.generalization_mm[i],
+            q.generalization_sd_mm[i],
+            q.specificity_mm[i],
+            q.specificity_sd_mm[i]
+        );
+    }
+    s
+}
+
+fn report_json(db: &Database, q: &Quality) -> serde_json::Value {
+    json!({
+        "examples": db.names(),
+        "eigenvalues_m2": db.pca().eigenvalues(),
+        "energy": db.pca().energy(),
+        "selection": db.pca().selection(),
+        "quality": q,
+    })
+}
+
+fn summary_json(db: &Database, args: &AnalyzeArgs) -> serde_json::Value {
+    let p = db.pca();
+    let k = p.kept();
+    let q = db.quality();
+    json!({
+        "database": args.out,
+        "examples": p.example_count(),
+        "vertices": p.vertex_count(),
+        "components": k,
+        "nonzero_eigenvalues": p.eigenvalues().len(),
+        "energy": p.selection().energy,
+        "selection": p.selection(),
+        "generalization_mm": q.and_then(|q| at_k(q, k)).map(|x| x.0),
+        "specificity_mm": q.and_then(|q| at_k(q, k)).map(|x| x.2),
+        "growth_threshold_mm": q.and_then(|q| expand::threshold_from_quality(q, k)),
+    })
+}
