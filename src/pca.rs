@@ -139,8 +139,8 @@ impl PcaModel {
             )
         };
         let (m, k) = (mean.len(), selection.kept);
-        if m == 0 || !m.is_multiple_of(3) {
-            return Err(bad(format!("the mean has {m} values, not 3 per vertex")));
+        if m == 0 {
+            return Err(bad("the mean is empty".into()));
         }
         if k == 0 || k > eigenvalues.len() {
             return Err(bad(format!(
@@ -235,7 +235,7 @@ impl PcaModel {
         self.mean.len()
     }
 
-    /// V, the vertex count.
+    /// V, the vertex count (M / 3 for models; data that are not 3D points has no vertices).
     pub fn vertex_count(&self) -> usize {
         self.mean.len() / 3
     }
@@ -298,7 +298,7 @@ impl PcaModel {
     /// # Errors
     /// [`Error::Invalid`] when the vertex count differs or a coordinate is not finite.
     pub fn project(&self, positions: &[Vec3]) -> Result<Vec<f64>> {
-        if positions.len() != self.vertex_count() {
+        if 3 * positions.len() != self.dimension() {
             return Err(Error::invalid(
                 "PCA projection",
                 format!(

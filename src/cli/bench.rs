@@ -4,6 +4,7 @@
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
 mod io_suite;
+mod pca_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -31,6 +32,12 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// The analyzer: `pca-speed` then `pca-thesis`.
+    Pca,
+    /// PCA speed cases (N=100/500/1000) beside numpy and scikit-learn, peak memory.
+    PcaSpeed,
+    /// The thesis's Tests 1a, 1b, 2: Jacobi and Householder + QL on the covariance.
+    PcaThesis,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -120,6 +127,13 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Pca => {
+            let mut s = pca_suite::run_speed(&args.data, args.repeats)?;
+            s.extend(pca_suite::run_thesis(args.repeats)?);
+            s
+        }
+        Suite::PcaSpeed => pca_suite::run_speed(&args.data, args.repeats)?,
+        Suite::PcaThesis => pca_suite::run_thesis(args.repeats)?,
     };
     report(&stats, args.json)
 }
