@@ -113,6 +113,20 @@ fn load_models(
             .into());
         }
         match &first {
+            None if m.mesh.triangles != reference.mesh.triangles => {
+                return Err(Error::format(
+                    p,
+                    Location::File,
+                    format!(
+                        "its {} triangles differ from those of the reference {} ({} triangles)",
+                        m.mesh.triangles.len(),
+                        ref_path.display(),
+                        reference.mesh.triangles.len()
+                    ),
+                    "analyze models normalized to this reference (its topology, unchanged)",
+                )
+                .into());
+            }
             None => first = Some((p.clone(), m.mesh.triangles.clone())),
             Some((fp, tris)) if *tris != m.mesh.triangles => {
                 return Err(Error::format(
