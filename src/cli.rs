@@ -3,6 +3,7 @@
 //! Exit codes: 0 success (also when stdout is closed early, as by `| head`), 1 a script or
 //! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
 
+mod analyze;
 mod bench;
 mod inspect;
 mod measure;
@@ -74,6 +75,8 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// PCA over normalized models into a database file (components, reference, quality).
+    Analyze(analyze::AnalyzeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -94,6 +97,7 @@ pub fn main() -> ExitCode {
             output,
         } => models::pose(&reference, &clip, time, &output),
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
+        Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),

@@ -19,6 +19,7 @@
 //! - [`batch`]: batch specs (random draws, grids, lists), member names, farm shards.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
+//! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
@@ -35,6 +36,7 @@ pub mod mapping;
 pub mod measure;
 pub mod mesh;
 pub mod model;
+pub mod pca;
 pub mod rig;
 pub mod samples;
 pub mod synth;

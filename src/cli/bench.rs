@@ -5,6 +5,7 @@
 
 mod io_suite;
 mod normalize_suite;
+mod pca_suite;
 mod samples_suite;
 
 use super::{Outcome, out};
@@ -37,6 +38,12 @@ enum Suite {
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
     Samples,
+    /// The analyzer: `pca-speed` then `pca-thesis`.
+    Pca,
+    /// PCA speed cases (N=100/500/1000) beside numpy and scikit-learn, peak memory.
+    PcaSpeed,
+    /// The thesis's Tests 1a, 1b, 2: Jacobi and Householder + QL on the covariance.
+    PcaThesis,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -128,6 +135,13 @@ pub fn run(args: &BenchArgs) -> Outcome {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
+        Suite::Pca => {
+            let mut s = pca_suite::run_speed(&args.data, args.repeats)?;
+            s.extend(pca_suite::run_thesis(args.repeats)?);
+            s
+        }
+        Suite::PcaSpeed => pca_suite::run_speed(&args.data, args.repeats)?,
+        Suite::PcaThesis => pca_suite::run_thesis(args.repeats)?,
     };
     report(&stats, args.json)
 }

@@ -8,5 +8,6 @@ mod common;
 mod fit;
 mod foundation;
 mod measure;
+mod pca;
 mod regressor;
 mod samples;
