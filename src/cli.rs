@@ -6,6 +6,7 @@
 mod bench;
 mod inspect;
 mod models;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -49,6 +50,10 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Render a model to a PNG (a view, or a turntable of N frames).
+    Render(render::RenderArgs),
+    /// Render many models to one labelled contact-sheet PNG.
+    Sheet(render::SheetArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -68,6 +73,8 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Render(args) => render::render(&args),
+        Command::Sheet(args) => render::sheet(&args),
         Command::Bench(args) => bench::run(&args),
     };
     finish(result)

@@ -12,6 +12,7 @@
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
@@ -23,6 +24,7 @@ pub mod job;
 pub mod landmarks;
 pub mod mesh;
 pub mod model;
+pub mod render;
 pub mod rig;
 
 pub use error::{Error, Location, Result};

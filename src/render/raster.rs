@@ -1,0 +1,278 @@
+//! The z-buffered triangle rasterizer, parallel over bands of rows.
+//!
+//! Triangles are binned by the bands of rows they touch; each band (its colour and depth rows)
+//! is then filled by one rayon task, background first, so no two threads ever write the same
+//! pixel and no locking is needed. Coverage is tested at pixel centres with edge functions
+//! evaluated relative to the triangle's bounding box (small numbers, so `f32` stays exact
+//! enough even at 4x supersampling of a 4K image).
+
+use super::setup::Tri;
+use super::{Image, Rgb};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+
+/// Rows per band: small enough to balance two to many threads, large enough that a
+/// triangle rarely straddles bands.
+const BAND: usize = 16;
+
+/// A colour and depth buffer.
+pub(crate) struct Frame {
+    pub width: usize,
+    pub height: usize,
+    /// RGBA bytes, opaque.
+    pub color: Vec<u8>,
+    /// Depth key per pixel (larger is nearer); `-inf` where nothing was drawn.
+    pub depth: Vec<f32>,
+}
+
+/// The wireframe style: colour and line width in (supersampled) pixels.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Wire {
+    pub color: Rgb,
+    pub width: f32,
+}
+
+impl Frame {
+    /// Rasterizes `tris` over a vertical `background` gradient (top, bottom).
+    pub fn draw(
+        width: usize,
+        height: usize,
+        background: (Rgb, Rgb),
+        tris: &[Tri],
+        wire: Option<Wire>,
+    ) -> Frame {
+        let bands = height.div_ceil(BAND);
+        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+        for (i, t) in tris.iter().enumerate() {
+            let ys = [t.v[0][1], t.v[1][1], t.v[2][1]];
+            let lo = ys.iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = ys.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo >= height as f32 {
+                continue;
+            }
+            let first = ((lo - 0.5).ceil().max(0.0) as usize) / BAND;
+            let last = (((hi - 0.5).floor().max(0.0) as usize).min(height - 1)) / BAND;
+            for bin in &mut bins[first..=last.min(bands - 1)] {
+                bin.push(i as u32);
+            }
+        }
+        let mut color = vec![0u8; width * height * 4];
+        let mut depth = vec![f32::NEG_INFINITY; width * height];
+        color
+            .par_chunks_mut(BAND * width * 4)
+            .zip(depth.par_chunks_mut(BAND * width))
+            .zip(bins.par_iter())
+            .enumerate()
+            .for_each(|(b, ((col, dep), bin))| {
+                let y0 = b * BAND;
+                let rows = dep.len() / width;
+                fill_background(col, width, y0, rows, height, background);
+                let mut band = Band {
+                    width,
+                    y0,
+                    rows,
+                    color: col,
+                    depth: dep,
+                };
+                for &i in bin {
+                    band.triangle(&tris[i as usize], wire);
+                }
+            });
+        Frame {
+            width,
+            height,
+            color,
+            depth,
+        }
+    }
+
+    /// The largest depth key in the `s` x `s` block of the output pixel (`x`, `y`).
+    pub fn key_at(&self, x: i64, y: i64, s: usize) -> f32 {
+        let mut k = f32::NEG_INFINITY;
+        for dy in 0..s as i64 {
+            for dx in 0..s as i64 {
+                let (px, py) = (x * s as i64 + dx, y * s as i64 + dy);
+                if px >= 0 && py >= 0 && (px as usize) < self.width && (py as usize) < self.height {
+                    k = k.max(self.depth[py as usize * self.width + px as usize]);
+                }
+            }
+        }
+        k
+    }
+
+    /// The colour buffer averaged down by `s` in each direction, as an image.
+    pub fn resolve(&mut self, s: usize) -> Result<Image> {
+        let (w, h) = (self.width / s, self.height / s);
+        let bytes = if s == 1 {
+            std::mem::take(&mut self.color)
+        } else {
+            let mut out = vec![0u8; w * h * 4];
+            let src = &self.color;
+            let sw = self.width;
+            out.par_chunks_mut(w * 4).enumerate().for_each(|(y, row)| {
+                let norm = 1.0 / (s * s) as f32;
+                for x in 0..w {
+                    let mut acc = [0u32; 3];
+                    for dy in 0..s {
+                        let base = ((y * s + dy) * sw + x * s) * 4;
+                        for dx in 0..s {
+                            let p = base + dx * 4;
+                            acc[0] += src[p] as u32;
+                            acc[1] += src[p + 1] as u32;
+                            acc[2] += src[p + 2] as u32;
+                        }
+                    }
+                    for c in 0..3 {
+                        row[x * 4 + c] = (acc[c] as f32 * norm).round() as u8;
+                    }
+                    row[x * 4 + 3] = 255;
+                }
+            });
+            out
+        };
+        let size = tiny_skia::IntSize::from_wh(w as u32, h as u32)
+            .ok_or_else(|| Error::invalid("render", "empty image", "give a non-zero size"))?;
+        Image::from_vec(bytes, size).ok_or_else(|| {
+            Error::invalid(
+                "render",
+                "the colour buffer does not match the image size",
+                "this is a bug in populace; report it",
+            )
+        })
+    }
+}
+
+fn fill_background(
+    col: &mut [u8],
+    width: usize,
+    y0: usize,
+    rows: usize,
+    height: usize,
+    (top, bottom): (Rgb, Rgb),
+) {
+    for r in 0..rows {
+        let t = (y0 + r) as f32 / (height.max(2) - 1) as f32;
+        let c = top.mix(bottom, t);
+        let px = [c.0, c.1, c.2, 255];
+        for p in col[r * width * 4..(r + 1) * width * 4].chunks_exact_mut(4) {
+            p.copy_from_slice(&px);
+        }
+    }
+}
+
+/// The rows of one band.
+struct Band<'a> {
+    width: usize,
+    y0: usize,
+    rows: usize,
+    color: &'a mut [u8],
+    depth: &'a mut [f32],
+}
+
+impl Band<'_> {
+    fn triangle(&mut self, t: &Tri, wire: Option<Wire>) {
+        let [a, b, c] = t.v;
+        let min_x = a[0].min(b[0]).min(c[0]);
+        let max_x = a[0].max(b[0]).max(c[0]);
+        let min_y = a[1].min(b[1]).min(c[1]);
+        let max_y = a[1].max(b[1]).max(c[1]);
+        // Pixels whose centre (i + 0.5) lies inside the box.
+        let x0 = (min_x - 0.5).ceil().max(0.0);
+        let x1 = (max_x - 0.5).floor().min(self.width as f32 - 1.0);
+        let y0 = (min_y - 0.5).ceil().max(self.y0 as f32);
+        let y1 = (max_y - 0.5)
+            .floor()
+            .min((self.y0 + self.rows) as f32 - 1.0);
+        if !(x0 <= x1 && y0 <= y1) {
+            return;
+        }
+        // Corners relative to the first pixel centre of the box.
+        let (ox, oy) = (x0 + 0.5, y0 + 0.5);
+        let p = [
+            [a[0] - ox, a[1] - oy],
+            [b[0] - ox, b[1] - oy],
+            [c[0] - ox, c[1] - oy],
+        ];
+        // Edge i runs from corner i+1 to corner i+2; its function is the doubled area of the
+        // sub-triangle opposite corner i, so the three sum to the triangle's doubled area.
+        let edge = |i: usize| {
+            let (u, v) = (p[(i + 1) % 3], p[(i + 2) % 3]);
+            // value at the box origin, step along x, step along y
+            (
+                (v[0] - u[0]) * (0.0 - u[1]) - (v[1] - u[1]) * (0.0 - u[0]),
+                -(v[1] - u[1]),
+                v[0] - u[0],
+            )
+        };
+        let area2 =
+            (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+        if area2.is_nan() || area2.abs() <= 1e-9 {
+            return;
+        }
+        // Orient every edge function positive inside, whatever the screen winding.
+        let sign = area2.signum();
+        let inv_area = 1.0 / area2.abs();
+        let e = [edge(0), edge(1), edge(2)];
+        let e = e.map(|(v, dx, dy)| (v * sign, dx * sign, dy * sign));
+        // Wire edge distances: edge i (opposite corner i) is the mesh edge from corner i+1
+        // to i+2, which is wire bit (i + 1) % 3.
+        let wire = wire.filter(|_| t.wire != 0).map(|w| {
+            let mut inv_len = [0f32; 3];
+            for (i, l) in inv_len.iter_mut().enumerate() {
+                if t.wire & (1 << ((i + 1) % 3)) != 0 {
+                    let (u, v) = (p[(i + 1) % 3], p[(i + 2) % 3]);
+                    *l = 1.0 / ((v[0] - u[0]).hypot(v[1] - u[1])).max(1e-6);
+                }
+            }
+            (w, inv_len)
+        });
+        let k = [a[2], b[2], c[2]];
+        let cols = t.c;
+        let w = self.width;
+        let (x0i, x1i) = (x0 as usize, x1 as usize);
+        for (row, y) in (y0 as usize..=y1 as usize).enumerate() {
+            let fy = row as f32;
+            let mut w0 = e[0].0 + e[0].2 * fy;
+            let mut w1 = e[1].0 + e[1].2 * fy;
+            let mut w2 = e[2].0 + e[2].2 * fy;
+            let base = (y - self.y0) * w;
+            for x in x0i..=x1i {
+                if w0 >= 0.0 && w1 >= 0.0 && w2 >= 0.0 {
+                    let (b0, b1, b2) = (w0 * inv_area, w1 * inv_area, w2 * inv_area);
+                    let key = b0 * k[0] + b1 * k[1] + b2 * k[2];
+                    let i = base + x;
+                    if key > self.depth[i] {
+                        self.depth[i] = key;
+                        let mut rgb = [0f32; 3];
+                        for (ch, v) in rgb.iter_mut().enumerate() {
+                            *v = b0 * cols[0][ch] + b1 * cols[1][ch] + b2 * cols[2][ch];
+                        }
+                        if let Some((wire, inv_len)) = &wire {
+                            let ws = [w0, w1, w2];
+                            let mut d = f32::INFINITY;
+                            for j in 0..3 {
+                                if inv_len[j] > 0.0 {
+                                    d = d.min(ws[j] * inv_len[j]);
+                                }
+                            }
+                            let cover = (wire.width * 0.5 + 0.5 - d).clamp(0.0, 1.0);
+                            if cover > 0.0 {
+                                let wc = [wire.color.0, wire.color.1, wire.color.2];
+                                for ch in 0..3 {
+                                    rgb[ch] += (wc[ch] as f32 - rgb[ch]) * cover;
+                                }
+                            }
+                        }
+                        let o = i * 4;
+                        self.color[o] = rgb[0].clamp(0.0, 255.0) as u8;
+                        self.color[o + 1] = rgb[1].clamp(0.0, 255.0) as u8;
+                        self.color[o + 2] = rgb[2].clamp(0.0, 255.0) as u8;
+                    }
+                }
+                w0 += e[0].1;
+                w1 += e[1].1;
+                w2 += e[2].1;
+            }
+        }
+    }
+}

@@ -1,0 +1,423 @@
+//! Rendering meshes and models: layers, floor and shadow, overlays.
+
+use super::camera::Camera;
+use super::normals::ShadingNormals;
+use super::overlay::Overlay;
+use super::raster::{Frame, Wire};
+use super::setup::{self, Flat, Lights, LitMesh, Projector, Tri};
+use super::{Floor, Image, RenderOptions, Rgb};
+use crate::error::Result;
+use crate::geom::{Aabb, Real, Vec3};
+use crate::landmarks::Landmarks;
+use crate::mesh::Mesh;
+use crate::model::Model;
+use std::borrow::Cow;
+
+/// One mesh of a scene, with its colour, placement and overlays.
+#[derive(Debug, Clone)]
+pub struct Layer<'a> {
+    /// The surface.
+    pub mesh: &'a Mesh,
+    /// Its colour (`None`: [`RenderOptions::color`]).
+    pub color: Option<Rgb>,
+    /// Translation applied to the mesh and its overlays (to place meshes side by side).
+    pub offset: Vec3,
+    /// Landmark marker positions, in the mesh's space.
+    pub markers: Vec<Vec3>,
+    /// Contours (unordered rings of points), in the mesh's space.
+    pub contours: Vec<Vec<Vec3>>,
+}
+
+impl<'a> Layer<'a> {
+    /// A bare mesh in the default colour.
+    pub fn new(mesh: &'a Mesh) -> Self {
+        Layer {
+            mesh,
+            color: None,
+            offset: Vec3::zeros(),
+            markers: Vec::new(),
+            contours: Vec::new(),
+        }
+    }
+
+    /// The mesh with the markers and contours of `landmarks` resolved on its vertices (vertex
+    /// anchors follow a posed mesh; point anchors stay where they are).
+    pub fn annotated(mesh: &'a Mesh, landmarks: &Landmarks) -> Self {
+        let p = &mesh.positions;
+        Layer {
+            markers: landmarks.resolve(p).into_values().collect(),
+            contours: landmarks
+                .contours
+                .values()
+                .map(|c| c.points(p))
+                .filter(|c| c.len() >= 3)
+                .collect(),
+            ..Layer::new(mesh)
+        }
+    }
+
+    /// The model's mesh with its landmarks and contours, when it has them.
+    pub fn from_model(model: &'a Model) -> Self {
+        match &model.landmarks {
+            Some(l) => Layer::annotated(&model.mesh, l),
+            None => Layer::new(&model.mesh),
+        }
+    }
+
+    /// Sets the colour.
+    pub fn with_color(mut self, color: Rgb) -> Self {
+        self.color = Some(color);
+        self
+    }
+
+    /// Sets the translation.
+    pub fn with_offset(mut self, offset: Vec3) -> Self {
+        self.offset = offset;
+        self
+    }
+
+    /// Bounds of the placed mesh.
+    pub fn bounds(&self) -> Aabb {
+        let b = self.mesh.bounds();
+        if b.is_empty() {
+            return b;
+        }
+        Aabb {
+            min: b.min + self.offset,
+            max: b.max + self.offset,
+        }
+    }
+}
+
+/// Bounds of all layers together.
+pub fn scene_bounds(layers: &[Layer]) -> Aabb {
+    let mut b = Aabb::empty();
+    for l in layers {
+        let lb = l.bounds();
+        if !lb.is_empty() {
+            b.grow(&lb.min);
+            b.grow(&lb.max);
+        }
+    }
+    b
+}
+
+/// Renders one mesh.
+///
+/// # Errors
+/// As [`render_layers`].
+///
+/// # Performance
+/// See [`render_layers`].
+pub fn render_mesh(mesh: &Mesh, camera: &Camera, options: &RenderOptions) -> Result<Image> {
+    render_layers(&[Layer::new(mesh)], camera, options)
+}
+
+/// Renders a model; with [`RenderOptions::landmarks`] / [`RenderOptions::contours`], its
+/// landmarks as markers and its contours as polylines.
+///
+/// # Errors
+/// As [`render_layers`].
+///
+/// # Performance
+/// See [`render_layers`].
+pub fn render_model(model: &Model, camera: &Camera, options: &RenderOptions) -> Result<Image> {
+    render_layers(&[Layer::from_model(model)], camera, options)
+}
+
+/// Renders several meshes into one image: overlaid in the same space (an example and its
+/// fit) or placed side by side with [`Layer::offset`]. The z-buffer sorts them out.
+///
+/// Triangles with out-of-range indices, degenerate or non-finite triangles are skipped, never
+/// a panic.
+///
+/// # Errors
+/// [`crate::Error::Limit`] / [`crate::Error::Invalid`] from [`RenderOptions::check`].
+///
+/// # Performance
+/// Setup is O(V + F) and parallel over triangles; rasterization is parallel over bands of 16
+/// rows. A 13k-vertex body: about 1 ms at 320x180, 6 ms at 1920x1080 on two cores (see
+/// BENCHMARKS.md); supersampling multiplies the pixel work by `s * s`.
+pub fn render_layers(layers: &[Layer], camera: &Camera, options: &RenderOptions) -> Result<Image> {
+    options.check()?;
+    let s = options.supersample as usize;
+    let (w, h) = (options.width as usize * s, options.height as usize * s);
+    let proj = Projector::new(camera, w as u32, h as u32);
+    let lights = Lights::new(&proj.basis);
+    let bounds = scene_bounds(layers);
+    let mut tris: Vec<Tri> = Vec::new();
+    let placed: Vec<Cow<[Vec3]>> = layers.iter().map(placed_positions).collect();
+    if !bounds.is_empty() {
+        floor(&bounds, layers, &placed, camera, options, &proj, &mut tris);
+    }
+    for (layer, pos) in layers.iter().zip(&placed) {
+        let normals = ShadingNormals::new(pos, &layer.mesh.triangles, options.crease_angle);
+        let wire = if options.wireframe {
+            setup::wire_flags(layer.mesh)
+        } else {
+            Vec::new()
+        };
+        let c = layer.color.unwrap_or(options.color);
+        let m = LitMesh {
+            positions: pos,
+            normals: &normals,
+            triangles: &layer.mesh.triangles,
+            wire: &wire,
+            color: [c.0 as f32, c.1 as f32, c.2 as f32],
+            cull: options.cull_backfaces,
+        };
+        setup::lit(&m, &proj, &lights, &mut tris);
+    }
+    let wire = options.wireframe.then_some(Wire {
+        color: options.wire_color,
+        width: s as f32 * (options.height as f32 / 900.0).clamp(0.8, 1.6),
+    });
+    let mut frame = Frame::draw(w, h, options.background, &tris, wire);
+    let mut img = frame.resolve(s)?;
+    if options.landmarks || options.contours {
+        let ov = Overlay {
+            frame: &frame,
+            proj: &proj,
+            supersample: s,
+            tolerance: bounds.diagonal() * 0.012,
+        };
+        let scale = (options.height as f32 / 240.0).clamp(1.0, 4.0);
+        for layer in layers {
+            let shift = |pts: &[Vec3]| pts.iter().map(|p| p + layer.offset).collect::<Vec<_>>();
+            if options.contours {
+                for c in &layer.contours {
+                    ov.contour(&mut img, &shift(c), options.contour_color, 1.2 * scale);
+                }
+            }
+            if options.landmarks {
+                ov.markers(
+                    &mut img,
+                    &shift(&layer.markers),
+                    options.landmark_color,
+                    2.2 * scale,
+                );
+            }
+        }
+    }
+    Ok(img)
+}
+
+fn placed_positions<'a>(layer: &Layer<'a>) -> Cow<'a, [Vec3]> {
+    if layer.offset == Vec3::zeros() {
+        Cow::Borrowed(&layer.mesh.positions)
+    } else {
+        Cow::Owned(
+            layer
+                .mesh
+                .positions
+                .iter()
+                .map(|p| p + layer.offset)
+                .collect(),
+        )
+    }
+}
+
+/// Where shadows fall: from above, a little in front and to the left, so the shadow shows
+/// behind and to the right of a body seen from the front.
+const SHADOW_DIR: [Real; 3] = [0.18, -1.0, -0.3];
+const DISC_SEGMENTS: usize = 64;
+
+/// The floor disc and the shadows (or the ground line), as flat triangles.
+fn floor(
+    bounds: &Aabb,
+    layers: &[Layer],
+    placed: &[Cow<[Vec3]>],
+    camera: &Camera,
+    options: &RenderOptions,
+    proj: &Projector,
+    tris: &mut Vec<Tri>,
+) {
+    let e = bounds.extent();
+    let c = bounds.center();
+    let y = bounds.min.y;
+    let size = e.y.max(e.x).max(e.z).max(1e-6);
+    // From below the floor, a floor would hide the model.
+    if options.floor == Floor::None || proj.basis.eye.y <= y {
+        return;
+    }
+    let rgb = |c: Rgb| [c.0 as f32, c.1 as f32, c.2 as f32];
+    let bottom = options.background.1;
+    if options.floor == Floor::Line {
+        // A thin upright quad facing the camera, so it shows even at eye level.
+        let r = proj.basis.right;
+        let half = 0.5 * e.x.max(e.z) + 0.4 * size;
+        let t = camera.world_per_pixel(options.height) * 1.5;
+        let base = Vec3::new(c.x, y, c.z);
+        let pos = vec![
+            base - r * half,
+            base + r * half,
+            base + r * half - Vec3::y() * t,
+            base - r * half - Vec3::y() * t,
+        ];
+        let col = vec![rgb(bottom.scale(0.45)); 4];
+        let f = Flat {
+            positions: &pos,
+            colors: &col,
+            triangles: &[[0, 1, 2], [0, 2, 3]],
+        };
+        setup::flat(&f, proj, tris);
+        return;
+    }
+    // A disc in three rings: flat floor colour inside, fading to the background at the rim.
+    let floor_c = bottom.mix(Rgb::WHITE, 0.25);
+    let r = 0.5 * e.x.max(e.z) + 0.6 * size;
+    let disc_y = y - 0.004 * size;
+    let mut pos = vec![Vec3::new(c.x, disc_y, c.z)];
+    let mut col = vec![rgb(floor_c)];
+    for (radius, colour) in [(0.55 * r, floor_c), (r, bottom)] {
+        for k in 0..DISC_SEGMENTS {
+            let a = k as Real / DISC_SEGMENTS as Real * std::f64::consts::TAU;
+            pos.push(Vec3::new(
+                c.x + radius * a.cos(),
+                disc_y,
+                c.z + radius * a.sin(),
+            ));
+            col.push(rgb(colour));
+        }
+    }
+    let n = DISC_SEGMENTS as u32;
+    let mut ts = Vec::with_capacity(3 * DISC_SEGMENTS);
+    for k in 0..n {
+        let (a, b) = (1 + k, 1 + (k + 1) % n);
+        ts.push([0, a, b]);
+        ts.push([a, a + n, b + n]);
+        ts.push([a, b + n, b]);
+    }
+    setup::flat(
+        &Flat {
+            positions: &pos,
+            colors: &col,
+            triangles: &ts,
+        },
+        proj,
+        tris,
+    );
+    let l = Vec3::from(SHADOW_DIR).normalize();
+    let shadow_y = y - 0.002 * size;
+    let shade = rgb(floor_c.scale(0.62));
+    for (layer, positions) in layers.iter().zip(placed) {
+        // Each vertex slides along the light onto the floor; the triangles keep their
+        // indices, so the shadow is the mesh's own silhouette from the light.
+        let flat_pos: Vec<Vec3> = positions
+            .iter()
+            .map(|p| p + l * ((shadow_y - p.y) / l.y))
+            .collect();
+        let cols = vec![shade; flat_pos.len()];
+        setup::flat(
+            &Flat {
+                positions: &flat_pos,
+                colors: &cols,
+                triangles: &layer.mesh.triangles,
+            },
+            proj,
+            tris,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::fixtures::cube;
+    use crate::render::camera::{Projection, View};
+    use crate::render::pixel;
+    use std::collections::BTreeMap;
+
+    const KEY: Rgb = Rgb(255, 0, 255);
+
+    fn plain(w: u32, h: u32) -> RenderOptions {
+        RenderOptions {
+            background: (KEY, KEY),
+            floor: Floor::None,
+            ..RenderOptions::sized(w, h)
+        }
+    }
+
+    fn histogram(img: &Image) -> BTreeMap<(u8, u8, u8), usize> {
+        let mut m = BTreeMap::new();
+        for y in 0..img.height() {
+            for x in 0..img.width() {
+                let p = pixel(img, x, y).unwrap();
+                *m.entry((p.0, p.1, p.2)).or_insert(0) += 1;
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn a_flat_face_shades_flat_and_two_faces_differ() {
+        let c = cube();
+        let cam = Camera {
+            projection: Projection::Orthographic { height: 2.0 },
+            ..Camera::orbit(Vec3::new(0.5, 0.5, 0.5), 0.0, 0.0, 3.0)
+        };
+        let img = render_mesh(&c, &cam, &plain(64, 64)).unwrap();
+        let h = histogram(&img);
+        // Background plus one face colour: the front face is a single flat shade.
+        assert_eq!(h.len(), 2, "{h:?}");
+        let three_q = Camera::fit(&c.bounds(), View::ThreeQuarter, 1.0);
+        let img = render_mesh(&c, &three_q, &plain(64, 64)).unwrap();
+        let h = histogram(&img);
+        let big: Vec<_> = h
+            .iter()
+            .filter(|(k, n)| **n > 200 && **k != (255, 0, 255))
+            .collect();
+        assert!(big.len() >= 2, "two visible faces, two shades: {h:?}");
+    }
+
+    #[test]
+    fn the_nearer_layer_wins_whatever_the_order() {
+        let c = cube();
+        let cam = Camera::orbit(Vec3::new(0.5, 0.5, 0.5), 0.0, 0.0, 4.0);
+        let near = Layer::new(&c)
+            .with_color(Rgb(250, 10, 10))
+            .with_offset(Vec3::new(0.0, 0.0, 1.5));
+        let far = Layer::new(&c).with_color(Rgb(10, 250, 10));
+        let a = render_layers(&[near.clone(), far.clone()], &cam, &plain(48, 48)).unwrap();
+        let b = render_layers(&[far, near], &cam, &plain(48, 48)).unwrap();
+        assert_eq!(a.data(), b.data());
+        let p = pixel(&a, 24, 24).unwrap();
+        assert!(p.0 > p.1, "centre shows the nearer, red cube: {p:?}");
+    }
+
+    #[test]
+    fn supersampling_and_floor_change_the_picture_not_the_frame() {
+        let c = cube();
+        let cam = Camera::fit(&c.bounds(), View::Front, 1.0);
+        let one = render_mesh(&c, &cam, &plain(40, 40)).unwrap();
+        let o = RenderOptions {
+            supersample: 3,
+            ..plain(40, 40)
+        };
+        let three = render_mesh(&c, &cam, &o).unwrap();
+        assert_eq!((three.width(), three.height()), (40, 40));
+        // Edge pixels blend background and cube: more distinct colours.
+        assert!(histogram(&three).len() > histogram(&one).len());
+        let floor = RenderOptions {
+            floor: Floor::Shadow,
+            ..plain(40, 40)
+        };
+        let f = render_mesh(&c, &cam, &floor).unwrap();
+        assert!(
+            histogram(&f).get(&(255, 0, 255)).copied().unwrap_or(0)
+                < histogram(&one)[&(255, 0, 255)]
+        );
+    }
+
+    #[test]
+    fn broken_meshes_render_without_panicking() {
+        let mut m = cube();
+        m.triangles.push([0, 1, 99]);
+        m.positions[6] = Vec3::new(f64::NAN, 0.0, 0.0);
+        let cam = Camera::fit(&cube().bounds(), View::Front, 1.0);
+        assert!(render_mesh(&m, &cam, &plain(32, 32)).is_ok());
+        let empty = Mesh::default();
+        assert!(render_mesh(&empty, &cam, &RenderOptions::sized(16, 16)).is_ok());
+        assert!(render_mesh(&m, &cam, &RenderOptions::sized(0, 16)).is_err());
+    }
+}
