@@ -4,6 +4,7 @@
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
 mod io_suite;
+mod render_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -31,6 +32,8 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// Rendering a 13k-vertex body at 320x180 and 1920x1080, a 12-model contact sheet.
+    Render,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -120,6 +123,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Render => render_suite::run(&args.data, args.repeats)?,
     };
     report(&stats, args.json)
 }

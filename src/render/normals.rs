@@ -3,6 +3,7 @@
 //! cube keeps sharp edges while a body shades smooth.
 
 use crate::geom::{Real, Vec3};
+use rayon::prelude::*;
 
 /// Face and vertex normals of a mesh, and what is needed for per-corner normals.
 pub(crate) struct ShadingNormals {
@@ -12,8 +13,8 @@ pub(crate) struct ShadingNormals {
     weighted: Vec<Vec3>,
     /// Area-weighted unit normal per vertex.
     vertex: Vec<Vec3>,
-    /// Vertices whose faces all lie within half the crease angle of the vertex normal: any
-    /// two of their faces are then within the crease angle, so every corner uses `vertex`.
+    /// Vertices no two of whose faces bend more than the crease angle: every corner there
+    /// averages all the faces, which is `vertex`.
     smooth: Vec<bool>,
     /// Triangles around each vertex (compressed rows), for the vertices that are not smooth.
     offsets: Vec<u32>,
@@ -25,12 +26,13 @@ impl ShadingNormals {
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], crease: Real) -> Self {
         let n = positions.len();
         let valid = |t: &[u32; 3]| t.iter().all(|&i| (i as usize) < n);
-        let mut weighted = Vec::with_capacity(triangles.len());
-        let mut face = Vec::with_capacity(triangles.len());
-        let mut vertex = vec![Vec3::zeros(); n];
-        let mut count = vec![0u32; n + 1];
-        for t in triangles {
-            let w = if valid(t) {
+        let weighted: Vec<Vec3> = triangles
+            .par_iter()
+            .with_min_len(4096)
+            .map(|t| {
+                if !valid(t) {
+                    return Vec3::zeros();
+                }
                 let [a, b, c] = t.map(|i| positions[i as usize]);
                 let w = (b - a).cross(&(c - a));
                 if w.iter().all(|x| x.is_finite()) {
@@ -38,47 +40,62 @@ impl ShadingNormals {
                 } else {
                     Vec3::zeros()
                 }
-            } else {
-                Vec3::zeros()
-            };
+            })
+            .collect();
+        let face: Vec<Vec3> = weighted
+            .par_iter()
+            .with_min_len(4096)
+            .map(|w| w.try_normalize(0.0).unwrap_or_else(Vec3::zeros))
+            .collect();
+        let mut vertex = vec![Vec3::zeros(); n];
+        let mut offsets = vec![0u32; n + 1];
+        for (t, w) in triangles.iter().zip(&weighted) {
             if valid(t) {
                 for &i in t {
                     vertex[i as usize] += w;
-                    count[i as usize + 1] += 1;
-                }
-            }
-            face.push(w.try_normalize(0.0).unwrap_or_else(Vec3::zeros));
-            weighted.push(w);
-        }
-        for v in &mut vertex {
-            *v = v.try_normalize(0.0).unwrap_or_else(Vec3::zeros);
-        }
-        let cos_half = (crease * 0.5).cos();
-        let mut smooth = vec![true; n];
-        for (t, f) in triangles.iter().zip(&face) {
-            if valid(t) {
-                for &i in t {
-                    if vertex[i as usize].dot(f) < cos_half {
-                        smooth[i as usize] = false;
-                    }
+                    offsets[i as usize + 1] += 1;
                 }
             }
         }
         for i in 0..n {
-            count[i + 1] += count[i];
+            offsets[i + 1] += offsets[i];
         }
-        let offsets = count.clone();
-        let mut fill = count;
+        let mut next = offsets.clone();
         let mut incident = vec![0u32; offsets[n] as usize];
         for (k, t) in triangles.iter().enumerate() {
             if valid(t) {
                 for &i in t {
-                    let slot = &mut fill[i as usize];
+                    let slot = &mut next[i as usize];
                     incident[*slot as usize] = k as u32;
                     *slot += 1;
                 }
             }
         }
+        vertex
+            .par_iter_mut()
+            .with_min_len(4096)
+            .for_each(|v| *v = v.try_normalize(0.0).unwrap_or_else(Vec3::zeros));
+        let cos_crease = crease.cos();
+        let cos_half = (crease * 0.5).cos();
+        let smooth: Vec<bool> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|v| {
+                let faces = incident[offsets[v] as usize..offsets[v + 1] as usize]
+                    .iter()
+                    .map(|&t| face[t as usize])
+                    .filter(|f| *f != Vec3::zeros());
+                // Within half the crease of the vertex normal: any two faces are within the
+                // crease. Otherwise test the pairs: smooth when no two faces bend more.
+                if faces.clone().all(|f| vertex[v].dot(&f) >= cos_half) {
+                    return true;
+                }
+                let fs: Vec<Vec3> = faces.collect();
+                fs.iter()
+                    .enumerate()
+                    .all(|(i, a)| fs[i + 1..].iter().all(|b| a.dot(b) >= cos_crease))
+            })
+            .collect();
         ShadingNormals {
             face,
             weighted,
@@ -86,13 +103,19 @@ impl ShadingNormals {
             smooth,
             offsets,
             incident,
-            cos_crease: crease.cos(),
+            cos_crease,
         }
     }
 
     /// The unit normal of triangle `t`.
     pub fn face(&self, t: usize) -> Vec3 {
         self.face[t]
+    }
+
+    /// The vertex normal of `v` when it is smooth (the same in all its triangles).
+    #[inline]
+    pub fn smooth_normal(&self, v: usize) -> Option<Vec3> {
+        self.smooth[v].then(|| self.vertex[v])
     }
 
     /// The shading normal of vertex `v` in triangle `t`.

@@ -32,32 +32,98 @@ pub(crate) struct Wire {
     pub width: f32,
 }
 
+/// Buffers kept between renders on one thread: allocating and page-faulting megabytes per
+/// frame costs more than drawing a small frame.
+#[derive(Default)]
+pub(crate) struct Buffers {
+    color: Vec<u8>,
+    depth: Vec<f32>,
+    bins: Vec<Vec<u32>>,
+}
+
+/// Per-thread scratch: the triangle list and the frame buffers.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    pub tris: Vec<Tri>,
+    pub buffers: Buffers,
+}
+
+/// Scratch larger than this (bytes) is dropped after use instead of kept.
+const KEEP_BYTES: usize = 96 << 20;
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Option<Box<Scratch>>> = const { std::cell::Cell::new(None) };
+}
+
+/// Runs `f` with this thread's scratch (a fresh one if it is in use, as in a nested call).
+pub(crate) fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    let mut sc = SCRATCH.with(|c| c.take()).unwrap_or_default();
+    let r = f(&mut sc);
+    let bytes = sc.tris.capacity() * std::mem::size_of::<Tri>()
+        + sc.buffers.color.capacity()
+        + sc.buffers.depth.capacity() * 4;
+    if bytes <= KEEP_BYTES {
+        SCRATCH.with(|c| c.set(Some(sc)));
+    }
+    r
+}
+
+/// `floor` as an integer without a libm call (the default x86-64 target has no SSE4.1
+/// rounding instruction). Saturates outside the i32 range.
+#[inline]
+pub(crate) fn floor_i(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from(x < i as f32)
+}
+
+/// `ceil` as an integer, as [`floor_i`].
+#[inline]
+pub(crate) fn ceil_i(x: f32) -> i32 {
+    let i = x as i32;
+    i + i32::from(x > i as f32)
+}
+
 impl Frame {
-    /// Rasterizes `tris` over a vertical `background` gradient (top, bottom).
+    /// Rasterizes `tris` over a vertical `background` gradient (top, bottom). With
+    /// `keep_color` the colour buffer comes from (and later returns to) `buffers`; without,
+    /// it is allocated to be handed over to the image.
     pub fn draw(
         width: usize,
         height: usize,
         background: (Rgb, Rgb),
         tris: &[Tri],
         wire: Option<Wire>,
+        buffers: &mut Buffers,
+        keep_color: bool,
     ) -> Frame {
         let bands = height.div_ceil(BAND);
-        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+        let mut bins = std::mem::take(&mut buffers.bins);
+        bins.iter_mut().for_each(Vec::clear);
+        bins.resize_with(bands, Vec::new);
         for (i, t) in tris.iter().enumerate() {
-            let ys = [t.v[0][1], t.v[1][1], t.v[2][1]];
-            let lo = ys.iter().copied().fold(f32::INFINITY, f32::min);
-            let hi = ys.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo >= height as f32 {
+            let lo = t.v[0][1].min(t.v[1][1]).min(t.v[2][1]);
+            let hi = t.v[0][1].max(t.v[1][1]).max(t.v[2][1]);
+            // NaN (empty slots) fails every comparison and is skipped here.
+            if !(hi >= 0.0 && lo < height as f32) {
                 continue;
             }
-            let first = ((lo - 0.5).ceil().max(0.0) as usize) / BAND;
-            let last = (((hi - 0.5).floor().max(0.0) as usize).min(height - 1)) / BAND;
+            let first = ceil_i(lo - 0.5).max(0) as usize / BAND;
+            let last = (floor_i(hi - 0.5).max(0) as usize).min(height - 1) / BAND;
             for bin in &mut bins[first..=last.min(bands - 1)] {
                 bin.push(i as u32);
             }
         }
-        let mut color = vec![0u8; width * height * 4];
-        let mut depth = vec![f32::NEG_INFINITY; width * height];
+        let n = width * height;
+        let mut color = if keep_color {
+            let mut c = std::mem::take(&mut buffers.color);
+            c.resize(n * 4, 0);
+            c
+        } else {
+            vec![0u8; n * 4]
+        };
+        let mut depth = std::mem::take(&mut buffers.depth);
+        depth.clear();
+        depth.resize(n, f32::NEG_INFINITY);
         color
             .par_chunks_mut(BAND * width * 4)
             .zip(depth.par_chunks_mut(BAND * width))
@@ -78,11 +144,20 @@ impl Frame {
                     band.triangle(&tris[i as usize], wire);
                 }
             });
+        buffers.bins = bins;
         Frame {
             width,
             height,
             color,
             depth,
+        }
+    }
+
+    /// Gives the buffers back for the next frame.
+    pub fn recycle(self, buffers: &mut Buffers) {
+        buffers.depth = self.depth;
+        if self.color.capacity() > 0 {
+            buffers.color = self.color;
         }
     }
 
@@ -153,9 +228,14 @@ fn fill_background(
     for r in 0..rows {
         let t = (y0 + r) as f32 / (height.max(2) - 1) as f32;
         let c = top.mix(bottom, t);
-        let px = [c.0, c.1, c.2, 255];
-        for p in col[r * width * 4..(r + 1) * width * 4].chunks_exact_mut(4) {
-            p.copy_from_slice(&px);
+        let row = &mut col[r * width * 4..(r + 1) * width * 4];
+        row[..4].copy_from_slice(&[c.0, c.1, c.2, 255]);
+        // Doubling copies: a handful of memcpy calls per row instead of a store per pixel.
+        let mut filled = 4;
+        while filled < row.len() {
+            let n = filled.min(row.len() - filled);
+            row.copy_within(..n, filled);
+            filled += n;
         }
     }
 }
@@ -227,16 +307,42 @@ impl Band<'_> {
             (w, inv_len)
         });
         let k = [a[2], b[2], c[2]];
-        let cols = t.c;
+        let cols = t.c.map(|c| c.map(f32::from));
         let w = self.width;
         let (x0i, x1i) = (x0 as usize, x1 as usize);
+        let last = x1i - x0i;
         for (row, y) in (y0 as usize..=y1 as usize).enumerate() {
             let fy = row as f32;
-            let mut w0 = e[0].0 + e[0].2 * fy;
-            let mut w1 = e[1].0 + e[1].2 * fy;
-            let mut w2 = e[2].0 + e[2].2 * fy;
+            let r = [
+                e[0].0 + e[0].2 * fy,
+                e[1].0 + e[1].2 * fy,
+                e[2].0 + e[2].2 * fy,
+            ];
+            // The span of this row inside all three edges, widened by a pixel so round-off
+            // in the division never drops a pixel the per-pixel test would keep.
+            let (mut lo, mut hi) = (0.0f32, last as f32);
+            for j in 0..3 {
+                let a = e[j].1;
+                if a > 0.0 {
+                    lo = lo.max(-r[j] / a);
+                } else if a < 0.0 {
+                    hi = hi.min(r[j] / -a);
+                } else if r[j] < 0.0 {
+                    hi = -1.0;
+                }
+            }
+            if hi < lo - 1.0 {
+                continue;
+            }
+            let k0 = (floor_i(lo) - 1).max(0) as usize;
+            let k1 = ((ceil_i(hi) + 1).max(0) as usize).min(last);
             let base = (y - self.y0) * w;
-            for x in x0i..=x1i {
+            for kx in k0..=k1 {
+                let fk = kx as f32;
+                let w0 = r[0] + e[0].1 * fk;
+                let w1 = r[1] + e[1].1 * fk;
+                let w2 = r[2] + e[2].1 * fk;
+                let x = x0i + kx;
                 if w0 >= 0.0 && w1 >= 0.0 && w2 >= 0.0 {
                     let (b0, b1, b2) = (w0 * inv_area, w1 * inv_area, w2 * inv_area);
                     let key = b0 * k[0] + b1 * k[1] + b2 * k[2];
@@ -269,9 +375,6 @@ impl Band<'_> {
                         self.color[o + 2] = rgb[2].clamp(0.0, 255.0) as u8;
                     }
                 }
-                w0 += e[0].1;
-                w1 += e[1].1;
-                w2 += e[2].1;
             }
         }
     }

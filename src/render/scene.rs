@@ -3,7 +3,7 @@
 use super::camera::Camera;
 use super::normals::ShadingNormals;
 use super::overlay::Overlay;
-use super::raster::{Frame, Wire};
+use super::raster::{Frame, Scratch, Wire, with_scratch};
 use super::setup::{self, Flat, Lights, LitMesh, Projector, Tri};
 use super::{Floor, Image, RenderOptions, Rgb};
 use crate::error::Result;
@@ -140,15 +140,25 @@ pub fn render_model(model: &Model, camera: &Camera, options: &RenderOptions) -> 
 /// BENCHMARKS.md); supersampling multiplies the pixel work by `s * s`.
 pub fn render_layers(layers: &[Layer], camera: &Camera, options: &RenderOptions) -> Result<Image> {
     options.check()?;
+    with_scratch(|sc| render_with(layers, camera, options, sc))
+}
+
+fn render_with(
+    layers: &[Layer],
+    camera: &Camera,
+    options: &RenderOptions,
+    sc: &mut Scratch,
+) -> Result<Image> {
     let s = options.supersample as usize;
     let (w, h) = (options.width as usize * s, options.height as usize * s);
     let proj = Projector::new(camera, w as u32, h as u32);
     let lights = Lights::new(&proj.basis);
     let bounds = scene_bounds(layers);
-    let mut tris: Vec<Tri> = Vec::new();
+    let Scratch { tris, buffers } = sc;
+    tris.clear();
     let placed: Vec<Cow<[Vec3]>> = layers.iter().map(placed_positions).collect();
     if !bounds.is_empty() {
-        floor(&bounds, layers, &placed, camera, options, &proj, &mut tris);
+        floor(&bounds, layers, &placed, camera, options, &proj, tris);
     }
     for (layer, pos) in layers.iter().zip(&placed) {
         let normals = ShadingNormals::new(pos, &layer.mesh.triangles, options.crease_angle);
@@ -166,13 +176,13 @@ pub fn render_layers(layers: &[Layer], camera: &Camera, options: &RenderOptions)
             color: [c.0 as f32, c.1 as f32, c.2 as f32],
             cull: options.cull_backfaces,
         };
-        setup::lit(&m, &proj, &lights, &mut tris);
+        setup::lit(&m, &proj, &lights, tris);
     }
     let wire = options.wireframe.then_some(Wire {
         color: options.wire_color,
         width: s as f32 * (options.height as f32 / 900.0).clamp(0.8, 1.6),
     });
-    let mut frame = Frame::draw(w, h, options.background, &tris, wire);
+    let mut frame = Frame::draw(w, h, options.background, tris, wire, buffers, s > 1);
     let mut img = frame.resolve(s)?;
     if options.landmarks || options.contours {
         let ov = Overlay {
@@ -199,6 +209,7 @@ pub fn render_layers(layers: &[Layer], camera: &Camera, options: &RenderOptions)
             }
         }
     }
+    frame.recycle(buffers);
     Ok(img)
 }
 

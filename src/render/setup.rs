@@ -3,6 +3,7 @@
 
 use super::camera::{Basis, Camera, Projection};
 use super::normals::ShadingNormals;
+use super::raster::{ceil_i, floor_i};
 use crate::geom::{Real, Vec3};
 use rayon::prelude::*;
 
@@ -13,8 +14,8 @@ pub(crate) struct Tri {
     /// `[x, y, key]` per corner; x right and y down in (supersampled) pixels; the key is
     /// larger for nearer points and linear in screen space (1/depth or -depth).
     pub v: [[f32; 3]; 3],
-    /// Linear RGB in 0..=255 per corner.
-    pub c: [[f32; 3]; 3],
+    /// RGB per corner.
+    pub c: [[u8; 3]; 3],
     /// Bit `i` set: the edge from corner `i` to corner `i + 1` is a wireframe edge.
     pub wire: u8,
 }
@@ -152,85 +153,159 @@ struct Corner {
     wire: bool,
 }
 
+/// Camera-space and screen positions of every vertex; the screen position is NaN for a
+/// vertex behind the near plane (its triangles go through clipping).
+fn project_vertices(positions: &[Vec3], proj: &Projector) -> Vec<(ViewPoint, [f32; 3])> {
+    positions
+        .par_iter()
+        .with_min_len(1024)
+        .map(|p| {
+            let v = proj.view_point(p);
+            let ok = v[2] >= proj.near && v.iter().all(|x| x.is_finite());
+            (v, if ok { proj.screen(&v) } else { [f32::NAN; 3] })
+        })
+        .collect()
+}
+
+/// A triangle of projected vertices: into its `slot` when all three are in front of the
+/// near plane, through [`emit`]'s clipping into `extra` otherwise (the slot stays empty).
+#[inline]
+fn place(
+    pv: &[(ViewPoint, [f32; 3]); 3],
+    c: [[f32; 3]; 3],
+    wire: u8,
+    proj: &Projector,
+    slot: &mut Tri,
+    extra: &mut Vec<Tri>,
+) {
+    if pv.iter().all(|(_, s)| !s[0].is_nan()) {
+        // No pixel centre inside the box: nothing to draw (most triangles of a dense
+        // mesh in a small image).
+        let xs = [pv[0].1[0], pv[1].1[0], pv[2].1[0]];
+        let ys = [pv[0].1[1], pv[1].1[1], pv[2].1[1]];
+        let (x0, x1) = (xs[0].min(xs[1]).min(xs[2]), xs[0].max(xs[1]).max(xs[2]));
+        let (y0, y1) = (ys[0].min(ys[1]).min(ys[2]), ys[0].max(ys[1]).max(ys[2]));
+        if ceil_i(x0 - 0.5) > floor_i(x1 - 0.5) || ceil_i(y0 - 0.5) > floor_i(y1 - 0.5) {
+            return;
+        }
+        *slot = Tri {
+            v: pv.map(|(_, s)| s),
+            c: c.map(pack),
+            wire,
+        };
+    } else {
+        let corners = [0, 1, 2].map(|j| Corner {
+            v: pv[j].0,
+            c: c[j],
+            wire: wire & (1 << j) != 0,
+        });
+        emit(&corners, proj, extra);
+    }
+}
+
+const CHUNK: usize = 2048;
+
+impl Tri {
+    /// A triangle the rasterizer skips (its corners are NaN).
+    pub const EMPTY: Tri = Tri {
+        v: [[f32::NAN; 3]; 3],
+        c: [[0; 3]; 3],
+        wire: 0,
+    };
+}
+
+#[inline]
+fn pack(c: [f32; 3]) -> [u8; 3] {
+    // Float-to-int `as` saturates (and maps NaN to 0): no clamp needed.
+    c.map(|x| (x + 0.5) as u8)
+}
+
+/// Runs `f(triangle index, triangle, slot, extra)` over `triangles` in parallel chunks,
+/// writing one slot per triangle at the end of `out` (no copying of the results) and
+/// appending the triangles that clipping produced.
+fn fill<F>(triangles: &[[u32; 3]], out: &mut Vec<Tri>, f: F)
+where
+    F: Fn(usize, &[u32; 3], &mut Tri, &mut Vec<Tri>) + Sync,
+{
+    let start = out.len();
+    out.resize(start + triangles.len(), Tri::EMPTY);
+    let extra: Vec<Vec<Tri>> = out[start..]
+        .par_chunks_mut(CHUNK)
+        .zip(triangles.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(chunk, (slots, ts))| {
+            let mut extra = Vec::new();
+            for (k, (slot, t)) in slots.iter_mut().zip(ts).enumerate() {
+                f(chunk * CHUNK + k, t, slot, &mut extra);
+            }
+            extra
+        })
+        .collect();
+    for e in extra {
+        out.extend(e);
+    }
+}
+
 /// Sets up every triangle of `mesh` (in parallel), appending to `out`.
 pub(crate) fn lit(mesh: &LitMesh, proj: &Projector, lights: &Lights, out: &mut Vec<Tri>) {
     let n = mesh.positions.len();
-    let tris: Vec<Tri> = mesh
-        .triangles
-        .par_chunks(2048)
-        .enumerate()
-        .flat_map_iter(|(chunk, ts)| {
-            let mut local = Vec::with_capacity(ts.len());
-            for (k, t) in ts.iter().enumerate() {
-                let i = chunk * 2048 + k;
-                let [a, b, c] = t.map(|x| x as usize);
-                if a >= n || b >= n || c >= n {
-                    continue;
-                }
-                let p = [mesh.positions[a], mesh.positions[b], mesh.positions[c]];
-                let fnorm = mesh.normals.face(i);
-                if fnorm == Vec3::zeros() {
-                    continue;
-                }
-                // Facing is decided in world space; the screen winding can flip under
-                // near-plane clipping, this cannot.
-                let to_eye = if proj.perspective {
-                    proj.basis.eye - p[0]
-                } else {
-                    -proj.basis.forward
-                };
-                let front = fnorm.dot(&to_eye) >= 0.0;
-                if mesh.cull && !front {
-                    continue;
-                }
-                let sign = if front { 1.0 } else { -1.0 };
-                let wire = mesh.wire.get(i).copied().unwrap_or(0);
-                let mut corners = [Corner {
-                    v: [0.0; 3],
-                    c: [0.0; 3],
-                    wire: false,
-                }; 3];
-                for (j, (&vi, q)) in [a, b, c].iter().zip(&p).enumerate() {
-                    let nrm = mesh.normals.corner(i, vi);
-                    let s = lights.intensity(&(nrm * sign));
-                    corners[j] = Corner {
-                        v: proj.view_point(q),
-                        c: mesh.color.map(|x| x * s),
-                        wire: wire & (1 << j) != 0,
-                    };
-                }
-                emit(&corners, proj, &mut local);
-            }
-            local
+    let pv = project_vertices(mesh.positions, proj);
+    // Smooth vertices shade the same in every triangle: once per vertex, for either side.
+    let shade: Vec<[f32; 2]> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|v| match mesh.normals.smooth_normal(v) {
+            Some(nv) => [lights.intensity(&nv), lights.intensity(&-nv)],
+            None => [0.0; 2],
         })
         .collect();
-    out.extend(tris);
+    fill(mesh.triangles, out, |i, t, slot, extra| {
+        let [a, b, c] = t.map(|x| x as usize);
+        if a >= n || b >= n || c >= n {
+            return;
+        }
+        let fnorm = mesh.normals.face(i);
+        if fnorm == Vec3::zeros() {
+            return;
+        }
+        // Facing is decided in world space; the screen winding can flip under near-plane
+        // clipping, this cannot.
+        let to_eye = if proj.perspective {
+            proj.basis.eye - mesh.positions[a]
+        } else {
+            -proj.basis.forward
+        };
+        let front = fnorm.dot(&to_eye) >= 0.0;
+        if mesh.cull && !front {
+            return;
+        }
+        let side = usize::from(!front);
+        let cols = [a, b, c].map(|v| {
+            let s = if mesh.normals.smooth_normal(v).is_some() {
+                shade[v][side]
+            } else {
+                let nrm = mesh.normals.corner(i, v);
+                lights.intensity(&(if front { nrm } else { -nrm }))
+            };
+            mesh.color.map(|x| x * s)
+        });
+        let wire = mesh.wire.get(i).copied().unwrap_or(0);
+        place(&[pv[a], pv[b], pv[c]], cols, wire, proj, slot, extra);
+    });
 }
 
 /// Sets up unlit triangles (in parallel), appending to `out`.
 pub(crate) fn flat(mesh: &Flat, proj: &Projector, out: &mut Vec<Tri>) {
     let n = mesh.positions.len().min(mesh.colors.len());
-    let tris: Vec<Tri> = mesh
-        .triangles
-        .par_chunks(2048)
-        .flat_map_iter(|ts| {
-            let mut local = Vec::with_capacity(ts.len());
-            for t in ts {
-                let [a, b, c] = t.map(|x| x as usize);
-                if a >= n || b >= n || c >= n {
-                    continue;
-                }
-                let corners = [a, b, c].map(|i| Corner {
-                    v: proj.view_point(&mesh.positions[i]),
-                    c: mesh.colors[i],
-                    wire: false,
-                });
-                emit(&corners, proj, &mut local);
-            }
-            local
-        })
-        .collect();
-    out.extend(tris);
+    let pv = project_vertices(&mesh.positions[..n], proj);
+    fill(mesh.triangles, out, |_, t, slot, extra| {
+        let [a, b, c] = t.map(|x| x as usize);
+        if a >= n || b >= n || c >= n {
+            return;
+        }
+        let cols = [mesh.colors[a], mesh.colors[b], mesh.colors[c]];
+        place(&[pv[a], pv[b], pv[c]], cols, 0, proj, slot, extra);
+    });
 }
 
 /// Clips a camera-space triangle against the near plane and emits its screen triangles.
@@ -243,7 +318,7 @@ fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
     if inside == 3 {
         out.push(Tri {
             v: corners.map(|c| proj.screen(&c.v)),
-            c: corners.map(|c| c.c),
+            c: corners.map(|c| pack(c.c)),
             wire: corners
                 .iter()
                 .enumerate()
@@ -283,7 +358,7 @@ fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
         };
         out.push(Tri {
             v: [a, b, c].map(|x| proj.screen(&x.v)),
-            c: [a.c, b.c, c.c],
+            c: [pack(a.c), pack(b.c), pack(c.c)],
             wire: (wa as u8) | ((b.wire as u8) << 1) | ((wc as u8) << 2),
         });
     }
@@ -358,6 +433,7 @@ mod tests {
         };
         let mut out = Vec::new();
         lit(&m, &p, &l, &mut out);
+        out.retain(|t| !t.v[0][0].is_nan());
         assert_eq!(out.len(), 2);
         for t in &out {
             for v in &t.v {
@@ -399,14 +475,15 @@ mod tests {
             };
             let mut out = Vec::new();
             lit(&m, &p, &l, &mut out);
+            out.retain(|t| !t.v[0][0].is_nan());
             out
         };
         let front = shade(&[[0, 1, 2]], false);
         let back = shade(&[[0, 2, 1]], false);
         assert_eq!(front.len(), 1);
         assert_eq!(back.len(), 1);
-        assert!((front[0].c[0][0] - back[0].c[0][0]).abs() < 1e-3);
-        assert!(front[0].c[0][0] > 200.0 * AMBIENT + 1.0);
+        assert_eq!(front[0].c[0][0], back[0].c[0][0]);
+        assert!(front[0].c[0][0] as f32 > 200.0 * AMBIENT + 1.0);
         assert!(shade(&[[0, 2, 1]], true).is_empty());
     }
 }
