@@ -228,9 +228,10 @@ fn placed_positions<'a>(layer: &Layer<'a>) -> Cow<'a, [Vec3]> {
     }
 }
 
-/// Where shadows fall: from above, a little in front and to the left, so the shadow shows
-/// behind and to the right of a body seen from the front.
-const SHADOW_DIR: [Real; 3] = [0.18, -1.0, -0.3];
+/// Where shadows fall, relative to the camera like the lights: steeply down, a little to
+/// the image's right and away from the viewer, so a shadow shows behind and beside the
+/// model in every view, consistent with the key light at the upper left.
+const SHADOW_DIR: [Real; 3] = [0.18, -1.0, 0.3];
 const DISC_SEGMENTS: usize = 64;
 
 /// The floor disc and the shadows (or the ground line), as flat triangles.
@@ -308,7 +309,11 @@ fn floor(
         proj,
         tris,
     );
-    let l = Vec3::from(SHADOW_DIR).normalize();
+    let away = Vec3::new(proj.basis.forward.x, 0.0, proj.basis.forward.z)
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| -Vec3::z());
+    let [sx, sy, sz] = SHADOW_DIR;
+    let l = (proj.basis.right * sx + Vec3::y() * sy + away * sz).normalize();
     let shadow_y = y - 0.002 * size;
     let shade = rgb(floor_c.scale(0.62));
     for (layer, positions) in layers.iter().zip(placed) {
