@@ -14,6 +14,11 @@ use rayon::prelude::*;
 /// Rows per band: small enough to balance two to many threads, large enough that a
 /// triangle rarely straddles bands.
 const BAND: usize = 16;
+/// Frames with fewer pixels are drawn on the calling thread (see [`super::normals::PAR_MIN`]).
+const PAR_PIXELS: usize = 300_000;
+
+/// One band's work: its index, colour rows, depth rows and triangles.
+type BandJob<'a> = (usize, ((&'a mut [u8], &'a mut [f32]), &'a Vec<u32>));
 
 /// A colour and depth buffer.
 pub(crate) struct Frame {
@@ -124,26 +129,36 @@ impl Frame {
         let mut depth = std::mem::take(&mut buffers.depth);
         depth.clear();
         depth.resize(n, f32::NEG_INFINITY);
-        color
-            .par_chunks_mut(BAND * width * 4)
-            .zip(depth.par_chunks_mut(BAND * width))
-            .zip(bins.par_iter())
-            .enumerate()
-            .for_each(|(b, ((col, dep), bin))| {
-                let y0 = b * BAND;
-                let rows = dep.len() / width;
-                fill_background(col, width, y0, rows, height, background);
-                let mut band = Band {
-                    width,
-                    y0,
-                    rows,
-                    color: col,
-                    depth: dep,
-                };
-                for &i in bin {
-                    band.triangle(&tris[i as usize], wire);
-                }
-            });
+        let band = |(b, ((col, dep), bin)): BandJob| {
+            let y0 = b * BAND;
+            let rows = dep.len() / width;
+            fill_background(col, width, y0, rows, height, background);
+            let mut band = Band {
+                width,
+                y0,
+                rows,
+                color: col,
+                depth: dep,
+            };
+            for &i in bin {
+                band.triangle(&tris[i as usize], wire);
+            }
+        };
+        if n >= PAR_PIXELS {
+            color
+                .par_chunks_mut(BAND * width * 4)
+                .zip(depth.par_chunks_mut(BAND * width))
+                .zip(bins.par_iter())
+                .enumerate()
+                .for_each(band);
+        } else {
+            color
+                .chunks_mut(BAND * width * 4)
+                .zip(depth.chunks_mut(BAND * width))
+                .zip(bins.iter())
+                .enumerate()
+                .for_each(band);
+        }
         buffers.bins = bins;
         Frame {
             width,
@@ -184,7 +199,7 @@ impl Frame {
             let mut out = vec![0u8; w * h * 4];
             let src = &self.color;
             let sw = self.width;
-            out.par_chunks_mut(w * 4).enumerate().for_each(|(y, row)| {
+            let resolve_row = |(y, row): (usize, &mut [u8])| {
                 let norm = 1.0 / (s * s) as f32;
                 for x in 0..w {
                     let mut acc = [0u32; 3];
@@ -202,7 +217,12 @@ impl Frame {
                     }
                     row[x * 4 + 3] = 255;
                 }
-            });
+            };
+            if w * h * s * s >= PAR_PIXELS {
+                out.par_chunks_mut(w * 4).enumerate().for_each(resolve_row);
+            } else {
+                out.chunks_mut(w * 4).enumerate().for_each(resolve_row);
+            }
             out
         };
         let size = tiny_skia::IntSize::from_wh(w as u32, h as u32)

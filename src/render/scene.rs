@@ -1,7 +1,7 @@
 //! Rendering meshes and models: layers, floor and shadow, overlays.
 
 use super::camera::Camera;
-use super::normals::ShadingNormals;
+use super::normals::shading_normals;
 use super::overlay::Overlay;
 use super::raster::{Frame, Scratch, Wire, with_scratch};
 use super::setup::{self, Flat, Lights, LitMesh, Projector, Tri};
@@ -161,7 +161,7 @@ fn render_with(
         floor(&bounds, layers, &placed, camera, options, &proj, tris);
     }
     for (layer, pos) in layers.iter().zip(&placed) {
-        let normals = ShadingNormals::new(pos, &layer.mesh.triangles, options.crease_angle);
+        let normals = shading_normals(pos, &layer.mesh.triangles, options.crease_angle);
         let wire = if options.wireframe {
             setup::wire_flags(layer.mesh)
         } else {

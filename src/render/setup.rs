@@ -2,7 +2,7 @@
 //! Lambert shading with a key and a fill light, and the wireframe edge flags.
 
 use super::camera::{Basis, Camera, Projection};
-use super::normals::ShadingNormals;
+use super::normals::{PAR_MIN, ShadingNormals, map_range};
 use super::raster::{ceil_i, floor_i};
 use crate::geom::{Real, Vec3};
 use rayon::prelude::*;
@@ -156,15 +156,11 @@ struct Corner {
 /// Camera-space and screen positions of every vertex; the screen position is NaN for a
 /// vertex behind the near plane (its triangles go through clipping).
 fn project_vertices(positions: &[Vec3], proj: &Projector) -> Vec<(ViewPoint, [f32; 3])> {
-    positions
-        .par_iter()
-        .with_min_len(1024)
-        .map(|p| {
-            let v = proj.view_point(p);
-            let ok = v[2] >= proj.near && v.iter().all(|x| x.is_finite());
-            (v, if ok { proj.screen(&v) } else { [f32::NAN; 3] })
-        })
-        .collect()
+    map_range(positions.len(), positions.len() >= PAR_MIN, |i| {
+        let v = proj.view_point(&positions[i]);
+        let ok = v[2] >= proj.near && v.iter().all(|x| x.is_finite());
+        (v, if ok { proj.screen(&v) } else { [f32::NAN; 3] })
+    })
 }
 
 /// A triangle of projected vertices: into its `slot` when all three are in front of the
@@ -229,36 +225,42 @@ where
 {
     let start = out.len();
     out.resize(start + triangles.len(), Tri::EMPTY);
-    let extra: Vec<Vec<Tri>> = out[start..]
-        .par_chunks_mut(CHUNK)
-        .zip(triangles.par_chunks(CHUNK))
-        .enumerate()
-        .map(|(chunk, (slots, ts))| {
-            let mut extra = Vec::new();
-            for (k, (slot, t)) in slots.iter_mut().zip(ts).enumerate() {
-                f(chunk * CHUNK + k, t, slot, &mut extra);
-            }
-            extra
-        })
-        .collect();
+    let run = |(chunk, (slots, ts)): (usize, (&mut [Tri], &[[u32; 3]]))| {
+        let mut extra = Vec::new();
+        for (k, (slot, t)) in slots.iter_mut().zip(ts).enumerate() {
+            f(chunk * CHUNK + k, t, slot, &mut extra);
+        }
+        extra
+    };
+    let extra: Vec<Vec<Tri>> = if triangles.len() >= PAR_MIN {
+        out[start..]
+            .par_chunks_mut(CHUNK)
+            .zip(triangles.par_chunks(CHUNK))
+            .enumerate()
+            .map(run)
+            .collect()
+    } else {
+        out[start..]
+            .chunks_mut(CHUNK)
+            .zip(triangles.chunks(CHUNK))
+            .enumerate()
+            .map(run)
+            .collect()
+    };
     for e in extra {
         out.extend(e);
     }
 }
 
-/// Sets up every triangle of `mesh` (in parallel), appending to `out`.
+/// Sets up every triangle of `mesh` (in parallel for large meshes), appending to `out`.
 pub(crate) fn lit(mesh: &LitMesh, proj: &Projector, lights: &Lights, out: &mut Vec<Tri>) {
     let n = mesh.positions.len();
     let pv = project_vertices(mesh.positions, proj);
-    // Smooth vertices shade the same in every triangle: once per vertex, for either side.
-    let shade: Vec<[f32; 2]> = (0..n)
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|v| match mesh.normals.smooth_normal(v) {
-            Some(nv) => [lights.intensity(&nv), lights.intensity(&-nv)],
-            None => [0.0; 2],
-        })
-        .collect();
+    // Each distinct shading normal is lit once per frame, for either side.
+    let pool = mesh.normals.pool();
+    let shade: Vec<[f32; 2]> = map_range(pool.len(), pool.len() >= PAR_MIN, |k| {
+        [lights.intensity(&pool[k]), lights.intensity(&-pool[k])]
+    });
     fill(mesh.triangles, out, |i, t, slot, extra| {
         let [a, b, c] = t.map(|x| x as usize);
         if a >= n || b >= n || c >= n {
@@ -280,13 +282,8 @@ pub(crate) fn lit(mesh: &LitMesh, proj: &Projector, lights: &Lights, out: &mut V
             return;
         }
         let side = usize::from(!front);
-        let cols = [a, b, c].map(|v| {
-            let s = if mesh.normals.smooth_normal(v).is_some() {
-                shade[v][side]
-            } else {
-                let nrm = mesh.normals.corner(i, v);
-                lights.intensity(&(if front { nrm } else { -nrm }))
-            };
+        let cols = mesh.normals.corners(i).map(|k| {
+            let s = shade[k as usize][side];
             mesh.color.map(|x| x * s)
         });
         let wire = mesh.wire.get(i).copied().unwrap_or(0);
@@ -294,7 +291,7 @@ pub(crate) fn lit(mesh: &LitMesh, proj: &Projector, lights: &Lights, out: &mut V
     });
 }
 
-/// Sets up unlit triangles (in parallel), appending to `out`.
+/// Sets up unlit triangles (in parallel for many), appending to `out`.
 pub(crate) fn flat(mesh: &Flat, proj: &Projector, out: &mut Vec<Tri>) {
     let n = mesh.positions.len().min(mesh.colors.len());
     let pv = project_vertices(&mesh.positions[..n], proj);

@@ -52,6 +52,9 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         "triangles": mesh.triangle_count(),
         "threads": rayon::current_num_threads(),
     });
+    let posed: Vec<populace::Mesh> = (0..8)
+        .map(|i| model.animated_mesh("walk", i as f64 / 8.0))
+        .collect::<Result<_, _>>()?;
     for (w, h, ss) in [(320, 180, 1), (1920, 1080, 1), (1920, 1080, 2)] {
         let opts = RenderOptions {
             supersample: ss,
@@ -59,7 +62,7 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         };
         let cam = Camera::fit(&mesh.bounds(), View::ThreeQuarter, opts.aspect());
         let label = if ss == 1 {
-            format!("render body {w}x{h} (shadow floor)")
+            format!("render body {w}x{h} (shadow floor), same mesh")
         } else {
             format!("render body {w}x{h}, {ss}x{ss} supersampled")
         };
@@ -67,6 +70,18 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
             render_mesh(mesh, &cam, &opts).expect("renders")
         }));
         if ss == 1 {
+            // Every frame a mesh not seen before (the walk at 8 times, more than the normals
+            // cache holds): the first frame of a new body, normals included.
+            let mut k = 0;
+            out.push(timed(
+                &format!("render body {w}x{h}, new mesh every frame"),
+                repeats,
+                serde_json::Value::Null,
+                || {
+                    k = (k + 1) % posed.len();
+                    render_mesh(&posed[k], &cam, &opts).expect("renders")
+                },
+            ));
             out.push(timed(
                 &format!("render body {w}x{h}, 1 thread"),
                 repeats,
