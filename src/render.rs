@@ -210,18 +210,37 @@ pub fn blank(width: u32, height: u32, color: Rgb) -> Result<Image> {
     Ok(img)
 }
 
-/// The image as PNG bytes (8-bit RGBA).
+/// The image as PNG bytes (8-bit RGBA, fast compression: previews and turntables are
+/// written often and read rarely).
 ///
 /// # Errors
 /// [`Error::Invalid`] if the encoder fails (it does not for images made here).
 pub fn encode_png(image: &Image) -> Result<Vec<u8>> {
-    image.encode_png().map_err(|e| {
-        Error::invalid(
-            "encode PNG",
-            e.to_string(),
-            "this is a bug in populace; report it",
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    // PNG stores straight alpha; opaque pixels are the same premultiplied or not.
+    let opaque = image.pixels().iter().all(|p| p.alpha() == 255);
+    let straight: std::borrow::Cow<[u8]> = if opaque {
+        std::borrow::Cow::Borrowed(image.data())
+    } else {
+        std::borrow::Cow::Owned(image.clone().take_demultiplied())
+    };
+    let mut out = Vec::new();
+    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
+        .write_image(
+            &straight,
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::Rgba8,
         )
-    })
+        .map_err(|e| {
+            Error::invalid(
+                "encode PNG",
+                e.to_string(),
+                "this is a bug in populace; report it",
+            )
+        })?;
+    Ok(out)
 }
 
 /// Writes the image as a PNG, atomically (a failed write leaves no partial file).
@@ -230,7 +249,7 @@ pub fn encode_png(image: &Image) -> Result<Vec<u8>> {
 /// [`Error::Io`] naming `path` when the file cannot be written.
 ///
 /// # Performance
-/// Dominated by PNG compression: about 10-40 ms for 1920x1080.
+/// Dominated by PNG compression (see `encode PNG` in BENCHMARKS.md).
 pub fn save_png(image: &Image, path: impl AsRef<Path>) -> Result<()> {
     crate::io::write_atomic(path.as_ref(), &encode_png(image)?)
 }
@@ -266,6 +285,12 @@ mod tests {
         let back = image::open(&p).unwrap().to_rgba8();
         assert_eq!(back.dimensions(), (7, 5));
         assert_eq!(back.get_pixel(3, 2).0, [10, 200, 30, 255]);
+        // A translucent pixel is written with straight alpha.
+        let mut t = Image::new(1, 1).unwrap();
+        t.fill(tiny_skia::Color::from_rgba8(200, 100, 50, 128));
+        save_png(&t, &p).unwrap();
+        let px = image::open(&p).unwrap().to_rgba8().get_pixel(0, 0).0;
+        assert!(px[0].abs_diff(200) <= 2 && px[1].abs_diff(100) <= 2 && px[3] == 128, "{px:?}");
         assert!(save_png(&img, dir.path().join("missing/x.png")).is_err());
     }
 
