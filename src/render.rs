@@ -290,7 +290,10 @@ mod tests {
         t.fill(tiny_skia::Color::from_rgba8(200, 100, 50, 128));
         save_png(&t, &p).unwrap();
         let px = image::open(&p).unwrap().to_rgba8().get_pixel(0, 0).0;
-        assert!(px[0].abs_diff(200) <= 2 && px[1].abs_diff(100) <= 2 && px[3] == 128, "{px:?}");
+        assert!(
+            px[0].abs_diff(200) <= 2 && px[1].abs_diff(100) <= 2 && px[3] == 128,
+            "{px:?}"
+        );
         assert!(save_png(&img, dir.path().join("missing/x.png")).is_err());
     }
 

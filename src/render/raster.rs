@@ -16,6 +16,8 @@ use rayon::prelude::*;
 const BAND: usize = 16;
 /// Frames with fewer pixels are drawn on the calling thread (see [`super::normals::PAR_MIN`]).
 const PAR_PIXELS: usize = 300_000;
+/// Smaller frames with at least this many triangles are still split across the threads.
+const PAR_TRIS: usize = 8_000;
 
 /// One band's work: its index, colour rows, depth rows and triangles.
 type BandJob<'a> = (usize, ((&'a mut [u8], &'a mut [f32]), &'a Vec<u32>));
@@ -50,6 +52,8 @@ pub(crate) struct Buffers {
 #[derive(Default)]
 pub(crate) struct Scratch {
     pub tris: Vec<Tri>,
+    /// The floor's and shadows' triangles, set up beside `tris`.
+    pub floor_tris: Vec<Tri>,
     pub buffers: Buffers,
 }
 
@@ -64,7 +68,7 @@ thread_local! {
 pub(crate) fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
     let mut sc = SCRATCH.with(|c| c.take()).unwrap_or_default();
     let r = f(&mut sc);
-    let bytes = sc.tris.capacity() * std::mem::size_of::<Tri>()
+    let bytes = (sc.tris.capacity() + sc.floor_tris.capacity()) * std::mem::size_of::<Tri>()
         + sc.buffers.color.capacity()
         + sc.buffers.depth.capacity() * 4;
     if bytes <= KEEP_BYTES {
@@ -144,12 +148,21 @@ impl Frame {
                 band.triangle(&tris[i as usize], wire);
             }
         };
-        if n >= PAR_PIXELS {
+        let threads = rayon::current_num_threads();
+        if n >= PAR_PIXELS || (threads > 1 && tris.len() >= PAR_TRIS) {
+            // Small frames of many triangles go in as many coarse pieces as there are
+            // threads: one hand-off each instead of one per band.
+            let min = if n >= PAR_PIXELS {
+                1
+            } else {
+                bands.div_ceil(threads)
+            };
             color
                 .par_chunks_mut(BAND * width * 4)
                 .zip(depth.par_chunks_mut(BAND * width))
                 .zip(bins.par_iter())
                 .enumerate()
+                .with_min_len(min)
                 .for_each(band);
         } else {
             color
@@ -277,12 +290,10 @@ impl Band<'_> {
         let min_y = a[1].min(b[1]).min(c[1]);
         let max_y = a[1].max(b[1]).max(c[1]);
         // Pixels whose centre (i + 0.5) lies inside the box.
-        let x0 = (min_x - 0.5).ceil().max(0.0);
-        let x1 = (max_x - 0.5).floor().min(self.width as f32 - 1.0);
-        let y0 = (min_y - 0.5).ceil().max(self.y0 as f32);
-        let y1 = (max_y - 0.5)
-            .floor()
-            .min((self.y0 + self.rows) as f32 - 1.0);
+        let x0 = ceil_i(min_x - 0.5).max(0) as f32;
+        let x1 = floor_i(max_x - 0.5).min(self.width as i32 - 1) as f32;
+        let y0 = ceil_i(min_y - 0.5).max(self.y0 as i32) as f32;
+        let y1 = floor_i(max_y - 0.5).min((self.y0 + self.rows) as i32 - 1) as f32;
         if !(x0 <= x1 && y0 <= y1) {
             return;
         }
@@ -341,7 +352,8 @@ impl Band<'_> {
             // The span of this row inside all three edges, widened by a pixel so round-off
             // in the division never drops a pixel the per-pixel test would keep.
             let (mut lo, mut hi) = (0.0f32, last as f32);
-            for j in 0..3 {
+            // Narrow boxes (most triangles of a dense mesh) are cheaper to scan whole.
+            for j in (0..3).filter(|_| last > 6) {
                 let a = e[j].1;
                 if a > 0.0 {
                     lo = lo.max(-r[j] / a);

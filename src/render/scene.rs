@@ -154,30 +154,49 @@ fn render_with(
     let proj = Projector::new(camera, w as u32, h as u32);
     let lights = Lights::new(&proj.basis);
     let bounds = scene_bounds(layers);
-    let Scratch { tris, buffers } = sc;
+    let Scratch {
+        tris,
+        floor_tris,
+        buffers,
+    } = sc;
     tris.clear();
+    floor_tris.clear();
     let placed: Vec<Cow<[Vec3]>> = layers.iter().map(placed_positions).collect();
-    if !bounds.is_empty() {
-        floor(&bounds, layers, &placed, camera, options, &proj, tris);
+    let lit_layers = |tris: &mut Vec<Tri>| {
+        for (layer, pos) in layers.iter().zip(&placed) {
+            let normals = shading_normals(pos, &layer.mesh.triangles, options.crease_angle);
+            let wire = if options.wireframe {
+                setup::wire_flags(layer.mesh)
+            } else {
+                Vec::new()
+            };
+            let c = layer.color.unwrap_or(options.color);
+            let m = LitMesh {
+                positions: pos,
+                normals: &normals,
+                triangles: &layer.mesh.triangles,
+                wire: &wire,
+                color: [c.0 as f32, c.1 as f32, c.2 as f32],
+                cull: options.cull_backfaces,
+            };
+            setup::lit(&m, &proj, &lights, tris);
+        }
+    };
+    let floor_and_shadow = |out: &mut Vec<Tri>| {
+        if !bounds.is_empty() {
+            floor(&bounds, layers, &placed, camera, options, &proj, out);
+        }
+    };
+    // The floor with its shadows and the shaded meshes are independent: on two threads when
+    // there are two.
+    if rayon::current_num_threads() > 1 && options.floor == Floor::Shadow {
+        rayon::join(|| floor_and_shadow(floor_tris), || lit_layers(tris));
+    } else {
+        floor_and_shadow(floor_tris);
+        lit_layers(tris);
     }
-    for (layer, pos) in layers.iter().zip(&placed) {
-        let normals = shading_normals(pos, &layer.mesh.triangles, options.crease_angle);
-        let wire = if options.wireframe {
-            setup::wire_flags(layer.mesh)
-        } else {
-            Vec::new()
-        };
-        let c = layer.color.unwrap_or(options.color);
-        let m = LitMesh {
-            positions: pos,
-            normals: &normals,
-            triangles: &layer.mesh.triangles,
-            wire: &wire,
-            color: [c.0 as f32, c.1 as f32, c.2 as f32],
-            cull: options.cull_backfaces,
-        };
-        setup::lit(&m, &proj, &lights, tris);
-    }
+    // Order does not matter to the z-buffer; the floor goes last only for the copy.
+    tris.extend_from_slice(floor_tris);
     let wire = options.wireframe.then_some(Wire {
         color: options.wire_color,
         width: s as f32 * (options.height as f32 / 900.0).clamp(0.8, 1.6),

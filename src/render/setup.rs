@@ -216,37 +216,39 @@ fn pack(c: [f32; 3]) -> [u8; 3] {
     c.map(|x| (x + 0.5) as u8)
 }
 
-/// Runs `f(triangle index, triangle, slot, extra)` over `triangles` in parallel chunks,
-/// writing one slot per triangle at the end of `out` (no copying of the results) and
-/// appending the triangles that clipping produced.
+/// Runs `f(triangle index, triangle, slot, extra)` over `triangles`: for many, in parallel
+/// chunks writing one slot per triangle at the end of `out` (no copying of the results),
+/// then the triangles that clipping produced; for few, on this thread, keeping only the
+/// triangles drawn.
 fn fill<F>(triangles: &[[u32; 3]], out: &mut Vec<Tri>, f: F)
 where
     F: Fn(usize, &[u32; 3], &mut Tri, &mut Vec<Tri>) + Sync,
 {
+    if triangles.len() < PAR_MIN {
+        // On this thread: push only what is drawn, so binning never sees empty slots.
+        for (i, t) in triangles.iter().enumerate() {
+            let mut slot = Tri::EMPTY;
+            f(i, t, &mut slot, out);
+            if !slot.v[0][0].is_nan() {
+                out.push(slot);
+            }
+        }
+        return;
+    }
     let start = out.len();
     out.resize(start + triangles.len(), Tri::EMPTY);
-    let run = |(chunk, (slots, ts)): (usize, (&mut [Tri], &[[u32; 3]]))| {
-        let mut extra = Vec::new();
-        for (k, (slot, t)) in slots.iter_mut().zip(ts).enumerate() {
-            f(chunk * CHUNK + k, t, slot, &mut extra);
-        }
-        extra
-    };
-    let extra: Vec<Vec<Tri>> = if triangles.len() >= PAR_MIN {
-        out[start..]
-            .par_chunks_mut(CHUNK)
-            .zip(triangles.par_chunks(CHUNK))
-            .enumerate()
-            .map(run)
-            .collect()
-    } else {
-        out[start..]
-            .chunks_mut(CHUNK)
-            .zip(triangles.chunks(CHUNK))
-            .enumerate()
-            .map(run)
-            .collect()
-    };
+    let extra: Vec<Vec<Tri>> = out[start..]
+        .par_chunks_mut(CHUNK)
+        .zip(triangles.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(chunk, (slots, ts))| {
+            let mut extra = Vec::new();
+            for (k, (slot, t)) in slots.iter_mut().zip(ts).enumerate() {
+                f(chunk * CHUNK + k, t, slot, &mut extra);
+            }
+            extra
+        })
+        .collect();
     for e in extra {
         out.extend(e);
     }
