@@ -14,10 +14,9 @@ use rayon::prelude::*;
 /// Rows per band: small enough to balance two to many threads, large enough that a
 /// triangle rarely straddles bands.
 const BAND: usize = 16;
-/// Frames with fewer pixels are drawn on the calling thread (see [`super::normals::PAR_MIN`]).
-const PAR_PIXELS: usize = 300_000;
-/// Smaller frames with at least this many triangles are still split across the threads.
-const PAR_TRIS: usize = 8_000;
+/// Frames with fewer pixels are drawn on the calling thread (see [`super::normals::PAR_MIN`]):
+/// a 320x180 preview is faster and steadier there, above all on a busy machine.
+pub(crate) const PAR_PIXELS: usize = 300_000;
 
 /// One band's work: its index, colour rows, depth rows and triangles.
 type BandJob<'a> = (usize, ((&'a mut [u8], &'a mut [f32]), &'a Vec<u32>));
@@ -148,21 +147,12 @@ impl Frame {
                 band.triangle(&tris[i as usize], wire);
             }
         };
-        let threads = rayon::current_num_threads();
-        if n >= PAR_PIXELS || (threads > 1 && tris.len() >= PAR_TRIS) {
-            // Small frames of many triangles go in as many coarse pieces as there are
-            // threads: one hand-off each instead of one per band.
-            let min = if n >= PAR_PIXELS {
-                1
-            } else {
-                bands.div_ceil(threads)
-            };
+        if n >= PAR_PIXELS {
             color
                 .par_chunks_mut(BAND * width * 4)
                 .zip(depth.par_chunks_mut(BAND * width))
                 .zip(bins.par_iter())
                 .enumerate()
-                .with_min_len(min)
                 .for_each(band);
         } else {
             color
