@@ -5,8 +5,11 @@
 
 mod bench;
 mod inspect;
+mod measure;
 mod models;
+mod normalize;
 mod render;
+mod samples;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -54,6 +57,28 @@ enum Command {
     Render(render::RenderArgs),
     /// Render many models to one labelled contact-sheet PNG.
     Sheet(render::SheetArgs),
+    /// Measure a model: stature, lengths, girths, volume, mass, BMI (cm, L, kg).
+    Measure {
+        /// An OBJ or GLB with its landmarks sidecar.
+        file: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit the reference to every example and bring each back to the rest pose.
+    Normalize(normalize::NormalizeArgs),
+    /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
+    Samples {
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of examples.
+        #[arg(long, default_value_t = 12)]
+        count: usize,
+        /// Random seed (the same seed gives byte-identical files).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -75,7 +100,10 @@ pub fn main() -> ExitCode {
         } => models::pose(&reference, &clip, time, &output),
         Command::Render(args) => render::render(&args),
         Command::Sheet(args) => render::sheet(&args),
+        Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Bench(args) => bench::run(&args),
+        Command::Normalize(args) => normalize::run(&args),
+        Command::Measure { file, json } => measure::run(&file, json),
     };
     finish(result)
 }

@@ -9,23 +9,33 @@
 //! - [`mesh`]: [`mesh::Mesh`] (positions, triangles, kept polygons), `validate()`, topology.
 //! - [`rig`]: skeleton, skin weights, poses (the thesis's bone operations), LBS, clips.
 //! - [`landmarks`]: landmarks, contours, annotations; contour planes.
+//! - [`mapping`]: intuitive parameters to components: the thesis's GA, the constrained mapping, artistic parameters.
+//! - [`measure`]: anthropometric measurements (stature, lengths, tape-measure girths, mass, BMI).
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
+//! - [`bvh`]: closest points and ray hits on triangle meshes.
+//! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
+//! - [`samples`]: the built-in procedural reference humanoid and example population.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
 
+pub mod bvh;
 pub mod error;
+pub mod fit;
 pub mod geom;
 pub mod io;
 pub mod job;
 pub mod landmarks;
+pub mod mapping;
+pub mod measure;
 pub mod mesh;
 pub mod model;
 pub mod render;
 pub mod rig;
+pub mod samples;
 
 pub use error::{Error, Location, Result};
 pub use mesh::Mesh;

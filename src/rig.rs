@@ -11,11 +11,13 @@
 
 mod anim;
 mod pose;
+mod regressor;
 mod skeleton;
 mod skin;
 
 pub use anim::{Channel, ChannelValues, Clip, Interpolation};
 pub use pose::{BonePose, Pose, PosedSkeleton};
+pub use regressor::JointRegressor;
 pub use skeleton::{Bone, Skeleton, Transform};
 pub use skin::{MAX_INFLUENCES, SkinReport, SkinWeights};
 
@@ -58,6 +60,6 @@ impl Rig {
     /// O(V * influences); 13k vertices with 4 influences take well under a millisecond.
     pub fn deform(&self, rest: &[Vec3], pose: &Pose) -> Vec<Vec3> {
         let posed = self.skeleton.posed(pose);
-        self.skin.apply(rest, &posed.skin_matrices())
+        self.skin.apply(rest, posed.skin_matrices())
     }
 }

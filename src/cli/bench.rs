@@ -4,7 +4,9 @@
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
 mod io_suite;
+mod normalize_suite;
 mod render_suite;
+mod samples_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -34,6 +36,10 @@ enum Suite {
     Io,
     /// Rendering a 13k-vertex body at 320x180 and 1920x1080, a 12-model contact sheet.
     Render,
+    /// Normalizing MakeHuman examples (one on one core, all 24 on all cores).
+    Normalize,
+    /// Generating the built-in samples (reference + 12 examples).
+    Samples,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -124,6 +130,8 @@ pub fn run(args: &BenchArgs) -> Outcome {
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
         Suite::Render => render_suite::run(&args.data, args.repeats)?,
+        Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
+        Suite::Samples => samples_suite::run(args.repeats)?,
     };
     report(&stats, args.json)
 }

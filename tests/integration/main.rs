@@ -5,5 +5,9 @@
 //! the test; elsewhere the test prints why it skipped and passes.
 
 mod common;
+mod fit;
 mod foundation;
+mod measure;
+mod regressor;
 mod render;
+mod samples;
