@@ -122,6 +122,23 @@ fn golden_reference_low() {
 }
 
 #[test]
+fn golden_builtin_reference() {
+    // The committed sample reference (samples/reference.glb): no external data needed.
+    let model = io::load(root().join("samples/reference.glb")).unwrap();
+    let opts = RenderOptions {
+        supersample: 2,
+        landmarks: true,
+        contours: true,
+        ..RenderOptions::sized(240, 320)
+    };
+    let cam = Camera::fit(&model.mesh.bounds(), View::ThreeQuarter, opts.aspect());
+    check_golden(
+        "builtin-reference",
+        &render_model(&model, &cam, &opts).unwrap(),
+    );
+}
+
+#[test]
 fn golden_plots() {
     // Known data: eigenvalues halving, a GA converging, errors shrinking geometrically.
     let eig: Vec<f64> = (0..20).map(|i| 100.0 * 0.7f64.powi(i)).collect();
