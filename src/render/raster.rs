@@ -16,7 +16,7 @@ use rayon::prelude::*;
 const BAND: usize = 16;
 /// Frames with fewer pixels are drawn on the calling thread (see [`super::normals::PAR_MIN`]):
 /// a 320x180 preview is faster and steadier there, above all on a busy machine.
-pub(crate) const PAR_PIXELS: usize = 300_000;
+const PAR_PIXELS: usize = 300_000;
 
 /// One band's work: its index, colour rows, depth rows and triangles.
 type BandJob<'a> = (usize, ((&'a mut [u8], &'a mut [f32]), &'a Vec<u32>));

@@ -3,7 +3,7 @@
 use super::camera::Camera;
 use super::normals::shading_normals;
 use super::overlay::Overlay;
-use super::raster::{Frame, PAR_PIXELS, Scratch, Wire, with_scratch};
+use super::raster::{Frame, Scratch, Wire, with_scratch};
 use super::setup::{self, Flat, Lights, LitMesh, Projector, Tri};
 use super::{Floor, Image, RenderOptions, Rgb};
 use crate::error::Result;
@@ -187,9 +187,9 @@ fn render_with(
             floor(&bounds, layers, &placed, camera, options, &proj, out);
         }
     };
-    // The floor with its shadows and the shaded meshes are independent: on two threads for
-    // large frames (small ones stay on this thread, see PAR_PIXELS).
-    if w * h >= PAR_PIXELS && rayon::current_num_threads() > 1 && options.floor == Floor::Shadow {
+    // The floor with its shadows and the shaded meshes are independent: set up side by side
+    // (one hand-off to the pool, worth it from a 320x180 preview up).
+    if rayon::current_num_threads() > 1 && options.floor == Floor::Shadow {
         rayon::join(|| floor_and_shadow(floor_tris), || lit_layers(tris));
     } else {
         floor_and_shadow(floor_tris);
