@@ -18,6 +18,7 @@
 
 pub mod camera;
 pub mod cells;
+mod floor;
 mod normals;
 mod overlay;
 pub mod plot;
