@@ -9,6 +9,7 @@ mod inspect;
 mod measure;
 mod models;
 mod normalize;
+mod render;
 mod samples;
 
 use clap::{Parser, Subcommand};
@@ -53,6 +54,10 @@ enum Command {
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
+    /// Render a model to a PNG (a view, or a turntable of N frames).
+    Render(render::RenderArgs),
+    /// Render many models to one labelled contact-sheet PNG.
+    Sheet(render::SheetArgs),
     /// Measure a model: stature, lengths, girths, volume, mass, BMI (cm, L, kg).
     Measure {
         /// An OBJ or GLB with its landmarks sidecar.
@@ -96,6 +101,8 @@ pub fn main() -> ExitCode {
             time,
             output,
         } => models::pose(&reference, &clip, time, &output),
+        Command::Render(args) => render::render(&args),
+        Command::Sheet(args) => render::sheet(&args),
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),

@@ -18,6 +18,7 @@
 //! - [`synth`]: synthesis from coordinates, rigged by the joint regressor; random draws; the shape-space model.
 //! - [`batch`]: batch specs (random draws, grids, lists), member names, farm shards.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
 //! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
 //!
@@ -37,6 +38,7 @@ pub mod measure;
 pub mod mesh;
 pub mod model;
 pub mod pca;
+pub mod render;
 pub mod rig;
 pub mod samples;
 pub mod synth;

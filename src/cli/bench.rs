@@ -6,6 +6,7 @@
 mod io_suite;
 mod normalize_suite;
 mod pca_suite;
+mod render_suite;
 mod samples_suite;
 
 use super::{Outcome, out};
@@ -34,6 +35,8 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// Rendering a 13k-vertex body at 320x180 and 1920x1080, a 12-model contact sheet.
+    Render,
     /// Normalizing MakeHuman examples (one on one core, all 24 on all cores).
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
@@ -133,6 +136,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Render => render_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
         Suite::Pca => {

@@ -10,4 +10,5 @@ mod foundation;
 mod measure;
 mod pca;
 mod regressor;
+mod render;
 mod samples;
