@@ -82,7 +82,11 @@ fn load_models(
     paths: &[PathBuf],
     reference: &populace::Model,
     ref_path: &Path,
-) -> anyhow::Result<(Vec<String>, DataMatrix)> {
+) -> anyhow::Result<(
+    Vec<String>,
+    DataMatrix,
+    serde_json::Map<String, serde_json::Value>,
+)> {
     if paths.len() < 2 {
         return Err(Error::invalid(
             "populace analyze",
@@ -96,6 +100,7 @@ fn load_models(
     let mut names = Vec::with_capacity(paths.len());
     let mut flat = Vec::with_capacity(paths.len() * 3 * v);
     let mut first: Option<(PathBuf, Vec<[u32; 3]>)> = None;
+    let mut annotations = serde_json::Map::new();
     for (i, p) in paths.iter().enumerate() {
         bar.set_position(i as u64);
         let m = io::load(p)?;
@@ -146,10 +151,13 @@ fn load_models(
         }
         flat.extend(m.mesh.positions.iter().flat_map(|q| [q.x, q.y, q.z]));
         names.push(io::model_name(p));
+        if let Some(lm) = m.landmarks.as_ref().filter(|l| !l.annotations.is_empty()) {
+            annotations.insert(io::model_name(p), serde_json::json!(lm.annotations));
+        }
     }
     bar.finish_and_clear();
     let data = DataMatrix::from_column_major(3 * v, paths.len(), flat)?;
-    Ok((names, data))
+    Ok((names, data, annotations))
 }
 
 fn rule_of(args: &AnalyzeArgs) -> Rule {
@@ -172,7 +180,7 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
     reference
         .require_rig()
         .map_err(|e| e.in_file(&args.reference))?;
-    let (names, data) = load_models(&args.models, &reference, &args.reference)?;
+    let (names, data, annotations) = load_models(&args.models, &reference, &args.reference)?;
     let (bar, job) = progress(4, "PCA");
     let (model, q) = if args.report {
         // Every component first, so the curves can run past the selection, then select.
@@ -205,7 +213,12 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
         (model, q)
     };
     bar.finish_and_clear();
-    let db = Database::new(model, names, reference, Some(q))?;
+    let mut db = Database::new(model, names, reference, Some(q))?;
+    if !annotations.is_empty() {
+        // The examples' artistic annotations, for the mappings (`populace map`).
+        db.extensions
+            .insert("annotations".into(), serde_json::Value::Object(annotations));
+    }
     db.save(&args.out)?;
     let mut text = summary(&db, args);
     if args.report {
@@ -216,14 +229,70 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
             serde_json::to_string_pretty(&report_json(&db, q))?.as_bytes(),
         )?;
         io::write_atomic(&cp, csv(q).as_bytes())?;
+        let (ep, qp) = plot_paths(&args.out);
+        write_plots(&db, q, args, &ep, &qp)?;
         text.push_str(&curve_table(q));
-        let _ = writeln!(text, "wrote {} and {}", jp.display(), cp.display());
+        let _ = writeln!(
+            text,
+            "wrote {}, {}, {} and {}",
+            jp.display(),
+            cp.display(),
+            ep.display(),
+            qp.display()
+        );
     }
     if args.json {
         out(&(serde_json::to_string_pretty(&summary_json(&db, args))? + "\n"))
     } else {
         out(&text)
     }
+}
+
+/// `DB.energy.png` and `DB.quality.png` beside the database.
+fn plot_paths(db: &Path) -> (PathBuf, PathBuf) {
+    let stem = io::model_name(db);
+    (
+        db.with_file_name(format!("{stem}.energy.png")),
+        db.with_file_name(format!("{stem}.quality.png")),
+    )
+}
+
+/// The eigenvalue bars with the cumulative energy and the threshold, and the compactness,
+/// generalization and specificity curves.
+fn write_plots(
+    db: &Database,
+    q: &Quality,
+    args: &AnalyzeArgs,
+    energy: &Path,
+    curves: &Path,
+) -> anyhow::Result<()> {
+    use populace::render::{self, plot};
+    let spec = plot::PlotSpec::new(
+        "Eigenvalues and cumulative energy",
+        "component",
+        "share of variance",
+    );
+    let thr = if args.min_std_mm.is_some() || args.standardized {
+        0.99
+    } else {
+        args.energy
+    };
+    render::save_png(
+        &plot::plot_energy(db.pca().eigenvalues(), thr, &spec)?,
+        energy,
+    )?;
+    let xs: Vec<f64> = q.k.iter().map(|&k| k as f64).collect();
+    let spec = plot::PlotSpec::new("Model quality", "components k", "mm");
+    let img = plot::plot_curves(
+        &spec,
+        &xs,
+        &[
+            ("generalization G(k)", q.generalization_mm.clone()),
+            ("specificity S(k)", q.specificity_mm.clone()),
+        ],
+    )?;
+    render::save_png(&img, curves)?;
+    Ok(())
 }
 
 /// `DB.quality.json` and `DB.quality.csv` beside the database.
