@@ -19,6 +19,7 @@ pub mod artistic;
 pub mod constrained;
 pub mod ga;
 pub mod regression;
+pub mod store;
 
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};

@@ -218,7 +218,8 @@ fn evaluate(
                     return Real::NAN;
                 };
                 let pieces = src.pieces(n, &plane);
-                section::tape(&pieces, &pts, &plane).map_or(Real::NAN, |g| g * 100.0)
+                let inside = axis_point(n, &plane, src);
+                section::tape(&pieces, &pts, &plane, inside.as_ref()).map_or(Real::NAN, |g| g * 100.0)
             })),
             Kind::Volume => volume_m3 * 1000.0,
             Kind::Mass => mass,
@@ -237,10 +238,7 @@ fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
     let l = |n: &str| format!("{side}_{n}");
     let v = |a: &[String]| a.to_vec();
     Some(match base {
-        "neck" => (
-            v(&["throat".into(), "nape".into()]),
-            v(&["head_top".into()]),
-        ),
+        "neck" => (v(&["throat".into(), "nape".into()]), v(&["head_top".into()])),
         "chest" | "waist" | "hips" => (v(&["crotch".into()]), v(&["nape".into(), "throat".into()])),
         "upper_arm" => (v(&[l("shoulder")]), v(&[l("elbow")])),
         "elbow" => (v(&[l("shoulder")]), v(&[l("wrist")])),
@@ -250,6 +248,27 @@ fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
         "calf" | "ankle" => (v(&[l("knee")]), v(&[l("ankle")])),
         _ => return None,
     })
+}
+
+/// The two points of a contour's body axis (the means of its landmark sets), if known.
+fn axis_line(name: &str, src: &dyn Source) -> Option<(Vec3, Vec3)> {
+    let (from, to) = contour_axis(name)?;
+    let m = |names: &[String]| -> Option<Vec3> {
+        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
+        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
+    };
+    Some((m(&from)?, m(&to)?))
+}
+
+/// Where a contour's body axis crosses its girth plane: a point inside the limb or torso the
+/// tape goes around.
+fn axis_point(name: &str, plane: &Plane, src: &dyn Source) -> Option<Vec3> {
+    let (a, b) = axis_line(name, src)?;
+    let d = (b - a).dot(&plane.normal);
+    if d.abs() < 1e-9 {
+        return None;
+    }
+    Some(a + (b - a) * ((plane.point - a).dot(&plane.normal) / d))
 }
 
 /// True when contour members outline a plane well: enough of them, spread in two directions.
@@ -276,12 +295,8 @@ fn girth_plane(name: &str, pts: &[Vec3], src: &dyn Source) -> Option<Plane> {
     if well_conditioned(pts) {
         return Plane::fit(pts);
     }
-    let (from, to) = contour_axis(name)?;
-    let m = |names: &[String]| -> Option<Vec3> {
-        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
-        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
-    };
-    let normal = (m(&to)? - m(&from)?).try_normalize(1e-9)?;
+    let (a, b) = axis_line(name, src)?;
+    let normal = (b - a).try_normalize(1e-9)?;
     Some(Plane {
         point: pts.iter().sum::<Vec3>() / pts.len() as Real,
         normal,

@@ -97,14 +97,21 @@ impl Solution {
     }
 }
 
-/// Measurements a request pins by default: every length and girth (cm) it does not target.
-/// Volume, mass and BMI follow from the shape and are left free.
+/// Measurements a request pins by default, so a slider moves what it says: moving a length
+/// (stature, a limb) pins every girth, so the body grows without getting fatter, while the
+/// other lengths follow the data's proportions; moving a girth pins every length, so the body
+/// gets fuller without changing height, while the other girths follow the data's correlations
+/// (a fuller waist comes with fuller hips). Volume, mass and BMI always follow.
 pub fn default_pins(space: &ShapeSpace, targets: &BTreeMap<String, Real>) -> Vec<String> {
-    space
-        .measurer()
-        .definitions()
-        .iter()
-        .filter(|d| d.unit == "cm" && !targets.contains_key(&d.name))
+    use crate::measure::Kind;
+    let defs = space.measurer().definitions();
+    let is_girth = |k: &Kind| matches!(k, Kind::Girth(_));
+    let is_length = |k: &Kind| matches!(k, Kind::Stature | Kind::Path(_) | Kind::Height(_));
+    let moves_length = defs.iter().any(|d| targets.contains_key(&d.name) && is_length(&d.kind));
+    let moves_girth = defs.iter().any(|d| targets.contains_key(&d.name) && is_girth(&d.kind));
+    defs.iter()
+        .filter(|d| !targets.contains_key(&d.name))
+        .filter(|d| (moves_length && is_girth(&d.kind)) || (moves_girth && is_length(&d.kind)))
         .map(|d| d.name.clone())
         .collect()
 }
@@ -192,63 +199,77 @@ impl ConstrainedMapping {
                 rows.push((i, before[i]));
             }
         }
-        let mut z: Vec<Real> = (0..k)
-            .map(|i| y0.get(i).copied().unwrap_or(0.0) / sigma[i])
-            .collect();
-        let mut free = vec![true; k];
-        let mut clamped = Vec::new();
-        // Start: the regression's gradients; then the measurement Jacobian.
-        let mut jac =
-            DMatrix::from_fn(rows.len(), k, |r, c| self.regression.gradient(rows[r].0)[c]);
-        let true_jac = DMatrix::from_fn(rows.len(), k, |r, c| self.jacobian[rows[r].0 * k + c]);
-        let mut m = before.clone();
-        let mut steps = 0;
-        let mut converged = false;
-        for step in 0..=cfg.max_steps {
-            let r = DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
-            if r.iter().all(|v| v.abs() <= cfg.tolerance_cm) {
-                converged = true;
-                break;
+        let mut z: Vec<Real> = (0..k).map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound)).collect();
+        let measure_z = |z: &[Real]| space.measure(&z.iter().zip(sigma).map(|(a, s)| a * s).collect::<Vec<_>>()).values;
+        let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
+        let mut m = measure_z(&z);
+        let mut r = resid(&m);
+        // The regression's step first (Allen et al.'s linear model of the examples).
+        let reg = DMatrix::from_fn(rows.len(), k, |a, b| self.regression.gradient(rows[a].0)[b]);
+        if let Some(dz) = damped_step(&reg, &r, &z, cfg, 1e-6) {
+            let z_new = add_clamped(&z, &dz, cfg.bound);
+            let m_new = measure_z(&z_new);
+            let r_new = resid(&m_new);
+            if r_new.norm() < r.norm() {
+                (z, m, r) = (z_new, m_new, r_new);
             }
-            if step == cfg.max_steps {
-                break;
-            }
-            steps = step + 1;
-            let jf = DMatrix::from_fn(
-                rows.len(),
-                k,
-                |a, b| if free[b] { jac[(a, b)] } else { 0.0 },
-            );
-            let gram = &jf * jf.transpose() + DMatrix::identity(rows.len(), rows.len()) * 1e-9;
-            let Some(inv) = gram.pseudo_inverse(1e-12).ok() else {
-                break;
-            };
-            let dz = jf.transpose() * (inv * &r);
-            let mut z_new = z.clone();
-            for i in 0..k {
-                z_new[i] += dz[i];
-                if z_new[i].abs() > cfg.bound {
-                    z_new[i] = z_new[i].clamp(-cfg.bound, cfg.bound);
-                    if free[i] {
-                        free[i] = false;
-                        clamped.push(i);
-                    }
+        }
+        // Then Levenberg-Marquardt on the true measurements, with their Jacobian at this body
+        // (one-sided differences) kept current by Broyden's rule.
+        let fd_jacobian = |z: &[Real], m: &[Real]| {
+            let mut jac = DMatrix::from_fn(rows.len(), k, |a, b| self.jacobian[rows[a].0 * k + b]);
+            for b in 0..k {
+                let mut zp = z.to_vec();
+                zp[b] += FD_STEP;
+                let mp = measure_z(&zp);
+                for a in 0..rows.len() {
+                    jac[(a, b)] = (mp[rows[a].0] - m[rows[a].0]) / FD_STEP;
                 }
             }
-            let y_new: Vec<Real> = (0..k).map(|i| z_new[i] * sigma[i]).collect();
-            let m_new = space.measure(&y_new).values;
-            // Broyden update of the Jacobian towards the true change just seen.
-            let dzv = DVector::from_fn(k, |i, _| z_new[i] - z[i]);
-            let dm = DVector::from_fn(rows.len(), |i, _| m_new[rows[i].0] - m[rows[i].0]);
-            let n2 = dzv.norm_squared();
-            if step == 0 {
-                jac = true_jac.clone();
-            } else if n2 > 1e-18 {
-                jac += (&dm - &jac * &dzv) * dzv.transpose() / n2;
+            jac
+        };
+        let mut jac = fd_jacobian(&z, &m);
+        let mut fresh = true;
+        let initial_mu = |jac: &DMatrix<Real>| 1e-4 * (jac * jac.transpose()).trace().max(1e-12) / rows.len().max(1) as Real;
+        let mut mu = initial_mu(&jac);
+        let mut steps = 0;
+        let mut converged = r.iter().all(|v| v.abs() <= cfg.tolerance_cm);
+        while !converged && steps < cfg.max_steps {
+            steps += 1;
+            let mut accepted = false;
+            for _ in 0..8 {
+                let Some(dz) = damped_step(&jac, &r, &z, cfg, mu) else { break };
+                let z_new = add_clamped(&z, &dz, cfg.bound);
+                let m_new = measure_z(&z_new);
+                let r_new = resid(&m_new);
+                if r_new.norm() < r.norm() {
+                    let dzv = DVector::from_fn(k, |i, _| z_new[i] - z[i]);
+                    let dm = &r - &r_new;
+                    let n2 = dzv.norm_squared();
+                    if n2 > 1e-18 {
+                        jac += (&dm - &jac * &dzv) * dzv.transpose() / n2;
+                    }
+                    (z, m, r) = (z_new, m_new, r_new);
+                    mu = (mu / 3.0).max(1e-12);
+                    accepted = true;
+                    fresh = false;
+                    break;
+                }
+                mu *= 4.0;
             }
-            z = z_new;
-            m = m_new;
+            converged = r.iter().all(|v| v.abs() <= cfg.tolerance_cm);
+            if !accepted {
+                // Broyden's estimate may have drifted from the true Jacobian: measure it again
+                // here once before giving up.
+                if fresh {
+                    break;
+                }
+                jac = fd_jacobian(&z, &m);
+                mu = initial_mu(&jac);
+                fresh = true;
+            }
         }
+        let clamped: Vec<usize> = (0..k).filter(|&i| z[i].abs() >= cfg.bound - 1e-12).collect();
         let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
         let name = |i: usize| defs[i].name.clone();
         Ok(Solution {
@@ -269,6 +290,39 @@ impl ConstrainedMapping {
             converged,
         })
     }
+}
+
+/// Largest whitened step of one iteration (a trust region: the measurements are only locally
+/// linear in the coordinates).
+const MAX_STEP: Real = 1.0;
+
+/// The damped minimum-norm step `dz = J^T (J J^T + mu I)^-1 r` over the components that are not
+/// held at the bound by it, scaled into the trust region.
+fn damped_step(jac: &DMatrix<Real>, r: &DVector<Real>, z: &[Real], cfg: &SolveConfig, mu: Real) -> Option<DVector<Real>> {
+    let k = z.len();
+    let mut free = vec![true; k];
+    for _ in 0..3 {
+        let jf = DMatrix::from_fn(jac.nrows(), k, |a, b| if free[b] { jac[(a, b)] } else { 0.0 });
+        let gram = &jf * jf.transpose() + DMatrix::identity(jac.nrows(), jac.nrows()) * mu;
+        let dz = jf.transpose() * gram.cholesky()?.solve(r);
+        // Components at the bound that the step pushes further out are held.
+        let mut changed = false;
+        for i in 0..k {
+            if free[i] && z[i].abs() >= cfg.bound - 1e-12 && dz[i] * z[i] > 0.0 {
+                free[i] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            let n = dz.norm();
+            return Some(if n > MAX_STEP { dz * (MAX_STEP / n) } else { dz });
+        }
+    }
+    None
+}
+
+fn add_clamped(z: &[Real], dz: &DVector<Real>, bound: Real) -> Vec<Real> {
+    z.iter().zip(dz.iter()).map(|(a, d)| (a + d).clamp(-bound, bound)).collect()
 }
 
 /// NaN (a measurement missing its landmarks) becomes 0 so regressions stay defined; such a

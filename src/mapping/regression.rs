@@ -27,15 +27,18 @@ impl LinearMap {
         let n = x.len();
         let p = x.first().map_or(0, Vec::len);
         let q = y.first().map_or(0, Vec::len);
+        // Without a ridge the leave-one-out errors need more samples than coefficients; with
+        // one (shrinkage), fewer samples than inputs are fine (N examples span N - 1 components).
+        let too_few = if ridge > 0.0 { n < 3 } else { n < p + 2 };
         if n != y.len()
-            || n < p + 2
+            || too_few
             || x.iter().any(|r| r.len() != p)
             || y.iter().any(|r| r.len() != q)
         {
             return Err(Error::invalid(
                 "regression",
                 format!("{n} samples of {p} inputs and {} of {q} outputs", y.len()),
-                "give every sample the same inputs and outputs, and more samples than inputs + 1",
+                "give every sample the same inputs and outputs, and more samples than inputs + 1 (or a ridge)",
             ));
         }
         let xm = DMatrix::from_fn(n, p + 1, |i, j| if j == 0 { 1.0 } else { x[i][j - 1] });

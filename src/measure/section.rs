@@ -68,11 +68,29 @@ pub fn section_pieces(
 /// still be the one the tape goes around.
 const PIECE_SLACK: Real = 0.015;
 
-/// The tape-measure girth of the section `pieces` that a contour's `points` go around: among
-/// the pieces passing near the points (the nearest one, and any within [`PIECE_SLACK`] more),
-/// the largest. A sparse contour on the front of the neck is nearest to a small fold under the
-/// chin, but the tape goes around the whole neck; an arm beside the waist stays out.
-pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane) -> Option<Real> {
+/// The tape-measure girth of the section `pieces` that a contour's `points` go around.
+///
+/// With `inside` (a point on the body's axis in the plane), the tape goes around the smallest
+/// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
+/// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
+/// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
+pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane, inside: Option<&Vec3>) -> Option<Real> {
+    if let Some(c) = inside {
+        let (u, v) = plane_axes(plane);
+        let to2 = |p: &Vec3| {
+            let d = p - plane.point;
+            [d.dot(&u), d.dot(&v)]
+        };
+        let c2 = to2(c);
+        let around = pieces
+            .iter()
+            .filter(|p| hull_contains(&p.iter().map(to2).collect::<Vec<_>>(), c2))
+            .map(|p| girth(p, plane))
+            .fold(None, |acc: Option<Real>, g| Some(acc.map_or(g, |a| a.min(g))));
+        if around.is_some() {
+            return around;
+        }
+    }
     let dist: Vec<Real> = pieces
         .iter()
         .map(|piece| {
@@ -100,17 +118,27 @@ pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane) -> Option<Real
         })
 }
 
-/// Perimeter of the 2D convex hull of `points` (monotone chain).
+/// Perimeter of the 2D convex hull of `points`.
 pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
+    convex_hull(points)
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum()
+}
+
+fn cross(o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]) -> Real {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+/// The 2D convex hull of `points`, counter-clockwise and closed (the first point repeated
+/// last), by the monotone chain.
+fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
     let mut p: Vec<[Real; 2]> = points.to_vec();
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
     if p.len() < 2 {
-        return 0.0;
+        return p;
     }
-    let cross = |o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
     let mut hull: Vec<[Real; 2]> = Vec::with_capacity(p.len() * 2);
     for q in &p {
         while hull.len() >= 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
@@ -126,21 +154,26 @@ pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
         }
         hull.push(*q);
     }
-    hull.windows(2)
-        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
-        .sum()
+    hull
+}
+
+/// True when `c` lies inside the convex hull of `pts`.
+fn hull_contains(pts: &[[Real; 2]], c: [Real; 2]) -> bool {
+    let hull = convex_hull(pts);
+    hull.len() >= 4 && hull.windows(2).all(|w| cross(&w[0], &w[1], &c) >= 0.0)
+}
+
+/// Two unit vectors spanning `plane`.
+fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
+    let n = plane.normal;
+    let u = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let u = (u - n * n.dot(&u)).normalize();
+    (u, n.cross(&u))
 }
 
 /// The tape-measure girth of a section piece: the perimeter of its convex hull in `plane`.
 pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
-    let n = plane.normal;
-    let u = if n.x.abs() < 0.9 {
-        Vec3::x()
-    } else {
-        Vec3::y()
-    };
-    let u = (u - n * n.dot(&u)).normalize();
-    let v = n.cross(&u);
+    let (u, v) = plane_axes(plane);
     let pts: Vec<[Real; 2]> = piece
         .iter()
         .map(|p| {

@@ -77,3 +77,37 @@ pub fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+/// The 24 MakeHuman examples normalized with `reference-low.glb`, computed once per test run
+/// and shared by the tests that need a real database (normalize, analyze, map, synthesize).
+pub fn normalized_low() -> Option<&'static (populace::Model, Vec<populace::fit::Normalized>)> {
+    use std::sync::OnceLock;
+    static CELL: OnceLock<Option<(populace::Model, Vec<populace::fit::Normalized>)>> = OnceLock::new();
+    CELL.get_or_init(|| {
+        use rayon::prelude::*;
+        let mh = makehuman()?;
+        let reference = populace::io::load(mh.join("reference-low.glb")).unwrap();
+        let out = (0..24)
+            .into_par_iter()
+            .map(|i| {
+                let ex = populace::io::load(mh.join(format!("examples/body_{i:03}.obj"))).unwrap();
+                populace::fit::normalize(&reference, &ex, &Default::default(), &populace::job::Job::silent()).unwrap()
+            })
+            .collect();
+        Some((reference, out))
+    })
+    .as_ref()
+}
+
+/// A database of the 24 normalized MakeHuman bodies keeping every component.
+pub fn database_low() -> Option<populace::io::db::Database> {
+    let (reference, normalized) = normalized_low()?;
+    let models: Vec<&[populace::geom::Vec3]> = normalized.iter().map(|n| n.rest.as_slice()).collect();
+    let cfg = populace::pca::PcaConfig { rule: populace::pca::Rule::Energy { threshold: 1.0 }, ..Default::default() };
+    let pca = populace::pca::Pca::fit(&models, &cfg, &populace::job::Job::silent()).unwrap();
+    let names = normalized.iter().map(|n| n.name.clone()).collect();
+    let mut db = populace::io::db::Database::new(pca, names, reference.clone(), None).unwrap();
+    let anns: serde_json::Map<String, serde_json::Value> = normalized.iter().map(|n| (n.name.clone(), serde_json::json!(n.annotations))).collect();
+    db.extensions.insert("annotations".into(), serde_json::Value::Object(anns));
+    Some(db)
+}

@@ -12,3 +12,4 @@ mod pca;
 mod regressor;
 mod render;
 mod samples;
+mod mapping;

@@ -1,0 +1,183 @@
+//! The mappings of a database: learned from it, stored in it, and applied to parameters.
+
+use super::artistic::{ArtisticMapping, Method};
+use super::constrained::{self, ConstrainedMapping, Request, SolveConfig};
+use super::ga::GaResult;
+use super::ShapeSpace;
+use crate::error::{Error, Result};
+use crate::geom::Real;
+use crate::io::db::Database;
+use crate::measure::{self, Definition, Measurer};
+use std::collections::BTreeMap;
+
+/// Key of the mappings in [`Database::extensions`].
+pub const KEY: &str = "mappings";
+
+/// Everything a database knows about intuitive parameters.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Mappings {
+    /// The measurement definitions (the sliders in cm).
+    pub measurements: Vec<Definition>,
+    /// Measurements to coordinates (the default mapping).
+    pub constrained: ConstrainedMapping,
+    /// Annotations to coordinates, when the examples were annotated.
+    pub artistic: Option<ArtisticMapping>,
+    /// The thesis's GA mappings, by measurement, when run.
+    #[serde(default)]
+    pub ga: BTreeMap<String, GaRecord>,
+}
+
+/// What is kept of a GA run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GaRecord {
+    /// Component weights of the best specimen.
+    pub weights: Vec<Real>,
+    /// Coordinates of its body.
+    pub coords: Vec<Real>,
+    /// Best fitness per generation.
+    pub best_fitness: Vec<Real>,
+    /// Largest change of another measurement (cm).
+    pub crosstalk_cm: Real,
+}
+
+impl From<&GaResult> for GaRecord {
+    fn from(r: &GaResult) -> Self {
+        GaRecord { weights: r.weights.clone(), coords: r.coords.clone(), best_fitness: r.best_fitness.clone(), crosstalk_cm: r.crosstalk_cm() }
+    }
+}
+
+/// The shape space of `db` (its kept components), measured with `defs` on its reference.
+///
+/// # Errors
+/// [`Error::Invalid`] when the reference has no landmarks.
+pub fn space(db: &Database, defs: Vec<Definition>) -> Result<ShapeSpace> {
+    let p = db.pca();
+    let k = p.kept();
+    let reference = db.reference();
+    let lm = reference.require_landmarks()?;
+    let measurer = Measurer::new(&reference.mesh, lm, defs)?;
+    let sigma: Vec<Real> = p.eigenvalues()[..k].iter().map(|l| l.max(0.0).sqrt()).collect();
+    ShapeSpace::new(p.mean().to_vec(), p.components()[..k * p.dimension()].to_vec(), sigma, measurer)
+}
+
+/// The examples' coordinates of `db`.
+pub fn example_coords(db: &Database) -> Vec<Vec<Real>> {
+    (0..db.pca().example_count()).map(|j| db.pca().example_coords(j).to_vec()).collect()
+}
+
+impl Mappings {
+    /// Learns the constrained mapping (standard measurements) and, when the examples carry
+    /// annotations (stored by `populace analyze`), the artistic mapping.
+    ///
+    /// # Errors
+    /// As [`ConstrainedMapping::learn`] and [`ArtisticMapping::learn`].
+    pub fn learn(db: &Database) -> Result<Mappings> {
+        let defs = measure::standard();
+        let sp = space(db, defs.clone())?;
+        let ys = example_coords(db);
+        let constrained = ConstrainedMapping::learn(&sp, &ys)?;
+        let artistic = match db.extensions.get("annotations").and_then(|v| v.as_object()) {
+            Some(map) => {
+                let mut anns = Vec::new();
+                let mut coords = Vec::new();
+                for (j, name) in db.names().iter().enumerate() {
+                    if let Some(a) = map.get(name).and_then(|v| serde_json::from_value::<BTreeMap<String, Real>>(v.clone()).ok()) {
+                        anns.push(a);
+                        coords.push(ys[j].clone());
+                    }
+                }
+                if anns.len() >= 3 { ArtisticMapping::learn(&anns, &coords, db.pca().vertex_count()).ok() } else { None }
+            }
+            None => None,
+        };
+        Ok(Mappings { measurements: defs, constrained, artistic, ga: BTreeMap::new() })
+    }
+
+    /// The mappings stored in `db`, if any.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when the stored section does not parse (a database from another version).
+    pub fn load(db: &Database) -> Result<Option<Mappings>> {
+        match db.extensions.get(KEY) {
+            None => Ok(None),
+            Some(v) => serde_json::from_value(v.clone()).map(Some).map_err(|e| {
+                Error::invalid("database mappings", format!("cannot be read: {e}"), "run `populace map --db DB` again to relearn them")
+            }),
+        }
+    }
+
+    /// Stores the mappings in `db` (save the database afterwards).
+    pub fn store(&self, db: &mut Database) {
+        if let Ok(v) = serde_json::to_value(self) {
+            db.extensions.insert(KEY.into(), v);
+        }
+    }
+
+    /// The stored mappings of `db`, or freshly learned ones.
+    ///
+    /// # Errors
+    /// As [`Mappings::learn`] and [`Mappings::load`].
+    pub fn of(db: &Database) -> Result<Mappings> {
+        match Mappings::load(db)? {
+            Some(m) => Ok(m),
+            None => Mappings::learn(db),
+        }
+    }
+
+    /// Names a parameter map may use: measurements, then annotations.
+    pub fn parameter_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.measurements.iter().map(|d| d.name.clone()).collect();
+        if let Some(a) = &self.artistic {
+            v.extend(a.names.iter().cloned());
+        }
+        v
+    }
+
+    /// Coordinates for intuitive parameters: annotations (via the artistic mapping, `method`)
+    /// set the starting body, then measurements (cm, kg) are reached by the constrained
+    /// mapping with every other length and girth pinned.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming an unknown parameter and listing the known ones.
+    pub fn coords(&self, space: &ShapeSpace, params: &BTreeMap<String, Real>, method: Method, cfg: &SolveConfig) -> Result<Placement> {
+        let known = self.parameter_names();
+        let mut ann = BTreeMap::new();
+        let mut targets = BTreeMap::new();
+        for (name, &v) in params {
+            if self.measurements.iter().any(|d| &d.name == name) {
+                targets.insert(name.clone(), v);
+            } else if self.artistic.as_ref().is_some_and(|a| a.names.contains(name)) {
+                ann.insert(name.clone(), v);
+            } else {
+                return Err(Error::invalid(format!("parameter {name:?}"), "is neither a measurement nor an annotation of this database", format!("known: {}", known.join(", "))));
+            }
+        }
+        let k = space.dim();
+        let (mut y, clamped_annotations) = match (&self.artistic, ann.is_empty()) {
+            (Some(a), false) => a.coords(&ann, method),
+            _ => (vec![0.0; k], Vec::new()),
+        };
+        y.resize(k, 0.0);
+        let solution = if targets.is_empty() {
+            None
+        } else {
+            let pins = constrained::default_pins(space, &targets);
+            Some(self.constrained.solve(space, &y, &Request { targets, pinned: pins }, cfg)?)
+        };
+        if let Some(s) = &solution {
+            y = s.y.clone();
+        }
+        Ok(Placement { y, solution, clamped_annotations })
+    }
+}
+
+/// Where parameters put a body.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Placement {
+    /// The coordinates.
+    pub y: Vec<Real>,
+    /// The constrained solve, when measurements were requested.
+    pub solution: Option<constrained::Solution>,
+    /// Annotations outside the examples' range, clamped.
+    pub clamped_annotations: Vec<String>,
+}
