@@ -12,10 +12,12 @@
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`bvh`]: closest-point and ray queries on a triangle mesh (the mesh fit's projection).
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
 
+pub mod bvh;
 pub mod error;
 pub mod geom;
 pub mod io;
