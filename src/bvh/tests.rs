@@ -263,7 +263,11 @@ fn rays_match_brute_force() {
         let d = (rand_vec(&mut rng, 1.2) - o) * rng.random_range(0.1..10.0);
         let got = bvh.ray(&o, &d);
         let want = brute_ray(&pos, &tris, &o, &d);
-        assert_eq!(got.map(|h| h.t), want, "ray {o:?} + t {d:?}");
+        // Through a vertex or an edge, several triangles are hit within rounding of each other.
+        match (got, want) {
+            (Some(g), Some(w)) => assert!((g.t - w).abs() <= 1e-9 * w, "{} vs {w}", g.t),
+            (g, w) => assert_eq!(g.map(|h| h.t), w, "ray {o:?} + t {d:?}"),
+        }
         if let Some(h) = got {
             hits += 1;
             let [a, b, c] = tris[h.triangle as usize].map(|i| pos[i as usize]);

@@ -3,6 +3,7 @@
 //! Each case runs a warm-up, then `--repeats` timed runs; the table shows median, min and max,
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
+mod closest_suite;
 mod io_suite;
 
 use super::{Outcome, out};
@@ -22,6 +23,12 @@ pub struct BenchArgs {
     /// The MakeHuman data folder.
     #[arg(long, default_value = "../shared/data/makehuman")]
     data: PathBuf,
+    /// closest: a mesh to query (e.g. `bench_closest.py --dump DIR`'s `DIR/ico5.obj`).
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// closest: the query points, `x y z` a line (default: the one `MESH-N.xyz` beside --mesh).
+    #[arg(long)]
+    queries: Option<PathBuf>,
     /// One JSON object per case instead of a table.
     #[arg(long)]
     json: bool,
@@ -31,6 +38,8 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// Closest-point queries: tree build, queries/s on all threads and one (--mesh, --queries).
+    Closest,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -120,6 +129,12 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Closest => closest_suite::run(
+            &args.data,
+            args.mesh.as_deref(),
+            args.queries.as_deref(),
+            args.repeats,
+        )?,
     };
     report(&stats, args.json)
 }

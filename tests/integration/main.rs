@@ -4,5 +4,6 @@
 //! Tests that need `../shared` call [`common::shared`]: with `CI=true` a missing folder fails
 //! the test; elsewhere the test prints why it skipped and passes.
 
+mod bvh;
 mod common;
 mod foundation;
