@@ -2,6 +2,7 @@
 
 use super::triangle::{closest_on_edges, closest_on_proper_triangle};
 use super::{Bvh, Hit};
+use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 use rayon::prelude::*;
 
@@ -102,6 +103,44 @@ impl Bvh {
     /// As [`Bvh::closest_where`].
     pub fn closest_facing(&self, p: &Vec3, facing: &Facing, max_dist: Real) -> Option<Hit> {
         self.closest_where(p, max_dist, |t| facing.accepts(&self.normals[t as usize]))
+    }
+
+    /// [`Bvh::closest_facing`] for every point with its own normal (the mesh fit's projection of
+    /// all reference vertices along their normals), in parallel (rayon), in input order.
+    /// A point whose normal is zero or not finite gets `None`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when `points` and `normals` differ in length.
+    ///
+    /// # Performance
+    /// As [`Bvh::closest_many`] when most nearby triangles are accepted.
+    pub fn closest_many_facing(
+        &self,
+        points: &[Vec3],
+        normals: &[Vec3],
+        max_angle: Real,
+        max_dist: Real,
+    ) -> Result<Vec<Option<Hit>>> {
+        if points.len() != normals.len() {
+            return Err(Error::invalid(
+                "closest points facing normals",
+                format!("{} points but {} normals", points.len(), normals.len()),
+                "pass one normal per point",
+            ));
+        }
+        let bound = bound_sq(max_dist);
+        Ok(points
+            .par_iter()
+            .zip(normals)
+            .with_min_len(64)
+            .map_init(
+                || Vec::with_capacity(self.depth + 1),
+                |stack, (p, n)| {
+                    let f = Facing::new(n, max_angle)?;
+                    self.search(p, bound, |t| f.accepts(&self.normals[t as usize]), stack)
+                },
+            )
+            .collect())
     }
 
     /// The search itself: the closest accepted point with squared distance `<= bound`.

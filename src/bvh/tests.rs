@@ -228,6 +228,29 @@ fn facing_filter_skips_the_wrong_side() {
 }
 
 #[test]
+fn batch_facing_equals_single_queries() {
+    let (pos, tris) = uv_sphere(10, 12);
+    let bvh = Bvh::new(&pos, &tris).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let pts: Vec<Vec3> = (0..200).map(|_| rand_vec(&mut rng, 1.5)).collect();
+    let mut normals: Vec<Vec3> = (0..200).map(|_| rand_vec(&mut rng, 1.0)).collect();
+    normals[3] = Vec3::zeros();
+    let many = bvh.closest_many_facing(&pts, &normals, 0.7, 0.5).unwrap();
+    for ((p, n), m) in pts.iter().zip(&normals).zip(&many) {
+        let one = Facing::new(n, 0.7).and_then(|f| bvh.closest_facing(p, &f, 0.5));
+        assert_eq!(&one, m);
+    }
+    assert!(many[3].is_none());
+    assert!(many.iter().filter(|h| h.is_some()).count() > 20);
+    let e = bvh.closest_many_facing(&pts, &normals[1..], 0.7, 0.5);
+    assert!(
+        e.unwrap_err()
+            .to_string()
+            .contains("200 points but 199 normals")
+    );
+}
+
+#[test]
 fn filtered_matches_brute_force_over_accepted_triangles() {
     let (pos, tris) = uv_sphere(20, 24);
     let bvh = Bvh::new(&pos, &tris).unwrap();
