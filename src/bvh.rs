@@ -109,7 +109,8 @@ impl Bvh {
     ///
     /// # Errors
     /// [`Error::Invalid`] when there is no triangle, an index is out of range, or a corner has
-    /// a non-finite coordinate (naming the triangle and what to do).
+    /// a non-finite coordinate (naming the triangle and what to do); [`Error::Limit`] past
+    /// `u32::MAX` triangles.
     ///
     /// # Performance
     /// O(F log F), single-threaded: about 4 ms for a 27k-triangle body (see BENCHMARKS.md,
@@ -120,6 +121,14 @@ impl Bvh {
                 "closest-point tree",
                 "the mesh has no triangles",
                 "give a mesh with at least one face",
+            ));
+        }
+        if u32::try_from(triangles.len()).is_err() {
+            return Err(Error::limit(
+                "closest-point tree",
+                format!("{} triangles", triangles.len()),
+                u32::MAX,
+                "split the mesh into parts",
             ));
         }
         let mut corners = Vec::with_capacity(triangles.len());

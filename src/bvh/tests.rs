@@ -310,6 +310,12 @@ fn rays_match_brute_force() {
 }
 
 #[test]
+fn the_tree_is_shared_across_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Bvh>();
+}
+
+#[test]
 fn bad_input_is_an_error_not_a_panic() {
     let pos = vec![Vec3::zeros(), Vec3::x(), Vec3::y()];
     let e = Bvh::new(&pos, &[]).unwrap_err().to_string();
