@@ -66,43 +66,98 @@ fn cases(
 ) -> anyhow::Result<Vec<Stats>> {
     let (nv, nf, nq) = (mesh.vertex_count(), mesh.triangles.len(), pts.len());
     let bvh = Bvh::from_mesh(mesh)?;
-    let mut build = measure(
+    let mut build = measure_loaded(
         &format!("build tree: {name} ({nv} v, {nf} tris)"),
         repeats,
         || Bvh::from_mesh(mesh).expect("built once above"),
     );
-    build.extra = serde_json::json!({
-        "nodes": bvh.node_count(),
-        "depth": bvh.depth(),
-    });
+    add(
+        &mut build.extra,
+        serde_json::json!({
+            "nodes": bvh.node_count(),
+            "depth": bvh.depth(),
+        }),
+    );
     let hits = bvh.closest_many(pts);
     let d: Vec<f64> = hits.iter().map(|h| h.distance()).collect();
     let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
     let max_err = brute_error(mesh, pts, &hits);
     let threads = rayon::current_num_threads();
-    let mut all = measure(
+    let mut all = measure_loaded(
         &format!("closest: {nq} x {qname}, {threads} threads"),
         repeats,
         || bvh.closest_many(pts),
     );
-    all.extra = serde_json::json!({
-        "queries_per_s": (nq as f64 / all.median_s).round(),
-        "threads": threads,
-        "mean_dist": mean,
-        "max_abs_dist_err_vs_brute": max_err,
-        "checked": CHECKED.min(nq),
-    });
+    add(
+        &mut all.extra,
+        serde_json::json!({
+            "queries_per_s": (nq as f64 / all.median_s).round(),
+            "threads": threads,
+            "mean_dist": mean,
+            "max_abs_dist_err_vs_brute": max_err,
+            "checked": CHECKED.min(nq),
+        }),
+    );
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    let mut single = measure(
+    let mut single = measure_loaded(
         &format!("closest: {nq} x {qname}, 1 thread"),
         repeats,
         || one.install(|| bvh.closest_many(pts)),
     );
-    single.extra = serde_json::json!({
-        "queries_per_s": (nq as f64 / single.median_s).round(),
-        "us_per_query": single.median_s / nq.max(1) as f64 * 1e6,
-    });
+    add(
+        &mut single.extra,
+        serde_json::json!({
+            "queries_per_s": (nq as f64 / single.median_s).round(),
+            "us_per_query": single.median_s / nq.max(1) as f64 * 1e6,
+        }),
+    );
     Ok(vec![build, all, single])
+}
+
+/// Machine-wide busy CPU time and this process's CPU time (seconds), from `/proc`, to report
+/// how busy other processes kept the cores during a case (the machine is shared; the Python
+/// peers' `timeit` reports the same figure as `foreign_load`). `None` off Linux.
+fn cpu_times() -> Option<(f64, f64)> {
+    // USER_HZ is 100 on every Linux this runs on.
+    let tick = 0.01;
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let f: Vec<f64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap_or(0.0))
+        .collect();
+    // user nice system idle iowait irq softirq
+    let busy = (f.first()? + f.get(1)? + f.get(2)? + f.get(5)? + f.get(6)?) * tick;
+    let me = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which may hold spaces) start at `state`; utime and stime
+    // are the 14th and 15th fields overall.
+    let rest: Vec<&str> = me.rsplit_once(')')?.1.split_whitespace().collect();
+    let own = (rest.get(11)?.parse::<f64>().ok()? + rest.get(12)?.parse::<f64>().ok()?) * tick;
+    Some((busy, own))
+}
+
+/// Times a case like [`measure`] and adds `foreign_load`: the mean number of cores other
+/// processes kept busy meanwhile (0 on a quiet machine), so a disturbed figure shows as such.
+fn measure_loaded<T>(case: &str, repeats: usize, f: impl FnMut() -> T) -> Stats {
+    let t0 = std::time::Instant::now();
+    let c0 = cpu_times();
+    let mut st = measure(case, repeats, f);
+    let wall = t0.elapsed().as_secs_f64();
+    if let (Some((b0, o0)), Some((b1, o1))) = (c0, cpu_times()) {
+        let foreign = ((b1 - b0) - (o1 - o0)).max(0.0) / wall.max(1e-9);
+        st.extra = serde_json::json!({ "foreign_load": (foreign * 100.0).round() / 100.0 });
+    }
+    st
+}
+
+/// Adds the entries of `more` to the JSON object `extra`.
+fn add(extra: &mut serde_json::Value, more: serde_json::Value) {
+    match (extra.as_object_mut(), more) {
+        (Some(e), serde_json::Value::Object(m)) => e.extend(m),
+        (_, more) => *extra = more,
+    }
 }
 
 /// Largest |tree distance - brute-force distance| over the first [`CHECKED`] queries.
