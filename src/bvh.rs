@@ -22,6 +22,9 @@ use crate::error::{Error, Result};
 use crate::geom::{Aabb, Real, Vec3};
 use crate::mesh::Mesh;
 
+/// The most triangles one tree takes (2^31 - 1: node indices are `u32`).
+pub const MAX_TRIANGLES: usize = (u32::MAX / 2) as usize;
+
 /// One node: a box, and either two children or a run of leaf triangles.
 #[derive(Debug, Clone, Copy)]
 struct Node {
@@ -110,7 +113,7 @@ impl Bvh {
     /// # Errors
     /// [`Error::Invalid`] when there is no triangle, an index is out of range, or a corner has
     /// a non-finite coordinate (naming the triangle and what to do); [`Error::Limit`] past
-    /// `u32::MAX` triangles.
+    /// [`MAX_TRIANGLES`].
     ///
     /// # Performance
     /// O(F log F), single-threaded: about 4 ms for a 27k-triangle body (see BENCHMARKS.md,
@@ -123,11 +126,12 @@ impl Bvh {
                 "give a mesh with at least one face",
             ));
         }
-        if u32::try_from(triangles.len()).is_err() {
+        // Node and triangle indices are u32; a tree has fewer than two nodes per triangle.
+        if triangles.len() > MAX_TRIANGLES {
             return Err(Error::limit(
                 "closest-point tree",
                 format!("{} triangles", triangles.len()),
-                u32::MAX,
+                MAX_TRIANGLES,
                 "split the mesh into parts",
             ));
         }
