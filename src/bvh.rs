@@ -2,8 +2,8 @@
 //!
 //! The mesh fit (thesis 3.2.2) projects every reference vertex onto the example's surface; the
 //! thesis did that by brute force ("a few minutes" per 761-vertex model). [`Bvh`] answers the
-//! same query exactly (face, edge or corner of the nearest triangle) in about a microsecond on
-//! a 27k-triangle body, and is cheap enough to rebuild for every example and every iteration.
+//! same query exactly (face, edge or corner of the nearest triangle) in about 1.5 microseconds on
+//! a 27k-triangle body, and builds in about 10 ms, so each example gets its own tree.
 //!
 //! The tree is a binary BVH over axis-aligned boxes, built with the binned surface-area
 //! heuristic, in `f64` like the rest of populace. Triangles are copied into leaf order, so a
@@ -116,8 +116,8 @@ impl Bvh {
     /// [`MAX_TRIANGLES`].
     ///
     /// # Performance
-    /// O(F log F), single-threaded: about 4 ms for a 27k-triangle body (see BENCHMARKS.md,
-    /// `populace bench closest`), so it can be rebuilt per example and per iteration.
+    /// O(F log F), single-threaded: about 10-13 ms for a 27k-triangle body (see BENCHMARKS.md,
+    /// `populace bench closest`), so it can be built per example.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Bvh> {
         if triangles.is_empty() {
             return Err(Error::invalid(

@@ -44,7 +44,7 @@ impl Bvh {
     /// triangle and its `distance_sq` is not finite.
     ///
     /// # Performance
-    /// O(log F) for points near the surface; about 1 us on a 27k-triangle body. Allocates a
+    /// O(log F) for points near the surface; about 1.4 us on a 27k-triangle body. Allocates a
     /// small stack per call; [`Bvh::closest_many`] reuses one per thread.
     pub fn closest(&self, p: &Vec3) -> Hit {
         let mut stack = Vec::with_capacity(self.depth + 1);
@@ -64,8 +64,8 @@ impl Bvh {
     /// [`Bvh::closest`] for every point, in parallel (rayon), in input order.
     ///
     /// # Performance
-    /// Scales with the cores: 10k queries on a 20k-triangle sphere take about 10 ms on 2 cores
-    /// (BENCHMARKS.md, `## Closest-point queries`).
+    /// Scales with the cores: 10k queries on a 20k-triangle sphere take 7-12 ms on 2 cores,
+    /// 2.3x libigl's AABB tree in the same sitting (BENCHMARKS.md, `## Closest-point queries`).
     pub fn closest_many(&self, points: &[Vec3]) -> Vec<Hit> {
         points
             .par_iter()
