@@ -2,8 +2,8 @@
 //!
 //! The mesh fit (thesis 3.2.2) projects every reference vertex onto the example's surface; the
 //! thesis did that by brute force ("a few minutes" per 761-vertex model). [`Bvh`] answers the
-//! same query exactly (face, edge or corner of the nearest triangle) in about a microsecond on
-//! a 27k-triangle body, and is cheap enough to rebuild for every example and every iteration.
+//! same query exactly (face, edge or corner of the nearest triangle) in about 1.5 microseconds on
+//! a 27k-triangle body, and builds in about 10 ms, so each example gets its own tree.
 //!
 //! The tree is a binary BVH over axis-aligned boxes, built with the binned surface-area
 //! heuristic, in `f64` like the rest of populace. Triangles are copied into leaf order, so a
@@ -21,6 +21,9 @@ pub use closest::Facing;
 use crate::error::{Error, Result};
 use crate::geom::{Aabb, Real, Vec3};
 use crate::mesh::Mesh;
+
+/// The most triangles one tree takes (2^31 - 1: node indices are `u32`).
+pub const MAX_TRIANGLES: usize = (u32::MAX / 2) as usize;
 
 /// One node: a box, and either two children or a run of leaf triangles.
 #[derive(Debug, Clone, Copy)]
@@ -109,17 +112,27 @@ impl Bvh {
     ///
     /// # Errors
     /// [`Error::Invalid`] when there is no triangle, an index is out of range, or a corner has
-    /// a non-finite coordinate (naming the triangle and what to do).
+    /// a non-finite coordinate (naming the triangle and what to do); [`Error::Limit`] past
+    /// [`MAX_TRIANGLES`].
     ///
     /// # Performance
-    /// O(F log F), single-threaded: about 4 ms for a 27k-triangle body (see BENCHMARKS.md,
-    /// `populace bench closest`), so it can be rebuilt per example and per iteration.
+    /// O(F log F), single-threaded: about 10-13 ms for a 27k-triangle body (see BENCHMARKS.md,
+    /// `populace bench closest`), so it can be built per example.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Bvh> {
         if triangles.is_empty() {
             return Err(Error::invalid(
                 "closest-point tree",
                 "the mesh has no triangles",
                 "give a mesh with at least one face",
+            ));
+        }
+        // Node and triangle indices are u32; a tree has fewer than two nodes per triangle.
+        if triangles.len() > MAX_TRIANGLES {
+            return Err(Error::limit(
+                "closest-point tree",
+                format!("{} triangles", triangles.len()),
+                MAX_TRIANGLES,
+                "split the mesh into parts",
             ));
         }
         let mut corners = Vec::with_capacity(triangles.len());

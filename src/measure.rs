@@ -219,7 +219,8 @@ fn evaluate(
                 };
                 let pieces = src.pieces(n, &plane);
                 let inside = axis_point(n, &plane, src);
-                section::tape(&pieces, &pts, &plane, inside.as_ref()).map_or(Real::NAN, |g| g * 100.0)
+                section::tape(&pieces, &pts, &plane, inside.as_ref())
+                    .map_or(Real::NAN, |g| g * 100.0)
             })),
             Kind::Volume => volume_m3 * 1000.0,
             Kind::Mass => mass,
@@ -238,7 +239,10 @@ fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
     let l = |n: &str| format!("{side}_{n}");
     let v = |a: &[String]| a.to_vec();
     Some(match base {
-        "neck" => (v(&["throat".into(), "nape".into()]), v(&["head_top".into()])),
+        "neck" => (
+            v(&["throat".into(), "nape".into()]),
+            v(&["head_top".into()]),
+        ),
         "chest" | "waist" | "hips" => (v(&["crotch".into()]), v(&["nape".into(), "throat".into()])),
         "upper_arm" => (v(&[l("shoulder")]), v(&[l("elbow")])),
         "elbow" => (v(&[l("shoulder")]), v(&[l("wrist")])),

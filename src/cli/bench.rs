@@ -3,6 +3,7 @@
 //! Each case runs a warm-up, then `--repeats` timed runs; the table shows median, min and max,
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
+mod closest_suite;
 mod io_suite;
 mod normalize_suite;
 mod pca_suite;
@@ -26,6 +27,12 @@ pub struct BenchArgs {
     /// The MakeHuman data folder.
     #[arg(long, default_value = "../shared/data/makehuman")]
     data: PathBuf,
+    /// closest: a mesh to query (e.g. `bench_closest.py --dump DIR`'s `DIR/ico5.obj`).
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// closest: the query points, `x y z` a line (default: the one `MESH-N.xyz` beside --mesh).
+    #[arg(long)]
+    queries: Option<PathBuf>,
     /// One JSON object per case instead of a table.
     #[arg(long)]
     json: bool,
@@ -47,6 +54,8 @@ enum Suite {
     PcaSpeed,
     /// The thesis's Tests 1a, 1b, 2: Jacobi and Householder + QL on the covariance.
     PcaThesis,
+    /// Closest-point queries: tree build, queries/s on all threads and one (--mesh, --queries).
+    Closest,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -146,6 +155,12 @@ pub fn run(args: &BenchArgs) -> Outcome {
         }
         Suite::PcaSpeed => pca_suite::run_speed(&args.data, args.repeats)?,
         Suite::PcaThesis => pca_suite::run_thesis(args.repeats)?,
+        Suite::Closest => closest_suite::run(
+            &args.data,
+            args.mesh.as_deref(),
+            args.queries.as_deref(),
+            args.repeats,
+        )?,
     };
     report(&stats, args.json)
 }

@@ -107,8 +107,12 @@ pub fn default_pins(space: &ShapeSpace, targets: &BTreeMap<String, Real>) -> Vec
     let defs = space.measurer().definitions();
     let is_girth = |k: &Kind| matches!(k, Kind::Girth(_));
     let is_length = |k: &Kind| matches!(k, Kind::Stature | Kind::Path(_) | Kind::Height(_));
-    let moves_length = defs.iter().any(|d| targets.contains_key(&d.name) && is_length(&d.kind));
-    let moves_girth = defs.iter().any(|d| targets.contains_key(&d.name) && is_girth(&d.kind));
+    let moves_length = defs
+        .iter()
+        .any(|d| targets.contains_key(&d.name) && is_length(&d.kind));
+    let moves_girth = defs
+        .iter()
+        .any(|d| targets.contains_key(&d.name) && is_girth(&d.kind));
     defs.iter()
         .filter(|d| !targets.contains_key(&d.name))
         .filter(|d| (moves_length && is_girth(&d.kind)) || (moves_girth && is_length(&d.kind)))
@@ -199,8 +203,14 @@ impl ConstrainedMapping {
                 rows.push((i, before[i]));
             }
         }
-        let mut z: Vec<Real> = (0..k).map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound)).collect();
-        let measure_z = |z: &[Real]| space.measure(&z.iter().zip(sigma).map(|(a, s)| a * s).collect::<Vec<_>>()).values;
+        let mut z: Vec<Real> = (0..k)
+            .map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound))
+            .collect();
+        let measure_z = |z: &[Real]| {
+            space
+                .measure(&z.iter().zip(sigma).map(|(a, s)| a * s).collect::<Vec<_>>())
+                .values
+        };
         let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
         let mut m = measure_z(&z);
         let mut r = resid(&m);
@@ -230,7 +240,9 @@ impl ConstrainedMapping {
         };
         let mut jac = fd_jacobian(&z, &m);
         let mut fresh = true;
-        let initial_mu = |jac: &DMatrix<Real>| 1e-4 * (jac * jac.transpose()).trace().max(1e-12) / rows.len().max(1) as Real;
+        let initial_mu = |jac: &DMatrix<Real>| {
+            1e-4 * (jac * jac.transpose()).trace().max(1e-12) / rows.len().max(1) as Real
+        };
         let mut mu = initial_mu(&jac);
         let mut steps = 0;
         let mut converged = r.iter().all(|v| v.abs() <= cfg.tolerance_cm);
@@ -238,7 +250,9 @@ impl ConstrainedMapping {
             steps += 1;
             let mut accepted = false;
             for _ in 0..8 {
-                let Some(dz) = damped_step(&jac, &r, &z, cfg, mu) else { break };
+                let Some(dz) = damped_step(&jac, &r, &z, cfg, mu) else {
+                    break;
+                };
                 let z_new = add_clamped(&z, &dz, cfg.bound);
                 let m_new = measure_z(&z_new);
                 let r_new = resid(&m_new);
@@ -269,7 +283,9 @@ impl ConstrainedMapping {
                 fresh = true;
             }
         }
-        let clamped: Vec<usize> = (0..k).filter(|&i| z[i].abs() >= cfg.bound - 1e-12).collect();
+        let clamped: Vec<usize> = (0..k)
+            .filter(|&i| z[i].abs() >= cfg.bound - 1e-12)
+            .collect();
         let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
         let name = |i: usize| defs[i].name.clone();
         Ok(Solution {
@@ -298,11 +314,21 @@ const MAX_STEP: Real = 1.0;
 
 /// The damped minimum-norm step `dz = J^T (J J^T + mu I)^-1 r` over the components that are not
 /// held at the bound by it, scaled into the trust region.
-fn damped_step(jac: &DMatrix<Real>, r: &DVector<Real>, z: &[Real], cfg: &SolveConfig, mu: Real) -> Option<DVector<Real>> {
+fn damped_step(
+    jac: &DMatrix<Real>,
+    r: &DVector<Real>,
+    z: &[Real],
+    cfg: &SolveConfig,
+    mu: Real,
+) -> Option<DVector<Real>> {
     let k = z.len();
     let mut free = vec![true; k];
     for _ in 0..3 {
-        let jf = DMatrix::from_fn(jac.nrows(), k, |a, b| if free[b] { jac[(a, b)] } else { 0.0 });
+        let jf = DMatrix::from_fn(
+            jac.nrows(),
+            k,
+            |a, b| if free[b] { jac[(a, b)] } else { 0.0 },
+        );
         let gram = &jf * jf.transpose() + DMatrix::identity(jac.nrows(), jac.nrows()) * mu;
         let dz = jf.transpose() * gram.cholesky()?.solve(r);
         // Components at the bound that the step pushes further out are held.
@@ -315,14 +341,21 @@ fn damped_step(jac: &DMatrix<Real>, r: &DVector<Real>, z: &[Real], cfg: &SolveCo
         }
         if !changed {
             let n = dz.norm();
-            return Some(if n > MAX_STEP { dz * (MAX_STEP / n) } else { dz });
+            return Some(if n > MAX_STEP {
+                dz * (MAX_STEP / n)
+            } else {
+                dz
+            });
         }
     }
     None
 }
 
 fn add_clamped(z: &[Real], dz: &DVector<Real>, bound: Real) -> Vec<Real> {
-    z.iter().zip(dz.iter()).map(|(a, d)| (a + d).clamp(-bound, bound)).collect()
+    z.iter()
+        .zip(dz.iter())
+        .map(|(a, d)| (a + d).clamp(-bound, bound))
+        .collect()
 }
 
 /// NaN (a measurement missing its landmarks) becomes 0 so regressions stay defined; such a

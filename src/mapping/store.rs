@@ -1,9 +1,9 @@
 //! The mappings of a database: learned from it, stored in it, and applied to parameters.
 
+use super::ShapeSpace;
 use super::artistic::{ArtisticMapping, Method};
 use super::constrained::{self, ConstrainedMapping, Request, SolveConfig};
 use super::ga::GaResult;
-use super::ShapeSpace;
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use crate::io::db::Database;
@@ -42,7 +42,12 @@ pub struct GaRecord {
 
 impl From<&GaResult> for GaRecord {
     fn from(r: &GaResult) -> Self {
-        GaRecord { weights: r.weights.clone(), coords: r.coords.clone(), best_fitness: r.best_fitness.clone(), crosstalk_cm: r.crosstalk_cm() }
+        GaRecord {
+            weights: r.weights.clone(),
+            coords: r.coords.clone(),
+            best_fitness: r.best_fitness.clone(),
+            crosstalk_cm: r.crosstalk_cm(),
+        }
     }
 }
 
@@ -56,13 +61,23 @@ pub fn space(db: &Database, defs: Vec<Definition>) -> Result<ShapeSpace> {
     let reference = db.reference();
     let lm = reference.require_landmarks()?;
     let measurer = Measurer::new(&reference.mesh, lm, defs)?;
-    let sigma: Vec<Real> = p.eigenvalues()[..k].iter().map(|l| l.max(0.0).sqrt()).collect();
-    ShapeSpace::new(p.mean().to_vec(), p.components()[..k * p.dimension()].to_vec(), sigma, measurer)
+    let sigma: Vec<Real> = p.eigenvalues()[..k]
+        .iter()
+        .map(|l| l.max(0.0).sqrt())
+        .collect();
+    ShapeSpace::new(
+        p.mean().to_vec(),
+        p.components()[..k * p.dimension()].to_vec(),
+        sigma,
+        measurer,
+    )
 }
 
 /// The examples' coordinates of `db`.
 pub fn example_coords(db: &Database) -> Vec<Vec<Real>> {
-    (0..db.pca().example_count()).map(|j| db.pca().example_coords(j).to_vec()).collect()
+    (0..db.pca().example_count())
+        .map(|j| db.pca().example_coords(j).to_vec())
+        .collect()
 }
 
 impl Mappings {
@@ -81,16 +96,27 @@ impl Mappings {
                 let mut anns = Vec::new();
                 let mut coords = Vec::new();
                 for (j, name) in db.names().iter().enumerate() {
-                    if let Some(a) = map.get(name).and_then(|v| serde_json::from_value::<BTreeMap<String, Real>>(v.clone()).ok()) {
+                    if let Some(a) = map.get(name).and_then(|v| {
+                        serde_json::from_value::<BTreeMap<String, Real>>(v.clone()).ok()
+                    }) {
                         anns.push(a);
                         coords.push(ys[j].clone());
                     }
                 }
-                if anns.len() >= 3 { ArtisticMapping::learn(&anns, &coords, db.pca().vertex_count()).ok() } else { None }
+                if anns.len() >= 3 {
+                    ArtisticMapping::learn(&anns, &coords, db.pca().vertex_count()).ok()
+                } else {
+                    None
+                }
             }
             None => None,
         };
-        Ok(Mappings { measurements: defs, constrained, artistic, ga: BTreeMap::new() })
+        Ok(Mappings {
+            measurements: defs,
+            constrained,
+            artistic,
+            ga: BTreeMap::new(),
+        })
     }
 
     /// The mappings stored in `db`, if any.
@@ -101,7 +127,11 @@ impl Mappings {
         match db.extensions.get(KEY) {
             None => Ok(None),
             Some(v) => serde_json::from_value(v.clone()).map(Some).map_err(|e| {
-                Error::invalid("database mappings", format!("cannot be read: {e}"), "run `populace map --db DB` again to relearn them")
+                Error::invalid(
+                    "database mappings",
+                    format!("cannot be read: {e}"),
+                    "run `populace map --db DB` again to relearn them",
+                )
             }),
         }
     }
@@ -139,17 +169,31 @@ impl Mappings {
     ///
     /// # Errors
     /// [`Error::Invalid`] naming an unknown parameter and listing the known ones.
-    pub fn coords(&self, space: &ShapeSpace, params: &BTreeMap<String, Real>, method: Method, cfg: &SolveConfig) -> Result<Placement> {
+    pub fn coords(
+        &self,
+        space: &ShapeSpace,
+        params: &BTreeMap<String, Real>,
+        method: Method,
+        cfg: &SolveConfig,
+    ) -> Result<Placement> {
         let known = self.parameter_names();
         let mut ann = BTreeMap::new();
         let mut targets = BTreeMap::new();
         for (name, &v) in params {
             if self.measurements.iter().any(|d| &d.name == name) {
                 targets.insert(name.clone(), v);
-            } else if self.artistic.as_ref().is_some_and(|a| a.names.contains(name)) {
+            } else if self
+                .artistic
+                .as_ref()
+                .is_some_and(|a| a.names.contains(name))
+            {
                 ann.insert(name.clone(), v);
             } else {
-                return Err(Error::invalid(format!("parameter {name:?}"), "is neither a measurement nor an annotation of this database", format!("known: {}", known.join(", "))));
+                return Err(Error::invalid(
+                    format!("parameter {name:?}"),
+                    "is neither a measurement nor an annotation of this database",
+                    format!("known: {}", known.join(", ")),
+                ));
             }
         }
         let k = space.dim();
@@ -162,12 +206,24 @@ impl Mappings {
             None
         } else {
             let pins = constrained::default_pins(space, &targets);
-            Some(self.constrained.solve(space, &y, &Request { targets, pinned: pins }, cfg)?)
+            Some(self.constrained.solve(
+                space,
+                &y,
+                &Request {
+                    targets,
+                    pinned: pins,
+                },
+                cfg,
+            )?)
         };
         if let Some(s) = &solution {
             y = s.y.clone();
         }
-        Ok(Placement { y, solution, clamped_annotations })
+        Ok(Placement {
+            y,
+            solution,
+            clamped_annotations,
+        })
     }
 }
 

@@ -74,7 +74,12 @@ const PIECE_SLACK: Real = 0.015;
 /// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
 /// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
 /// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
-pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane, inside: Option<&Vec3>) -> Option<Real> {
+pub fn tape(
+    pieces: &[Vec<Vec3>],
+    points: &[Vec3],
+    plane: &Plane,
+    inside: Option<&Vec3>,
+) -> Option<Real> {
     if let Some(c) = inside {
         let (u, v) = plane_axes(plane);
         let to2 = |p: &Vec3| {
@@ -86,7 +91,9 @@ pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane, inside: Option
             .iter()
             .filter(|p| hull_contains(&p.iter().map(to2).collect::<Vec<_>>(), c2))
             .map(|p| girth(p, plane))
-            .fold(None, |acc: Option<Real>, g| Some(acc.map_or(g, |a| a.min(g))));
+            .fold(None, |acc: Option<Real>, g| {
+                Some(acc.map_or(g, |a| a.min(g)))
+            });
         if around.is_some() {
             return around;
         }
@@ -166,7 +173,11 @@ fn hull_contains(pts: &[[Real; 2]], c: [Real; 2]) -> bool {
 /// Two unit vectors spanning `plane`.
 fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
     let n = plane.normal;
-    let u = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let u = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
     let u = (u - n * n.dot(&u)).normalize();
     (u, n.cross(&u))
 }

@@ -82,7 +82,8 @@ pub fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// and shared by the tests that need a real database (normalize, analyze, map, synthesize).
 pub fn normalized_low() -> Option<&'static (populace::Model, Vec<populace::fit::Normalized>)> {
     use std::sync::OnceLock;
-    static CELL: OnceLock<Option<(populace::Model, Vec<populace::fit::Normalized>)>> = OnceLock::new();
+    static CELL: OnceLock<Option<(populace::Model, Vec<populace::fit::Normalized>)>> =
+        OnceLock::new();
     CELL.get_or_init(|| {
         use rayon::prelude::*;
         let mh = makehuman()?;
@@ -91,7 +92,13 @@ pub fn normalized_low() -> Option<&'static (populace::Model, Vec<populace::fit::
             .into_par_iter()
             .map(|i| {
                 let ex = populace::io::load(mh.join(format!("examples/body_{i:03}.obj"))).unwrap();
-                populace::fit::normalize(&reference, &ex, &Default::default(), &populace::job::Job::silent()).unwrap()
+                populace::fit::normalize(
+                    &reference,
+                    &ex,
+                    &Default::default(),
+                    &populace::job::Job::silent(),
+                )
+                .unwrap()
             })
             .collect();
         Some((reference, out))
@@ -102,12 +109,20 @@ pub fn normalized_low() -> Option<&'static (populace::Model, Vec<populace::fit::
 /// A database of the 24 normalized MakeHuman bodies keeping every component.
 pub fn database_low() -> Option<populace::io::db::Database> {
     let (reference, normalized) = normalized_low()?;
-    let models: Vec<&[populace::geom::Vec3]> = normalized.iter().map(|n| n.rest.as_slice()).collect();
-    let cfg = populace::pca::PcaConfig { rule: populace::pca::Rule::Energy { threshold: 1.0 }, ..Default::default() };
+    let models: Vec<&[populace::geom::Vec3]> =
+        normalized.iter().map(|n| n.rest.as_slice()).collect();
+    let cfg = populace::pca::PcaConfig {
+        rule: populace::pca::Rule::Energy { threshold: 1.0 },
+        ..Default::default()
+    };
     let pca = populace::pca::Pca::fit(&models, &cfg, &populace::job::Job::silent()).unwrap();
     let names = normalized.iter().map(|n| n.name.clone()).collect();
     let mut db = populace::io::db::Database::new(pca, names, reference.clone(), None).unwrap();
-    let anns: serde_json::Map<String, serde_json::Value> = normalized.iter().map(|n| (n.name.clone(), serde_json::json!(n.annotations))).collect();
-    db.extensions.insert("annotations".into(), serde_json::Value::Object(anns));
+    let anns: serde_json::Map<String, serde_json::Value> = normalized
+        .iter()
+        .map(|n| (n.name.clone(), serde_json::json!(n.annotations)))
+        .collect();
+    db.extensions
+        .insert("annotations".into(), serde_json::Value::Object(anns));
     Some(db)
 }

@@ -4,12 +4,13 @@
 //! Tests that need `../shared` call [`common::shared`]: with `CI=true` a missing folder fails
 //! the test; elsewhere the test prints why it skipped and passes.
 
+mod bvh;
 mod common;
 mod fit;
 mod foundation;
+mod mapping;
 mod measure;
 mod pca;
 mod regressor;
 mod render;
 mod samples;
-mod mapping;
