@@ -5,10 +5,12 @@
 //! its energy cut (95%) and its timing scope (centring included), so both sides do the same
 //! work; populace's seeded ChaCha8 stream differs from numpy's, the distribution does not.
 
+mod clean;
 mod peers;
 mod thesis;
 
-use super::{Stats, measure};
+use super::Stats;
+use clean::measure;
 use nalgebra::{DMatrix, SymmetricEigen};
 use populace::job::Job;
 use populace::pca::thesis::{Construction, random_data};
@@ -76,8 +78,13 @@ fn reset_peak() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
+/// Merges `extra` into the row's extra figures.
 fn with_extra(mut s: Stats, extra: serde_json::Value) -> Stats {
-    s.extra = extra;
+    if let (Some(a), serde_json::Value::Object(b)) = (s.extra.as_object_mut(), &extra) {
+        a.extend(b.clone());
+    } else {
+        s.extra = extra;
+    }
     s
 }
 
@@ -105,16 +112,21 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     let mut k = 0;
     let s = measure(
         "PCA N=100 M=2000: populace Gram (faer)",
-        repeats * 10,
+        repeats,
+        60.0,
         || {
             k = Pca::fit_matrix(&x, &cfg(), &job).expect("fit").kept();
         },
     );
     out.push(with_extra(s, json!({ "k": k, "threads": threads })));
-    let s = measure("  populace route in nalgebra", repeats * 10, || {
-        nalgebra_gram(&x)
-    });
-    out.push(s);
+    out.push(measure(
+        "  populace route in nalgebra",
+        repeats,
+        60.0,
+        || {
+            nalgebra_gram(&x);
+        },
+    ));
     for method in ["gram", "svd", "sk_full", "sk_rand"] {
         peer(&mut out, 2000, 100, method, repeats, 1);
     }
@@ -122,20 +134,23 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     // N = 500, M = 60000 (a 20k-vertex mesh): no slower than numpy's fastest route.
     let r = repeats.clamp(1, 5);
     let x = random_data(60000, 500, Construction::Elementwise, 2);
-    let s = measure("PCA N=500 M=60000: populace Gram (faer)", r, || {
+    let s = measure("PCA N=500 M=60000: populace Gram (faer)", r, 300.0, || {
         k = Pca::fit_matrix(&x, &cfg(), &job).expect("fit").kept();
     });
     out.push(with_extra(s, json!({ "k": k, "threads": threads })));
-    out.push(measure("  populace route in nalgebra", 1, || {
-        nalgebra_gram(&x)
+    out.push(measure("  populace route in nalgebra", 1, 300.0, || {
+        nalgebra_gram(&x);
     }));
-    out.push(measure("  faer thin SVD of B (the other route)", 1, || {
-        let (_, b) = x.centered();
-        faer::MatRef::from_column_major_slice(&b, 60000, 500)
-            .thin_svd()
-            .map(|s| s.S().column_vector().nrows())
-            .ok()
-    }));
+    out.push(measure(
+        "  faer thin SVD of B (the other route)",
+        1,
+        300.0,
+        || {
+            let (_, b) = x.centered();
+            let s = faer::MatRef::from_column_major_slice(&b, 60000, 500).thin_svd();
+            std::hint::black_box(s.is_ok());
+        },
+    ));
     drop(x);
     for method in ["gram", "svd", "sk_full", "sk_rand"] {
         peer(&mut out, 60000, 500, method, r, 1);

@@ -180,7 +180,10 @@ pub fn run(repeats: usize) -> anyhow::Result<Vec<Stats>> {
         &all,
         &job,
     )?;
-    let eg: Vec<f64> = (0..r)
+    // The Gram route drops eigenvalues below its rounding floor (about n 64 eps of the largest),
+    // which the skewed spectrum of this data reaches before index N - 1.
+    let rg = gram.kept().min(r);
+    let eg: Vec<f64> = (0..rg)
         .map(|i| angle_error(gram.component(i), j.vector(i)))
         .collect();
     out.push(row(
@@ -191,7 +194,8 @@ pub fn run(repeats: usize) -> anyhow::Result<Vec<Stats>> {
             "nonzero_eigenvalues": r, "mean_nonzero": mean(&e[..r]),
             "max_nonzero": e[..r].iter().copied().fold(0.0, f64::max),
             "mean_null_space": mean(&e[r..]),
-            "gram_vs_jacobi_max_nonzero": eg.iter().copied().fold(0.0, f64::max),
+            "gram_components": rg,
+            "gram_vs_jacobi_max": eg.iter().copied().fold(0.0, f64::max),
         }),
     ));
     Ok(out)
