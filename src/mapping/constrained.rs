@@ -33,7 +33,7 @@ impl Default for SolveConfig {
     fn default() -> Self {
         SolveConfig {
             bound: 3.0,
-            max_steps: 12,
+            max_steps: 20,
             tolerance_cm: 0.02,
         }
     }

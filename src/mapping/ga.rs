@@ -16,8 +16,13 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// The measurements the thesis mapped (section 4.8): height, arm length and stomach girth. A
+/// run penalizes changes of the others among these (eq. 3.19's `p_i`); its report still shows
+/// what every measurement did.
+pub const THESIS_PARAMETERS: [&str; 3] = ["stature", "arm_length", "waist"];
+
 /// Settings of the GA (the thesis's Table 4.5 by default).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaConfig {
     /// Specimens per generation.
     pub population: usize,
@@ -33,6 +38,8 @@ pub struct GaConfig {
     pub target_factor: Real,
     /// Random seed.
     pub seed: u64,
+    /// The other parameters `p_i` of eq. 3.19 (default: [`THESIS_PARAMETERS`]).
+    pub others: Vec<String>,
 }
 
 impl Default for GaConfig {
@@ -45,6 +52,7 @@ impl Default for GaConfig {
             iterations: 100,
             target_factor: 1.2,
             seed: 7,
+            others: THESIS_PARAMETERS.iter().map(|s| s.to_string()).collect(),
         }
     }
 }
@@ -71,6 +79,12 @@ pub struct GaResult {
 }
 
 impl GaResult {
+    /// The same result with other timings (for comparing runs).
+    pub fn with_seconds(mut self, seconds: &[Real]) -> Self {
+        self.seconds = seconds.to_vec();
+        self
+    }
+
     /// Largest change (cm) of a measurement other than the learned one: the crosstalk.
     pub fn crosstalk_cm(&self) -> Real {
         self.measurements
@@ -105,8 +119,10 @@ pub fn run(
         ));
     }
     let defs = space.measurer().definitions().to_vec();
-    // Compare only centimetre measurements: kilograms and litres do not add to centimetres.
-    let cm: Vec<bool> = defs.iter().map(|d| d.unit == "cm").collect();
+    let mut others = vec![false; defs.len()];
+    for o in &cfg.others {
+        others[space.measurement_index(o)?] = true;
+    }
     let base = space.measure(y).values;
     let start = base[target_i];
     if !start.is_finite() {
@@ -123,7 +139,7 @@ pub fn run(
         let m = space.measure(&c).values;
         let mut f = (target - m[target_i]).abs();
         for i in 0..m.len() {
-            if i != target_i && cm[i] && base[i].is_finite() {
+            if i != target_i && others[i] && base[i].is_finite() {
                 f += if m[i].is_finite() {
                     (base[i] - m[i]).abs()
                 } else {

@@ -202,6 +202,10 @@ impl Mappings {
             _ => (vec![0.0; k], Vec::new()),
         };
         y.resize(k, 0.0);
+        // Start the solve inside the plausible box.
+        for (v, s) in y.iter_mut().zip(space.sigma()) {
+            *v = v.clamp(-cfg.bound * s, cfg.bound * s);
+        }
         let solution = if targets.is_empty() {
             None
         } else {
