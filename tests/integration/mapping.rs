@@ -10,7 +10,9 @@ use std::collections::BTreeMap;
 
 /// Each request on each of the 24 bodies: (reached within the ISO 20685-1 allowance with every
 /// pinned measurement within 2 mm, worst miss cm, worst drift cm).
-fn requests() -> Option<Vec<(&'static str, f64, usize, f64, f64)>> {
+type RequestRow = (&'static str, f64, usize, f64, f64);
+
+fn requests() -> Option<Vec<RequestRow>> {
     let db = database_low()?;
     let maps = Mappings::learn(&db).unwrap();
     let space = store::space(&db, maps.measurements.clone()).unwrap();
