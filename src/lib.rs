@@ -17,6 +17,7 @@
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`synth`]: synthesis from coordinates, rigged by the joint regressor; random draws; the shape-space model.
 //! - [`batch`]: batch specs (random draws, grids, lists), member names, farm shards.
+//! - [`pipeline`]: the stages as calls on values (normalize all, analyze, synthesizer, batch placement), shared by CLI, scripts and TUI.
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
@@ -38,6 +39,7 @@ pub mod measure;
 pub mod mesh;
 pub mod model;
 pub mod pca;
+pub mod pipeline;
 pub mod render;
 pub mod rig;
 pub mod samples;

@@ -6,9 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use populace::error::{Error, Location};
 use populace::io::{self, db::Database};
 use populace::job::Job;
-use populace::pca::{
-    DataMatrix, Pca, PcaConfig, PcaModel, Quality, QualityConfig, Rule, expand, quality,
-};
+use populace::pca::{DataMatrix, PcaConfig, PcaModel, Quality, Rule, expand};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -182,43 +180,18 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
         .map_err(|e| e.in_file(&args.reference))?;
     let (names, data, annotations) = load_models(&args.models, &reference, &args.reference)?;
     let (bar, job) = progress(4, "PCA");
-    let (model, q) = if args.report {
-        // Every component first, so the curves can run past the selection, then select.
-        let all = PcaConfig {
-            rule: Rule::Energy { threshold: 1.0 },
-            max_components: None,
-            alternatives: true,
-        };
-        let full = Pca::fit_matrix(&data, &all, &job)?;
-        let model = full.reselect(&rule, args.max_components, true)?;
-        let r = full.eigenvalues().len();
-        let kmax = args
-            .report_max_k
-            .unwrap_or(50)
-            .clamp(1, r)
-            .max(model.kept());
-        let mut qc = QualityConfig::curves(kmax);
-        (qc.draws, qc.seed) = (args.draws, args.seed);
-        (model, quality::evaluate(&data, &full, &qc, &job)?)
-    } else {
-        let cfg = PcaConfig {
+    let cfg = populace::pipeline::AnalyzeConfig {
+        pca: PcaConfig {
             rule,
             max_components: args.max_components,
             alternatives: true,
-        };
-        let model = Pca::fit_matrix(&data, &cfg, &job)?;
-        let mut qc = QualityConfig::at(model.kept());
-        (qc.draws, qc.seed) = (args.draws, args.seed);
-        let q = quality::evaluate(&data, &model, &qc, &job)?;
-        (model, q)
+        },
+        curves: args.report.then(|| args.report_max_k.unwrap_or(50)),
+        draws: args.draws,
+        seed: args.seed,
     };
+    let db = populace::pipeline::analyze_matrix(names, &data, annotations, reference, &cfg, &job)?;
     bar.finish_and_clear();
-    let mut db = Database::new(model, names, reference, Some(q))?;
-    if !annotations.is_empty() {
-        // The examples' artistic annotations, for the mappings (`populace map`).
-        db.extensions
-            .insert("annotations".into(), serde_json::Value::Object(annotations));
-    }
     db.save(&args.out)?;
     let mut text = summary(&db, args);
     if args.report {
