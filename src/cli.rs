@@ -10,6 +10,8 @@ mod measure;
 mod models;
 mod normalize;
 mod render;
+mod repl;
+mod run;
 mod samples;
 
 use clap::{Parser, Subcommand};
@@ -84,6 +86,10 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
+    /// Run a Rhai script in the sandbox (`populace run SCRIPT.rhai -- ARGS`; see docs/scripting.md).
+    Run(run::RunArgs),
+    /// The interactive script console: persistent scope, history, multi-line input, help.
+    Repl(repl::ReplArgs),
 }
 
 /// What a subcommand returns: text for stdout, or an error with its exit code.
@@ -108,6 +114,8 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
+        Command::Run(args) => run::run(&args),
+        Command::Repl(args) => repl::run(&args),
     };
     finish(result)
 }

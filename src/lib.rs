@@ -21,6 +21,7 @@
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
+//! - [`script`]: Rhai scripting: the whole pipeline as script functions, the sandbox, the console.
 //! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
@@ -43,6 +44,7 @@ pub mod pipeline;
 pub mod render;
 pub mod rig;
 pub mod samples;
+pub mod script;
 pub mod synth;
 
 pub use error::{Error, Location, Result};
