@@ -58,7 +58,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 /// Default most operations a script may run (a `loop {}` stops after this many).
-pub const MAX_OPERATIONS: u64 = 100_000_000;
+pub const MAX_OPERATIONS: u64 = 20_000_000;
 /// Default deepest call nesting (script functions calling each other or themselves).
 pub const MAX_CALL_DEPTH: usize = 64;
 /// Default deepest expression nesting at top level (inside functions: half of it).
@@ -161,7 +161,10 @@ impl OutputBuffer {
 
     /// Takes every line printed since the last call.
     pub fn take(&self) -> Vec<String> {
-        self.0.lock().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default()
+        self.0
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default()
     }
 }
 
@@ -259,7 +262,11 @@ pub fn engine_with_docs(cfg: &ScriptConfig) -> Result<(Engine, Arc<Vec<FnDoc>>)>
     api_map::register(&mut api, &ctx);
     api_render::register(&mut api, &ctx);
     api.section("Help");
-    api.record("help", "help() -> string", "Every function's signature, by section.");
+    api.record(
+        "help",
+        "help() -> string",
+        "Every function's signature, by section.",
+    );
     api.record("help", "help(name: string) -> string", "The signatures and help of the functions called `name` (`help(\"solve\")`, `help(\"Model.bounds\")`).");
     let docs = api.finish();
     let d = docs.clone();

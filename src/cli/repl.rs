@@ -57,9 +57,15 @@ fn session(cfg: &script::ScriptConfig, history: Option<PathBuf>) -> Outcome {
         // A missing history file is the first session, not an error.
         let _ = rl.load_history(h);
     }
-    println!("populace script console: help lists the functions, help NAME shows one; Ctrl-C stops a running line, Ctrl-D quits.");
+    println!(
+        "populace script console: help lists the functions, help NAME shows one; Ctrl-C stops a running line, Ctrl-D quits."
+    );
     loop {
-        let prompt = if console.is_pending() { "     ...> " } else { "populace> " };
+        let prompt = if console.is_pending() {
+            "     ...> "
+        } else {
+            "populace> "
+        };
         match rl.readline(prompt) {
             Ok(line) => {
                 match console.eval(&line) {

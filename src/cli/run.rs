@@ -88,8 +88,14 @@ pub fn cancel_on_ctrl_c() -> Cancel {
         .get_or_init(|| {
             let c = Cancel::new();
             let h = c.clone();
-            // Without a handler Ctrl-C still ends the process, which is the right fallback.
-            let _ = ctrlc::set_handler(move || h.cancel());
+            // The first Ctrl-C asks the script to stop; a second one, while it still has not,
+            // ends the process. Without a handler Ctrl-C ends it at once, the right fallback.
+            let _ = ctrlc::set_handler(move || {
+                if h.is_cancelled() {
+                    std::process::exit(130);
+                }
+                h.cancel();
+            });
             c
         })
         .clone()
@@ -114,7 +120,12 @@ pub fn run(a: &RunArgs) -> Outcome {
     let path = a.script.as_ref().context("no script given")?;
     let bytes = populace::io::read_bounded(path, 16 << 20)?;
     let source = String::from_utf8(bytes).map_err(|_| {
-        populace::Error::format(path, populace::Location::File, "is not UTF-8 text", "save the script as UTF-8")
+        populace::Error::format(
+            path,
+            populace::Location::File,
+            "is not UTF-8 text",
+            "save the script as UTF-8",
+        )
     })?;
     let cancel = cancel_on_ctrl_c();
     let mut cfg = a.sandbox.config(cancel)?;
@@ -143,7 +154,9 @@ pub fn run(a: &RunArgs) -> Outcome {
         .spawn(move || script::run_script(&engine, &name, &source, &args))
         .context("starting the script thread")?
         .join()
-        .map_err(|_| anyhow::anyhow!("the script thread panicked (a bug: please report it with the script)"))?;
+        .map_err(|_| {
+            anyhow::anyhow!("the script thread panicked (a bug: please report it with the script)")
+        })?;
     bar.finish_and_clear();
     match result {
         Ok(()) => Ok(()),

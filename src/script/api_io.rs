@@ -64,15 +64,42 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
                 .collect())
         },
     );
+    // `export` is a Rhai keyword (module exports): disabled, and `export(model, path)` is
+    // parsed as custom syntax instead, so scripts can use the name the pipeline documents.
     let c = ctx.clone();
-    api.func(
-        "export",
-        ["model", "path"],
-        "Writes a model by extension (.obj, .glb, .x3d), atomically, with its landmarks sidecar.",
-        move |m: ScriptModel, path: &str| -> ScriptResult<()> {
+    let e = api.engine();
+    e.disable_symbol("export");
+    let syntax = e.register_custom_syntax(
+        ["export", "(", "$expr$", ",", "$expr$", ")"],
+        false,
+        move |cx, inputs| {
+            let m = cx.eval_expression_tree(&inputs[0])?;
+            let p = cx.eval_expression_tree(&inputs[1])?;
+            let what = m.type_name();
+            let m = m.try_cast::<ScriptModel>().ok_or_else(|| {
+                invalid(
+                    "export",
+                    format!("the first argument is {what}, not a Model"),
+                    "call export(model, \"out/body.glb\")",
+                )
+            })?;
+            let p = p.into_string().map_err(|t| {
+                invalid(
+                    "export",
+                    format!("the path is {t}, not a string"),
+                    "give the path as a string",
+                )
+            })?;
             c.check()?;
-            core(io::save(&m.model, c.path(path)?))
+            core(io::save(&m.model, c.path(&p)?))?;
+            Ok(Dynamic::UNIT)
         },
+    );
+    debug_assert!(syntax.is_ok(), "export syntax registers");
+    api.record(
+        "export",
+        "export(model: Model, path: string)",
+        "Writes a model by extension (.obj, .glb, .x3d), atomically, with its landmarks sidecar. (`export` is syntax here, so call it as a function, not as a method.)",
     );
     let c = ctx.clone();
     api.func(
@@ -133,7 +160,8 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         "Creates a folder and its parents (no error when it exists).",
         move |path: &str| -> ScriptResult<()> {
             let p = c.path(path)?;
-            std::fs::create_dir_all(&p).map_err(|e| super::convert::core_error(crate::Error::io(&p, e)))
+            std::fs::create_dir_all(&p)
+                .map_err(|e| super::convert::core_error(crate::Error::io(&p, e)))
         },
     );
 }
@@ -141,7 +169,8 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
 /// Files in `folder` (inside the jail) with one of `exts`, sorted.
 fn list(c: &Ctx, folder: &str, exts: &[&str]) -> ScriptResult<Vec<std::path::PathBuf>> {
     let dir = c.path(folder)?;
-    let rd = std::fs::read_dir(&dir).map_err(|e| super::convert::core_error(crate::Error::io(&dir, e)))?;
+    let rd = std::fs::read_dir(&dir)
+        .map_err(|e| super::convert::core_error(crate::Error::io(&dir, e)))?;
     let mut out: Vec<_> = rd
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file())

@@ -32,7 +32,11 @@ fn rows(r: &[(String, f64, f64)], a: &str, b: &str) -> Dynamic {
 fn placement_map(p: &Placement) -> Map {
     let mut m = Map::new();
     m.insert("y".into(), Dynamic::from_array(convert::float_array(&p.y)));
-    let clamped: Array = p.clamped_annotations.iter().map(|s| Dynamic::from(s.clone())).collect();
+    let clamped: Array = p
+        .clamped_annotations
+        .iter()
+        .map(|s| Dynamic::from(s.clone()))
+        .collect();
     m.insert("clamped_annotations".into(), Dynamic::from_array(clamped));
     if let Some(s) = &p.solution {
         solution_into(s, &mut m);
@@ -43,12 +47,19 @@ fn placement_map(p: &Placement) -> Map {
 fn solution_into(s: &Solution, m: &mut Map) {
     m.insert("targets".into(), rows(&s.targets, "target", "reached"));
     m.insert("pinned".into(), rows(&s.pinned, "before", "after"));
-    m.insert("measurements".into(), rows(&s.measurements, "before", "after"));
+    m.insert(
+        "measurements".into(),
+        rows(&s.measurements, "before", "after"),
+    );
     m.insert("converged".into(), Dynamic::from_bool(s.converged));
     m.insert("steps".into(), Dynamic::from_int(s.steps as i64));
     m.insert("target_error".into(), Dynamic::from_float(s.target_error()));
     m.insert("pinned_drift".into(), Dynamic::from_float(s.pinned_drift()));
-    let clamped: Array = s.clamped.iter().map(|&i| Dynamic::from_int(i as i64)).collect();
+    let clamped: Array = s
+        .clamped
+        .iter()
+        .map(|&i| Dynamic::from_int(i as i64))
+        .collect();
     m.insert("clamped".into(), Dynamic::from_array(clamped));
 }
 
@@ -73,13 +84,23 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
         Some("linear") => Method::Linear,
         Some("rbf") => Method::Rbf,
         Some(other) => {
-            return Err(invalid(format!("solve method {other:?}"), "is unknown", "use \"linear\" or \"rbf\""));
+            return Err(invalid(
+                format!("solve method {other:?}"),
+                "is unknown",
+                "use \"linear\" or \"rbf\"",
+            ));
         }
     };
     let placement = match from {
         None => core(maps.coords(space, &params, method, &cfg))?,
         Some(y0) => {
-            let y0 = y0.into_array().map_err(|_| invalid("solve option \"from\"", "is not an array", "give coordinates y, e.g. db.coords(0)"))?;
+            let y0 = y0.into_array().map_err(|_| {
+                invalid(
+                    "solve option \"from\"",
+                    "is not an array",
+                    "give coordinates y, e.g. db.coords(0)",
+                )
+            })?;
             let y0 = convert::floats(&y0, "solve option \"from\"")?;
             let req = Request {
                 pinned: constrained::default_pins(space, &params),
@@ -100,7 +121,11 @@ fn y_of(a: &Array, db: &ScriptDb, what: &str) -> ScriptResult<Vec<f64>> {
     let y = convert::floats(a, what)?;
     let k = db.db().pca().kept();
     if y.len() > k {
-        return Err(invalid(what, format!("has {} coordinates; this database keeps {k}", y.len()), format!("give at most {k} (missing ones are 0)")));
+        return Err(invalid(
+            what,
+            format!("has {} coordinates; this database keeps {k}", y.len()),
+            format!("give at most {k} (missing ones are 0)"),
+        ));
     }
     Ok(y)
 }
@@ -113,7 +138,11 @@ fn synthesize_y(c: &Ctx, db: &ScriptDb, y: &Array, name: &str) -> ScriptResult<S
 
 fn synthesize(c: &Ctx, db: &ScriptDb, params: &Map, name: &str) -> ScriptResult<ScriptModel> {
     let p = solve(c, db, params, &Map::new())?;
-    let y = p.get("y").cloned().map(|v| v.cast::<Array>()).unwrap_or_default();
+    let y = p
+        .get("y")
+        .cloned()
+        .map(|v| v.cast::<Array>())
+        .unwrap_or_default();
     synthesize_y(c, db, &y, name)
 }
 
@@ -126,10 +155,14 @@ fn sample(db: &ScriptDb, n: i64, seed: i64, opts: &Map) -> ScriptResult<Array> {
         seed: seed as u64,
     };
     o.finish()?;
-    let n = usize::try_from(n).map_err(|_| invalid("sample", format!("count {n}"), "give a count >= 0"))?;
+    let n = usize::try_from(n)
+        .map_err(|_| invalid("sample", format!("count {n}"), "give a count >= 0"))?;
     let synth = db.synth()?;
     let ys = core(synth::draw(synth.space().sigma(), n, &cfg))?;
-    Ok(ys.iter().map(|y| Dynamic::from_array(convert::float_array(y))).collect())
+    Ok(ys
+        .iter()
+        .map(|y| Dynamic::from_array(convert::float_array(y)))
+        .collect())
 }
 
 fn map_ga(c: &Ctx, db: &mut ScriptDb, name: &str, opts: &Map) -> ScriptResult<Map> {
@@ -142,8 +175,18 @@ fn map_ga(c: &Ctx, db: &mut ScriptDb, name: &str, opts: &Map) -> ScriptResult<Ma
             .clone()
             .into_array()
             .ok()
-            .and_then(|a| a.into_iter().map(|x| x.into_string().ok()).collect::<Option<Vec<_>>>())
-            .ok_or_else(|| invalid("map_ga option \"others\"", "is not an array of names", "give measurement names, e.g. [\"waist\"]"))?,
+            .and_then(|a| {
+                a.into_iter()
+                    .map(|x| x.into_string().ok())
+                    .collect::<Option<Vec<_>>>()
+            })
+            .ok_or_else(|| {
+                invalid(
+                    "map_ga option \"others\"",
+                    "is not an array of names",
+                    "give measurement names, e.g. [\"waist\"]",
+                )
+            })?,
     };
     let cfg = GaConfig {
         population: o.usize("population")?.unwrap_or(d.population),
@@ -164,13 +207,22 @@ fn map_ga(c: &Ctx, db: &mut ScriptDb, name: &str, opts: &Map) -> ScriptResult<Ma
     maps.ga.insert(name.to_string(), GaRecord::from(&r));
     db.set_maps(maps);
     let mut m = convert::to_script(&r).cast::<Map>();
-    m.insert("measurements".into(), rows(&r.measurements, "example", "best"));
+    m.insert(
+        "measurements".into(),
+        rows(&r.measurements, "example", "best"),
+    );
     m.insert("crosstalk_cm".into(), Dynamic::from_float(r.crosstalk_cm()));
     m.insert("example".into(), Dynamic::from(db.db().names()[i].clone()));
     Ok(m)
 }
 
-fn batch_export(c: &Ctx, db: &ScriptDb, ys: &Array, folder: &str, opts: &Map) -> ScriptResult<Array> {
+fn batch_export(
+    c: &Ctx,
+    db: &ScriptDb,
+    ys: &Array,
+    folder: &str,
+    opts: &Map,
+) -> ScriptResult<Array> {
     let mut o = Opts::new(opts, "batch_export");
     let format = o.string("format")?.unwrap_or_else(|| "glb".into());
     let prefix = o.string("prefix")?.unwrap_or_else(|| "body".into());
@@ -180,7 +232,13 @@ fn batch_export(c: &Ctx, db: &ScriptDb, ys: &Array, folder: &str, opts: &Map) ->
         .iter()
         .enumerate()
         .map(|(i, v)| {
-            let a = v.clone().into_array().map_err(|_| invalid(format!("batch_export element {i}"), "is not an array", "give an array of coordinate arrays (from sample)"))?;
+            let a = v.clone().into_array().map_err(|_| {
+                invalid(
+                    format!("batch_export element {i}"),
+                    "is not an array",
+                    "give an array of coordinate arrays (from sample)",
+                )
+            })?;
             y_of(&a, db, &format!("batch_export element {i}"))
         })
         .collect::<ScriptResult<_>>()?;
@@ -188,8 +246,14 @@ fn batch_export(c: &Ctx, db: &ScriptDb, ys: &Array, folder: &str, opts: &Map) ->
     let w = ys.len().max(1).to_string().len().max(4);
     let job = c.job();
     let done = AtomicUsize::new(0);
-    let paths: Vec<std::path::PathBuf> = (0..ys.len()).map(|i| dir.join(format!("{prefix}_{i:0w$}.{format}"))).collect();
-    core(paths.first().map_or(Ok(()), |p| crate::io::format_of(p).map(|_| ())))?;
+    let paths: Vec<std::path::PathBuf> = (0..ys.len())
+        .map(|i| dir.join(format!("{prefix}_{i:0w$}.{format}")))
+        .collect();
+    core(
+        paths
+            .first()
+            .map_or(Ok(()), |p| crate::io::format_of(p).map(|_| ())),
+    )?;
     core(
         ys.par_iter()
             .zip(&paths)
@@ -203,7 +267,10 @@ fn batch_export(c: &Ctx, db: &ScriptDb, ys: &Array, folder: &str, opts: &Map) ->
             }),
     )?;
     let base = c.jail.base().to_path_buf();
-    Ok(paths.iter().map(|p| Dynamic::from(p.strip_prefix(&base).unwrap_or(p).display().to_string())).collect())
+    Ok(paths
+        .iter()
+        .map(|p| Dynamic::from(p.strip_prefix(&base).unwrap_or(p).display().to_string()))
+        .collect())
 }
 
 /// Registers the mapping and synthesis functions.
@@ -223,6 +290,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         "`solve` with options: `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (|y/sigma| limit, 3), `max_steps` (20), `tolerance_cm` (0.02).",
         move |d: &mut ScriptDb, p: Map, o: Map| solve(&c, d, &p, &o),
     );
+    api.getter(
+        "Db",
+        "parameters",
+        "The names `solve` and `synthesize` take: the measurements, then the examples' annotations (when annotated).",
+        |d: &mut ScriptDb| -> Array { d.maps().map(|m| m.parameter_names().into_iter().map(Dynamic::from).collect()).unwrap_or_default() },
+    );
     let c = ctx.clone();
     api.func(
         "map_ga",
@@ -238,9 +311,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |d: ScriptDb, p: Map| synthesize(&c, &d, &p, "body"),
     );
     let c = ctx.clone();
-    api.func("synthesize", ["db", "params", "name"], "`synthesize` with a model name.", move |d: ScriptDb, p: Map, n: &str| {
-        synthesize(&c, &d, &p, n)
-    });
+    api.func(
+        "synthesize",
+        ["db", "params", "name"],
+        "`synthesize` with a model name.",
+        move |d: ScriptDb, p: Map, n: &str| synthesize(&c, &d, &p, n),
+    );
     let c = ctx.clone();
     api.func(
         "synthesize_y",
@@ -249,9 +325,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |d: ScriptDb, y: Array| synthesize_y(&c, &d, &y, "body"),
     );
     let c = ctx.clone();
-    api.func("synthesize_y", ["db", "y", "name"], "`synthesize_y` with a model name.", move |d: ScriptDb, y: Array, n: &str| {
-        synthesize_y(&c, &d, &y, n)
-    });
+    api.func(
+        "synthesize_y",
+        ["db", "y", "name"],
+        "`synthesize_y` with a model name.",
+        move |d: ScriptDb, y: Array, n: &str| synthesize_y(&c, &d, &y, n),
+    );
     api.func(
         "sample",
         ["db", "n", "seed"],
@@ -271,7 +350,9 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         |d: ScriptDb, y: Array| -> ScriptResult<Map> {
             let y = y_of(&y, &d, "measure_y coordinates")?;
             let synth = d.synth()?;
-            Ok(convert::number_map(&crate::pipeline::measurement_map(&synth, &y)))
+            Ok(convert::number_map(&crate::pipeline::measurement_map(
+                &synth, &y,
+            )))
         },
     );
     let c = ctx.clone();
@@ -292,7 +373,10 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |d: ScriptDb, ys: Array, folder: &str, o: Map| batch_export(&c, &d, &ys, folder, &o),
     );
     let c = ctx.clone();
-    api.func("batch_export", ["db", "ys", "folder"], "`batch_export` as GLB.", move |d: ScriptDb, ys: Array, folder: &str| {
-        batch_export(&c, &d, &ys, folder, &Map::new())
-    });
+    api.func(
+        "batch_export",
+        ["db", "ys", "folder"],
+        "`batch_export` as GLB.",
+        move |d: ScriptDb, ys: Array, folder: &str| batch_export(&c, &d, &ys, folder, &Map::new()),
+    );
 }

@@ -23,9 +23,12 @@ pub fn measurements(m: &ScriptModel) -> ScriptResult<Map> {
 /// Registers model properties and functions.
 pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.section("Models");
-    api.getter("Model", "name", "The model's name (used for file names and sheet labels).", |m: &mut ScriptModel| {
-        m.model.name.clone()
-    });
+    api.getter(
+        "Model",
+        "name",
+        "The model's name (used for file names and sheet labels).",
+        |m: &mut ScriptModel| m.model.name.clone(),
+    );
     api.func(
         "rename",
         ["model", "name"],
@@ -39,12 +42,18 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
             }
         },
     );
-    api.getter("Model", "vertex_count", "Number of vertices.", |m: &mut ScriptModel| {
-        m.model.mesh.vertex_count() as i64
-    });
-    api.getter("Model", "triangle_count", "Number of triangles.", |m: &mut ScriptModel| {
-        m.model.mesh.triangle_count() as i64
-    });
+    api.getter(
+        "Model",
+        "vertex_count",
+        "Number of vertices.",
+        |m: &mut ScriptModel| m.model.mesh.vertex_count() as i64,
+    );
+    api.getter(
+        "Model",
+        "triangle_count",
+        "Number of triangles.",
+        |m: &mut ScriptModel| m.model.mesh.triangle_count() as i64,
+    );
     api.getter(
         "Model",
         "bounds",
@@ -90,19 +99,41 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         "The standard measurements (as `measure(model)`), `#{}` when it has no landmarks.",
         |m: &mut ScriptModel| measurements(m).unwrap_or_default(),
     );
-    api.getter("Model", "rigged", "True when it has a skeleton and skin.", |m: &mut ScriptModel| {
-        m.model.rig.is_some()
-    });
-    api.getter("Model", "bones", "The bone names, parents first.", |m: &mut ScriptModel| -> Array {
-        m.model
-            .rig
-            .iter()
-            .flat_map(|r| r.skeleton.bones().iter().map(|b| Dynamic::from(b.name.clone())))
-            .collect()
-    });
-    api.getter("Model", "clips", "The animation clip names.", |m: &mut ScriptModel| -> Array {
-        m.model.clips.iter().map(|c| Dynamic::from(c.name.clone())).collect()
-    });
+    api.getter(
+        "Model",
+        "rigged",
+        "True when it has a skeleton and skin.",
+        |m: &mut ScriptModel| m.model.rig.is_some(),
+    );
+    api.getter(
+        "Model",
+        "bones",
+        "The bone names, parents first.",
+        |m: &mut ScriptModel| -> Array {
+            m.model
+                .rig
+                .iter()
+                .flat_map(|r| {
+                    r.skeleton
+                        .bones()
+                        .iter()
+                        .map(|b| Dynamic::from(b.name.clone()))
+                })
+                .collect()
+        },
+    );
+    api.getter(
+        "Model",
+        "clips",
+        "The animation clip names.",
+        |m: &mut ScriptModel| -> Array {
+            m.model
+                .clips
+                .iter()
+                .map(|c| Dynamic::from(c.name.clone()))
+                .collect()
+        },
+    );
     api.func(
         "measure",
         ["model"],

@@ -55,7 +55,9 @@ fn normalize(c: &Ctx, reference: ScriptModel, examples: Array, opts: Map) -> Scr
                     reference: Some(reference_m.clone()),
                 }));
             }
-            Err(crate::Error::Cancelled) => return Err(convert::core_error(crate::Error::Cancelled)),
+            Err(crate::Error::Cancelled) => {
+                return Err(convert::core_error(crate::Error::Cancelled));
+            }
             Err(e) if !skip => return Err(convert::core_error(e)),
             Err(e) => {
                 let mut f = Map::new();
@@ -86,7 +88,11 @@ fn analyze(c: &Ctx, models: Array, opts: Map) -> ScriptResult<ScriptDb> {
     let reference = match o.value("reference") {
         None => None,
         Some(v) => Some(v.clone().try_cast::<ScriptModel>().ok_or_else(|| {
-            invalid("analyze option \"reference\"", "is not a Model", "pass the reference model, e.g. load_reference(\"reference.glb\")")
+            invalid(
+                "analyze option \"reference\"",
+                "is not a Model",
+                "pass the reference model, e.g. load_reference(\"reference.glb\")",
+            )
         })?),
     };
     o.finish()?;
@@ -102,7 +108,10 @@ fn analyze(c: &Ctx, models: Array, opts: Map) -> ScriptResult<ScriptDb> {
     };
     core(rule.check())?;
     let models = models_of(c, &models, "analyze models")?;
-    let reference = match reference.map(|r| r.model).or_else(|| models.first().and_then(|m| m.reference.clone())) {
+    let reference = match reference
+        .map(|r| r.model)
+        .or_else(|| models.first().and_then(|m| m.reference.clone()))
+    {
         Some(r) => r,
         None => {
             return Err(invalid(
@@ -141,8 +150,15 @@ fn expansion(db: &ScriptDb, m: &ScriptModel, fallback: Option<f64>) -> ScriptRes
             ));
         }
     };
-    let regions = d.reference().rig.as_ref().map(crate::pca::expand::Regions::from_rig);
-    let e = core(d.pca().expansion(&m.model.mesh.positions, regions.as_ref(), t))?;
+    let regions = d
+        .reference()
+        .rig
+        .as_ref()
+        .map(crate::pca::expand::Regions::from_rig);
+    let e = core(
+        d.pca()
+            .expansion(&m.model.mesh.positions, regions.as_ref(), t),
+    )?;
     let mut map = convert::to_script(&e).cast::<Map>();
     map.remove("per_vertex_mm");
     Ok(map)
@@ -173,9 +189,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |m: Array, o: Map| analyze(&c, m, o),
     );
     let c = ctx.clone();
-    api.func("analyze", ["models"], "`analyze` at 99% energy.", move |m: Array| {
-        analyze(&c, m, Map::new())
-    });
+    api.func(
+        "analyze",
+        ["models"],
+        "`analyze` at 99% energy.",
+        move |m: Array| analyze(&c, m, Map::new()),
+    );
     let c = ctx.clone();
     api.func(
         "progress",
@@ -188,26 +207,66 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         },
     );
     api.section("Databases");
-    api.getter("Db", "examples", "The examples' names, in analysis order.", |d: &mut ScriptDb| -> Array {
-        d.db().names().iter().map(|n| Dynamic::from(n.clone())).collect()
-    });
-    api.getter("Db", "vertex_count", "Vertices of every body.", |d: &mut ScriptDb| d.db().pca().vertex_count() as i64);
-    api.getter("Db", "components", "Components kept (the length of a coordinate vector y).", |d: &mut ScriptDb| {
-        d.db().pca().kept() as i64
-    });
-    api.getter("Db", "energy", "Share of the variance the kept components hold.", |d: &mut ScriptDb| {
-        d.db().pca().selection().energy
-    });
-    api.getter("Db", "eigenvalues", "Every non-zero eigenvalue (m²), largest first.", |d: &mut ScriptDb| {
-        convert::float_array(d.db().pca().eigenvalues())
-    });
-    api.getter("Db", "sigma", "Standard deviation of each kept coordinate.", |d: &mut ScriptDb| -> Array {
-        let p = d.db().pca();
-        convert::float_array(&p.eigenvalues()[..p.kept()].iter().map(|l| l.max(0.0).sqrt()).collect::<Vec<_>>())
-    });
-    api.getter("Db", "growth_threshold_mm", "Mean error (mm) above which a new body should be added, or () when unknown.", |d: &mut ScriptDb| {
-        d.db().growth_threshold_mm().map_or(Dynamic::UNIT, Dynamic::from_float)
-    });
+    api.getter(
+        "Db",
+        "examples",
+        "The examples' names, in analysis order.",
+        |d: &mut ScriptDb| -> Array {
+            d.db()
+                .names()
+                .iter()
+                .map(|n| Dynamic::from(n.clone()))
+                .collect()
+        },
+    );
+    api.getter(
+        "Db",
+        "vertex_count",
+        "Vertices of every body.",
+        |d: &mut ScriptDb| d.db().pca().vertex_count() as i64,
+    );
+    api.getter(
+        "Db",
+        "components",
+        "Components kept (the length of a coordinate vector y).",
+        |d: &mut ScriptDb| d.db().pca().kept() as i64,
+    );
+    api.getter(
+        "Db",
+        "energy",
+        "Share of the variance the kept components hold.",
+        |d: &mut ScriptDb| d.db().pca().selection().energy,
+    );
+    api.getter(
+        "Db",
+        "eigenvalues",
+        "Every non-zero eigenvalue (m²), largest first.",
+        |d: &mut ScriptDb| convert::float_array(d.db().pca().eigenvalues()),
+    );
+    api.getter(
+        "Db",
+        "sigma",
+        "Standard deviation of each kept coordinate.",
+        |d: &mut ScriptDb| -> Array {
+            let p = d.db().pca();
+            convert::float_array(
+                &p.eigenvalues()[..p.kept()]
+                    .iter()
+                    .map(|l| l.max(0.0).sqrt())
+                    .collect::<Vec<_>>(),
+            )
+        },
+    );
+    api.getter(
+        "Db",
+        "growth_threshold_mm",
+        "Mean error (mm) above which a new body should be added, or () when unknown.",
+        |d: &mut ScriptDb| {
+            d.db()
+                .growth_threshold_mm()
+                .map_or(Dynamic::UNIT, Dynamic::from_float)
+        },
+    );
     api.func(
         "coords",
         ["db", "example: int | string"],
@@ -240,13 +299,25 @@ pub fn example_index(db: &crate::io::db::Database, which: &Dynamic) -> ScriptRes
     let n = db.names().len();
     if let Ok(i) = which.as_int() {
         return usize::try_from(i).ok().filter(|&i| i < n).ok_or_else(|| {
-            invalid("example", format!("index {i} is out of range"), format!("give 0 to {}", n.saturating_sub(1)))
+            invalid(
+                "example",
+                format!("index {i} is out of range"),
+                format!("give 0 to {}", n.saturating_sub(1)),
+            )
         });
     }
     let name = which.clone().into_string().map_err(|_| {
-        invalid("example", format!("is {}, not an index or a name", which.type_name()), "give an index or a name")
+        invalid(
+            "example",
+            format!("is {}, not an index or a name", which.type_name()),
+            "give an index or a name",
+        )
     })?;
     db.names().iter().position(|x| *x == name).ok_or_else(|| {
-        invalid(format!("example {name:?}"), "is not in this database", format!("examples: {}", db.names().join(", ")))
+        invalid(
+            format!("example {name:?}"),
+            "is not in this database",
+            format!("examples: {}", db.names().join(", ")),
+        )
     })
 }

@@ -13,10 +13,17 @@ use std::sync::Arc;
 /// The PNG path of a picture, inside the jail.
 fn png(c: &Ctx, path: &str) -> ScriptResult<PathBuf> {
     let p = c.path(path)?;
-    if p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+    if p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
         Ok(p)
     } else {
-        Err(invalid(format!("output {path:?}"), "is not a .png file", "name the picture OUT.png"))
+        Err(invalid(
+            format!("output {path:?}"),
+            "is not a .png file",
+            "name the picture OUT.png",
+        ))
     }
 }
 
@@ -24,13 +31,25 @@ fn png(c: &Ctx, path: &str) -> ScriptResult<PathBuf> {
 fn look(o: &mut Opts, width: u32, height: u32) -> ScriptResult<(RenderOptions, View, bool)> {
     let view = match o.string("view")? {
         None => View::Front,
-        Some(v) => View::parse(&v).ok_or_else(|| invalid(format!("view {v:?}"), "is unknown", "use \"front\", \"side\", \"three-quarter\" or \"back\""))?,
+        Some(v) => View::parse(&v).ok_or_else(|| {
+            invalid(
+                format!("view {v:?}"),
+                "is unknown",
+                "use \"front\", \"side\", \"three-quarter\" or \"back\"",
+            )
+        })?,
     };
     let floor = match o.string("floor")?.as_deref() {
         None | Some("shadow") => Floor::Shadow,
         Some("line") => Floor::Line,
         Some("none") => Floor::None,
-        Some(f) => return Err(invalid(format!("floor {f:?}"), "is unknown", "use \"shadow\", \"line\" or \"none\"")),
+        Some(f) => {
+            return Err(invalid(
+                format!("floor {f:?}"),
+                "is unknown",
+                "use \"shadow\", \"line\" or \"none\"",
+            ));
+        }
     };
     let d = RenderOptions::default();
     let opts = RenderOptions {
@@ -48,8 +67,12 @@ fn look(o: &mut Opts, width: u32, height: u32) -> ScriptResult<(RenderOptions, V
 }
 
 fn size(o: &mut Opts, w: u32, h: u32) -> ScriptResult<(u32, u32)> {
-    let w = o.usize("width")?.map_or(w, |v| v.min(u32::MAX as usize) as u32);
-    let h = o.usize("height")?.map_or(h, |v| v.min(u32::MAX as usize) as u32);
+    let w = o
+        .usize("width")?
+        .map_or(w, |v| v.min(u32::MAX as usize) as u32);
+    let h = o
+        .usize("height")?
+        .map_or(h, |v| v.min(u32::MAX as usize) as u32);
     Ok((w, h))
 }
 
@@ -76,8 +99,16 @@ fn render_one(c: &Ctx, m: &ScriptModel, path: &str, opts: &Map) -> ScriptResult<
         None => Layer::from_model(model),
     };
     let b = layer.bounds();
-    let cam = if ortho { Camera::fit_orthographic(&b, view, ropts.aspect()) } else { Camera::fit(&b, view, ropts.aspect()) };
-    let img = core(render::render_layers(std::slice::from_ref(&layer), &cam, &ropts))?;
+    let cam = if ortho {
+        Camera::fit_orthographic(&b, view, ropts.aspect())
+    } else {
+        Camera::fit(&b, view, ropts.aspect())
+    };
+    let img = core(render::render_layers(
+        std::slice::from_ref(&layer),
+        &cam,
+        &ropts,
+    ))?;
     core(render::save_png(&img, out))
 }
 
@@ -93,7 +124,15 @@ fn sheet(c: &Ctx, models: &Array, path: &str, opts: &Map) -> ScriptResult<()> {
     let ms: Vec<ScriptModel> = models
         .iter()
         .enumerate()
-        .map(|(i, v)| v.clone().try_cast::<ScriptModel>().ok_or_else(|| invalid(format!("sheet element {i}"), format!("is {}, not a Model", v.type_name()), "pass an array of models")))
+        .map(|(i, v)| {
+            v.clone().try_cast::<ScriptModel>().ok_or_else(|| {
+                invalid(
+                    format!("sheet element {i}"),
+                    format!("is {}, not a Model", v.type_name()),
+                    "pass an array of models",
+                )
+            })
+        })
         .collect::<ScriptResult<_>>()?;
     let items: Vec<SheetItem> = ms.iter().map(|m| SheetItem::model(&m.model)).collect();
     let sopts = SheetOptions {
@@ -113,14 +152,24 @@ fn plot_energy(c: &Ctx, db: &ScriptDb, path: &str, opts: &Map) -> ScriptResult<(
     let out = png(c, path)?;
     let mut o = Opts::new(opts, "plot_energy");
     let p = db.db().pca();
-    let threshold = o.f64("threshold")?.unwrap_or_else(|| match p.selection().rule {
-        crate::pca::Rule::Energy { threshold } => threshold,
-        _ => 0.99,
-    });
+    let threshold = o
+        .f64("threshold")?
+        .unwrap_or_else(|| match p.selection().rule {
+            crate::pca::Rule::Energy { threshold } => threshold,
+            _ => 0.99,
+        });
     let (w, h) = size(&mut o, 900, 560)?;
     o.finish()?;
-    let spec = plot::PlotSpec::new("Eigenvalues and cumulative energy", "component", "share of variance").sized(w, h);
-    core(render::save_png(&core(plot::plot_energy(p.eigenvalues(), threshold, &spec))?, out))
+    let spec = plot::PlotSpec::new(
+        "Eigenvalues and cumulative energy",
+        "component",
+        "share of variance",
+    )
+    .sized(w, h);
+    core(render::save_png(
+        &core(plot::plot_energy(p.eigenvalues(), threshold, &spec))?,
+        out,
+    ))
 }
 
 fn plot_series(c: &Ctx, path: &str, title: &str, series: &Map, opts: &Map) -> ScriptResult<()> {
@@ -134,8 +183,17 @@ fn plot_series(c: &Ctx, path: &str, title: &str, series: &Map, opts: &Map) -> Sc
     let s: Vec<(String, Vec<f64>)> = series
         .iter()
         .map(|(k, v)| {
-            let a = v.clone().into_array().map_err(|_| invalid(format!("plot_series {k:?}"), "is not an array", "give each series as an array of numbers"))?;
-            Ok((k.to_string(), convert::floats(&a, &format!("plot_series {k:?}"))?))
+            let a = v.clone().into_array().map_err(|_| {
+                invalid(
+                    format!("plot_series {k:?}"),
+                    "is not an array",
+                    "give each series as an array of numbers",
+                )
+            })?;
+            Ok((
+                k.to_string(),
+                convert::floats(&a, &format!("plot_series {k:?}"))?,
+            ))
         })
         .collect::<ScriptResult<_>>()?;
     let mut spec = plot::PlotSpec::new(title, x_label, y_label).sized(w, h);
@@ -156,9 +214,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |m: ScriptModel, p: &str, o: Map| render_one(&c, &m, p, &o),
     );
     let c = ctx.clone();
-    api.func("render", ["model", "path"], "`render` from the front at 960x1280.", move |m: ScriptModel, p: &str| {
-        render_one(&c, &m, p, &Map::new())
-    });
+    api.func(
+        "render",
+        ["model", "path"],
+        "`render` from the front at 960x1280.",
+        move |m: ScriptModel, p: &str| render_one(&c, &m, p, &Map::new()),
+    );
     let c = ctx.clone();
     api.func(
         "sheet",
@@ -167,7 +228,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |m: Array, p: &str, o: Map| sheet(&c, &m, p, &o),
     );
     let c = ctx.clone();
-    api.func("sheet", ["models", "path"], "`sheet` with default options.", move |m: Array, p: &str| sheet(&c, &m, p, &Map::new()));
+    api.func(
+        "sheet",
+        ["models", "path"],
+        "`sheet` with default options.",
+        move |m: Array, p: &str| sheet(&c, &m, p, &Map::new()),
+    );
     let c = ctx.clone();
     api.func(
         "plot_energy",
@@ -176,9 +242,12 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |d: ScriptDb, p: &str, o: Map| plot_energy(&c, &d, p, &o),
     );
     let c = ctx.clone();
-    api.func("plot_energy", ["db", "path"], "`plot_energy` with default options.", move |d: ScriptDb, p: &str| {
-        plot_energy(&c, &d, p, &Map::new())
-    });
+    api.func(
+        "plot_energy",
+        ["db", "path"],
+        "`plot_energy` with default options.",
+        move |d: ScriptDb, p: &str| plot_energy(&c, &d, p, &Map::new()),
+    );
     let c = ctx.clone();
     api.func(
         "plot_series",
@@ -187,7 +256,10 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         move |p: &str, t: &str, s: Map, o: Map| plot_series(&c, p, t, &s, &o),
     );
     let c = ctx.clone();
-    api.func("plot_series", ["path", "title", "series"], "`plot_series` with default options.", move |p: &str, t: &str, s: Map| {
-        plot_series(&c, p, t, &s, &Map::new())
-    });
+    api.func(
+        "plot_series",
+        ["path", "title", "series"],
+        "`plot_series` with default options.",
+        move |p: &str, t: &str, s: Map| plot_series(&c, p, t, &s, &Map::new()),
+    );
 }

@@ -79,7 +79,9 @@ impl Console {
         let name = format!("input {}", self.history.len() + 1);
         let ast = match self.engine.compile_with_scope(&self.scope, &src) {
             Ok(a) => a,
-            Err(e) if is_incomplete(e.err_type(), e.position(), &src) => return Ok(Reply::Incomplete),
+            Err(e) if is_incomplete(e.err_type(), e.position(), &src) => {
+                return Ok(Reply::Incomplete);
+            }
             Err(e) => {
                 self.pending.clear();
                 self.history.push(src.clone());
@@ -90,7 +92,9 @@ impl Console {
         self.history.push(src.clone());
         self.cancel.reset();
         let mut merged = self.functions.merge(&ast);
-        let r = self.engine.eval_ast_with_scope::<Dynamic>(&mut self.scope, &merged);
+        let r = self
+            .engine
+            .eval_ast_with_scope::<Dynamic>(&mut self.scope, &merged);
         merged.clear_statements();
         self.functions = merged;
         match r {
@@ -146,8 +150,16 @@ impl Console {
             return Some(self.help(None));
         }
         let rest = line.strip_prefix("help")?;
-        let name = rest.trim().trim_start_matches('(').trim_end_matches(')').trim().trim_matches('"');
-        let ok = !name.is_empty() && name.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.');
+        let name = rest
+            .trim()
+            .trim_start_matches('(')
+            .trim_end_matches(')')
+            .trim()
+            .trim_matches('"');
+        let ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_alphanumeric() || c == '_' || c == '.');
         (ok && (rest.starts_with(' ') || rest.starts_with('('))).then(|| self.help(Some(name)))
     }
 }
@@ -168,8 +180,12 @@ pub fn is_incomplete(e: &ParseErrorType, pos: rhai::Position, src: &str) -> bool
     };
     match e {
         ParseErrorType::UnexpectedEOF => true,
-        ParseErrorType::MissingToken(..) | ParseErrorType::MissingSymbol(..) | ParseErrorType::ExprExpected(..) => at_end(),
-        ParseErrorType::BadInput(rhai::LexError::UnterminatedString) => src.matches('`').count() % 2 == 1,
+        ParseErrorType::MissingToken(..)
+        | ParseErrorType::MissingSymbol(..)
+        | ParseErrorType::ExprExpected(..) => at_end(),
+        ParseErrorType::BadInput(rhai::LexError::UnterminatedString) => {
+            src.matches('`').count() % 2 == 1
+        }
         _ => false,
     }
 }

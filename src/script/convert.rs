@@ -12,7 +12,9 @@ pub type ScriptResult<T> = Result<T, Box<EvalAltResult>>;
 /// except [`Error::Cancelled`], which ends the script.
 pub fn core_error(e: Error) -> Box<EvalAltResult> {
     match e {
-        Error::Cancelled => EvalAltResult::ErrorTerminated("cancelled".into(), Position::NONE).into(),
+        Error::Cancelled => {
+            EvalAltResult::ErrorTerminated("cancelled".into(), Position::NONE).into()
+        }
         other => EvalAltResult::ErrorRuntime(other.to_string().into(), Position::NONE).into(),
     }
 }
@@ -38,13 +40,19 @@ pub fn core<T>(r: crate::Result<T>) -> ScriptResult<T> {
 }
 
 /// A script-argument error in the core's style (context, what, what to do).
-pub fn invalid(context: impl Into<String>, msg: impl Into<String>, hint: impl Into<String>) -> Box<EvalAltResult> {
+pub fn invalid(
+    context: impl Into<String>,
+    msg: impl Into<String>,
+    hint: impl Into<String>,
+) -> Box<EvalAltResult> {
     core_error(Error::invalid(context, msg, hint))
 }
 
 /// A number from an int or a float.
 pub fn number(v: &Dynamic) -> Option<Real> {
-    v.as_float().ok().or_else(|| v.as_int().ok().map(|i| i as Real))
+    v.as_float()
+        .ok()
+        .or_else(|| v.as_int().ok().map(|i| i as Real))
 }
 
 /// A finite number argument (int or float).
@@ -72,7 +80,10 @@ pub fn floats(a: &Array, what: &str) -> ScriptResult<Vec<Real>> {
             number(v).filter(|x| x.is_finite()).ok_or_else(|| {
                 invalid(
                     what,
-                    format!("element {i} is {} ({v}), not a finite number", v.type_name()),
+                    format!(
+                        "element {i} is {} ({v}), not a finite number",
+                        v.type_name()
+                    ),
                     "pass an array of numbers, e.g. [0.5, -1.0, 0.0]",
                 )
             })
@@ -130,7 +141,11 @@ pub fn json(v: &serde_json::Value) -> Dynamic {
         },
         J::String(s) => Dynamic::from(s.clone()),
         J::Array(a) => Dynamic::from_array(a.iter().map(json).collect()),
-        J::Object(o) => Dynamic::from_map(o.iter().map(|(k, v)| (k.as_str().into(), json(v))).collect()),
+        J::Object(o) => Dynamic::from_map(
+            o.iter()
+                .map(|(k, v)| (k.as_str().into(), json(v)))
+                .collect(),
+        ),
     }
 }
 

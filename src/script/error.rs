@@ -44,14 +44,22 @@ impl ScriptError {
             source_name: name.to_string(),
             line,
             column: pos.position(),
-            source_line: line.and_then(|l| source.lines().nth(l - 1)).map(str::to_string),
+            source_line: line
+                .and_then(|l| source.lines().nth(l - 1))
+                .map(str::to_string),
             calls: Vec::new(),
         }
     }
 
     /// A parse error of `source` (named `name`).
     pub fn from_parse(e: &ParseError, name: &str, source: &str) -> Self {
-        Self::at(ErrorKind::Parse, e.err_type().to_string(), name, source, e.position())
+        Self::at(
+            ErrorKind::Parse,
+            e.err_type().to_string(),
+            name,
+            source,
+            e.position(),
+        )
     }
 
     /// A run error of `source` (named `name`): unwraps the calls it happened in down to the
@@ -120,7 +128,11 @@ impl fmt::Display for ScriptError {
             write!(f, "\n {l} | {text}")?;
             if let Some(c) = self.column {
                 // Keep tabs so the caret lines up under the same character.
-                let pad: String = text.chars().take(c.saturating_sub(1)).map(|ch| if ch == '\t' { '\t' } else { ' ' }).collect();
+                let pad: String = text
+                    .chars()
+                    .take(c.saturating_sub(1))
+                    .map(|ch| if ch == '\t' { '\t' } else { ' ' })
+                    .collect();
                 write!(f, "\n {:w$} | {pad}^", "")?;
             }
         }

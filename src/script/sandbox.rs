@@ -4,8 +4,8 @@ use super::convert::WithPos;
 use crate::error::{Error, Result};
 use rhai::module_resolvers::FileModuleResolver;
 use rhai::{Engine, EvalAltResult, Module, ModuleResolver, Position};
-use std::sync::Arc;
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 
 /// The folders a script's file functions may use: the working directory and the allowed
 /// paths, compared after following symbolic links.
@@ -99,7 +99,10 @@ fn real_path(p: &Path) -> PathBuf {
             }
             return out;
         }
-        match (existing.file_name().map(|n| n.to_os_string()), existing.parent()) {
+        match (
+            existing.file_name().map(|n| n.to_os_string()),
+            existing.parent(),
+        ) {
             (Some(name), Some(parent)) => {
                 rest.push(name);
                 existing = parent.to_path_buf();
@@ -153,7 +156,11 @@ mod tests {
         let other = dir.path().join("data");
         std::fs::create_dir_all(&other).unwrap();
         let j = Jail::new(&inside, &[]).unwrap();
-        assert!(j.resolve("sub/new.obj").unwrap().ends_with("work/sub/new.obj"));
+        assert!(
+            j.resolve("sub/new.obj")
+                .unwrap()
+                .ends_with("work/sub/new.obj")
+        );
         assert!(j.resolve("a/../b.obj").is_ok());
         assert!(j.resolve("../data/x.obj").is_err());
         assert!(j.resolve("/etc/passwd").is_err());

@@ -38,12 +38,14 @@ impl std::fmt::Display for ScriptModel {
             m.name,
             m.mesh.vertex_count(),
             m.mesh.triangle_count(),
-            m.rig
-                .as_ref()
-                .map_or(String::new(), |r| format!(", {} bones", r.skeleton.bones().len())),
-            m.landmarks
-                .as_ref()
-                .map_or(String::new(), |l| format!(", {} landmarks", l.landmarks.len())),
+            m.rig.as_ref().map_or(String::new(), |r| format!(
+                ", {} bones",
+                r.skeleton.bones().len()
+            )),
+            m.landmarks.as_ref().map_or(String::new(), |l| format!(
+                ", {} landmarks",
+                l.landmarks.len()
+            )),
         )
     }
 }
