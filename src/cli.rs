@@ -6,11 +6,13 @@
 mod analyze;
 mod bench;
 mod inspect;
+mod map;
 mod measure;
 mod models;
 mod normalize;
 mod render;
 mod samples;
+mod synthesize;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -82,6 +84,10 @@ enum Command {
     },
     /// PCA over normalized models into a database file (components, reference, quality).
     Analyze(analyze::AnalyzeArgs),
+    /// Learn the intuitive-parameter mappings of a database (and run the thesis's GA).
+    Map(map::MapArgs),
+    /// Make one rigged body from parameters or coordinates, or export the shape space.
+    Synthesize(synthesize::SynthArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -106,6 +112,8 @@ pub fn main() -> ExitCode {
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Map(args) => map::run(&args),
+        Command::Synthesize(args) => synthesize::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
     };
@@ -129,6 +137,26 @@ fn finish(result: Outcome) -> ExitCode {
             ExitCode::from(code as u8)
         }
     }
+}
+
+/// A progress bar on stderr (drawn only on a terminal) with an ETA, and a job feeding it.
+pub fn progress(total: u64, what: &str) -> (indicatif::ProgressBar, populace::job::Job) {
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:40} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    let b = bar.clone();
+    let job = populace::job::Job::new(populace::job::Cancel::new(), move |p| {
+        b.set_length(p.total as u64);
+        b.set_position(p.done as u64);
+        b.set_message(p.message.clone());
+    });
+    (bar, job)
 }
 
 /// Writes text to stdout, reporting a closed pipe as an error the caller maps to success.

@@ -108,6 +108,12 @@ impl ShapeSpace {
         self.measurer.measure(&self.synthesize(y))
     }
 
+    /// Only the measurements marked in `which` (the others NaN).
+    pub fn measure_selected(&self, y: &[Real], which: &[bool]) -> Measurements {
+        self.measurer
+            .measure_selected(&self.synthesize(y), Some(which))
+    }
+
     /// Index of the measurement named `name`.
     ///
     /// # Errors

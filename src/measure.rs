@@ -176,7 +176,9 @@ fn evaluate(
     src: &dyn Source,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
+    which: Option<&[bool]>,
 ) -> Vec<Real> {
+    let wanted = |i: usize| which.is_none_or(|w| w.get(i).copied().unwrap_or(false));
     let floor = positions
         .iter()
         .map(|p| p.y)
@@ -191,40 +193,55 @@ fn evaluate(
         |p| p.y,
     );
     let stature_m = top - floor;
-    let volume_m3 = triangles
+    let needs_volume = defs
         .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            a.dot(&b.cross(&c)) / 6.0
-        })
-        .sum::<Real>()
-        .abs();
+        .enumerate()
+        .any(|(i, d)| wanted(i) && matches!(d.kind, Kind::Volume | Kind::Mass | Kind::Bmi));
+    let volume_m3 = if needs_volume {
+        triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                a.dot(&b.cross(&c)) / 6.0
+            })
+            .sum::<Real>()
+            .abs()
+    } else {
+        Real::NAN
+    };
     let mass = volume_m3 * BODY_DENSITY;
     defs.iter()
-        .map(|d| match &d.kind {
-            Kind::Stature => stature_m * 100.0,
-            Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
-            Kind::Path(paths) => mean(paths.iter().map(|path| {
-                let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
-                pts.map_or(Real::NAN, |p| {
-                    p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
-                })
-            })),
-            Kind::Girth(names) => mean(names.iter().map(|n| {
-                let Some(pts) = src.contour(n) else {
-                    return Real::NAN;
-                };
-                let Some(plane) = girth_plane(n, &pts, src) else {
-                    return Real::NAN;
-                };
-                let pieces = src.pieces(n, &plane);
-                let inside = axis_point(n, &plane, src);
-                section::tape(&pieces, &pts, &plane, inside.as_ref())
-                    .map_or(Real::NAN, |g| g * 100.0)
-            })),
-            Kind::Volume => volume_m3 * 1000.0,
-            Kind::Mass => mass,
-            Kind::Bmi => mass / (stature_m * stature_m),
+        .enumerate()
+        .map(|(i, d)| {
+            if !wanted(i) {
+                Real::NAN
+            } else {
+                match &d.kind {
+                    Kind::Stature => stature_m * 100.0,
+                    Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
+                    Kind::Path(paths) => mean(paths.iter().map(|path| {
+                        let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
+                        pts.map_or(Real::NAN, |p| {
+                            p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
+                        })
+                    })),
+                    Kind::Girth(names) => mean(names.iter().map(|n| {
+                        let Some(pts) = src.contour(n) else {
+                            return Real::NAN;
+                        };
+                        let Some(plane) = girth_plane(n, &pts, src) else {
+                            return Real::NAN;
+                        };
+                        let pieces = src.pieces(n, &plane);
+                        let inside = axis_point(n, &plane, src);
+                        section::tape(&pieces, &pts, &plane, inside.as_ref())
+                            .map_or(Real::NAN, |g| g * 100.0)
+                    })),
+                    Kind::Volume => volume_m3 * 1000.0,
+                    Kind::Mass => mass,
+                    Kind::Bmi => mass / (stature_m * stature_m),
+                }
+            }
         })
         .collect()
 }
@@ -350,7 +367,13 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
     };
     Ok(Measurements {
         definitions: defs.to_vec(),
-        values: evaluate(defs, &src, &model.mesh.positions, &model.mesh.triangles),
+        values: evaluate(
+            defs,
+            &src,
+            &model.mesh.positions,
+            &model.mesh.triangles,
+            None,
+        ),
     })
 }
 
@@ -479,6 +502,12 @@ impl Measurer {
     /// # Performance
     /// O(V + F) for volume plus the contour bands: about 0.3 ms for the 13k-vertex reference.
     pub fn measure(&self, positions: &[Vec3]) -> Measurements {
+        self.measure_selected(positions, None)
+    }
+
+    /// Measures only the definitions marked in `which` (others are NaN); the mappings'
+    /// searches measure only what they compare.
+    pub fn measure_selected(&self, positions: &[Vec3], which: Option<&[bool]>) -> Measurements {
         struct Fixed<'a> {
             m: &'a Measurer,
             p: &'a [Vec3],
@@ -508,7 +537,7 @@ impl Measurer {
         };
         Measurements {
             definitions: self.defs.clone(),
-            values: evaluate(&self.defs, &src, positions, &self.triangles),
+            values: evaluate(&self.defs, &src, positions, &self.triangles, which),
         }
     }
 }

@@ -1,11 +1,9 @@
 //! `populace analyze`: PCA over normalized models into a database file.
 
-use super::{Outcome, out};
+use super::{Outcome, out, progress};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use populace::error::{Error, Location};
 use populace::io::{self, db::Database};
-use populace::job::Job;
 use populace::pca::{DataMatrix, PcaConfig, PcaModel, Quality, Rule, expand};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -54,24 +52,6 @@ pub struct AnalyzeArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
-}
-
-/// A progress bar (drawn only on a terminal) and a job feeding it.
-fn progress(total: u64, what: &str) -> (ProgressBar, Job) {
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:40} [{bar:30}] {pos}/{len} {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_message(what.to_string());
-    let b = bar.clone();
-    let job = Job::new(populace::job::Cancel::new(), move |p| {
-        b.set_length(p.total as u64);
-        b.set_position(p.done as u64);
-        b.set_message(p.message.clone());
-    });
-    (bar, job)
 }
 
 /// Loads the models, checking each against the reference's vertex count and the first

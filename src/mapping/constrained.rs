@@ -206,10 +206,13 @@ impl ConstrainedMapping {
         let mut z: Vec<Real> = (0..k)
             .map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound))
             .collect();
+        let mut which = vec![false; defs.len()];
+        for &(i, _) in &rows {
+            which[i] = true;
+        }
         let measure_z = |z: &[Real]| {
-            space
-                .measure(&z.iter().zip(sigma).map(|(a, s)| a * s).collect::<Vec<_>>())
-                .values
+            let y: Vec<Real> = z.iter().zip(sigma).map(|(a, s)| a * s).collect();
+            space.measure_selected(&y, &which).values
         };
         let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
         let mut m = measure_z(&z);
@@ -287,6 +290,7 @@ impl ConstrainedMapping {
             .filter(|&i| z[i].abs() >= cfg.bound - 1e-12)
             .collect();
         let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
+        let m = space.measure(&y).values;
         let name = |i: usize| defs[i].name.clone();
         Ok(Solution {
             targets: rows[..n_targets]

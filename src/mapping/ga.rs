@@ -134,9 +134,11 @@ pub fn run(
     }
     let target = start * cfg.target_factor;
     let k = y.len().min(space.dim());
+    let mut which = others.clone();
+    which[target_i] = true;
     let fitness = |s: &[Real]| -> Real {
         let c: Vec<Real> = (0..k).map(|i| s[i] * y[i]).collect();
-        let m = space.measure(&c).values;
+        let m = space.measure_selected(&c, &which).values;
         let mut f = (target - m[target_i]).abs();
         for i in 0..m.len() {
             if i != target_i && others[i] && base[i].is_finite() {

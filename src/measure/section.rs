@@ -11,35 +11,36 @@ pub fn section_pieces(
     triangles: impl Iterator<Item = [u32; 3]>,
     plane: &Plane,
 ) -> Vec<Vec<Vec3>> {
-    use std::collections::HashMap;
-    let mut point_of: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut points: Vec<Vec3> = Vec::new();
-    let mut links: Vec<(usize, usize)> = Vec::new();
+    // Each crossing triangle gives a segment between two crossed edges; an edge crossed by two
+    // triangles joins their segments. Edges are matched by sorting their keys (no hashing:
+    // this runs thousands of times per second in the mappings).
+    let mut ends: Vec<((u32, u32), Vec3)> = Vec::new();
+    let mut segments: Vec<[(u32, u32); 2]> = Vec::new();
     for t in triangles {
         let p = t.map(|i| positions[i as usize]);
         let d = p.map(|q| plane.distance(&q));
-        let mut ends = [0usize; 2];
+        let mut seg = [(0u32, 0u32); 2];
         let mut k_end = 0;
         for k in 0..3 {
             let (a, b) = (k, (k + 1) % 3);
             // Half-open test so a vertex exactly on the plane counts on one side only.
             if (d[a] < 0.0) != (d[b] < 0.0) && k_end < 2 {
                 let key = (t[a].min(t[b]), t[a].max(t[b]));
-                let idx = *point_of.entry(key).or_insert_with(|| {
-                    let s = d[a] / (d[a] - d[b]);
-                    points.push(p[a] + (p[b] - p[a]) * s);
-                    points.len() - 1
-                });
-                ends[k_end] = idx;
+                let s = d[a] / (d[a] - d[b]);
+                ends.push((key, p[a] + (p[b] - p[a]) * s));
+                seg[k_end] = key;
                 k_end += 1;
             }
         }
         if k_end == 2 {
-            links.push((ends[0], ends[1]));
+            segments.push(seg);
         }
     }
+    ends.sort_by(|a, b| a.0.cmp(&b.0));
+    ends.dedup_by(|a, b| a.0 == b.0);
+    let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
     // Union-find over the section points.
-    let mut parent: Vec<usize> = (0..points.len()).collect();
+    let mut parent: Vec<usize> = (0..ends.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
             p[x] = p[p[x]];
@@ -47,18 +48,26 @@ pub fn section_pieces(
         }
         x
     }
-    for (a, b) in links {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+    for s in &segments {
+        let (ra, rb) = (find(&mut parent, id(&s[0])), find(&mut parent, id(&s[1])));
         if ra != rb {
             parent[ra] = rb;
         }
     }
-    let mut pieces: HashMap<usize, Vec<Vec3>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
-        let r = find(&mut parent, i);
-        pieces.entry(r).or_default().push(*p);
+    let mut roots: Vec<(usize, usize)> =
+        (0..ends.len()).map(|i| (find(&mut parent, i), i)).collect();
+    roots.sort_unstable();
+    let mut out: Vec<Vec<Vec3>> = Vec::new();
+    let mut last = usize::MAX;
+    for (r, i) in roots {
+        if r != last {
+            out.push(Vec::new());
+            last = r;
+        }
+        if let Some(piece) = out.last_mut() {
+            piece.push(ends[i].1);
+        }
     }
-    let mut out: Vec<Vec<Vec3>> = pieces.into_values().collect();
     // Deterministic order: by size, then by first coordinate.
     out.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].x.total_cmp(&b[0].x)));
     out

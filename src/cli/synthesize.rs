@@ -1,0 +1,106 @@
+//! `populace synthesize`: one body from intuitive parameters or coordinates.
+
+use super::{Outcome, out};
+use clap::Args;
+use populace::batch::Range;
+use populace::io::{self, db::Database};
+use populace::mapping::artistic::Method;
+use populace::mapping::constrained::SolveConfig;
+use populace::mapping::store::Mappings;
+use populace::pipeline;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Arguments of `populace synthesize`.
+#[derive(Args, Debug)]
+pub struct SynthArgs {
+    /// The database.
+    #[arg(long)]
+    db: PathBuf,
+    /// A parameter `name=value` (repeatable): a measurement in cm/kg (`stature=182`) or an
+    /// annotation (`muscle=0.7`).
+    #[arg(long = "param")]
+    params: Vec<String>,
+    /// Coordinates instead of parameters, comma-separated (missing ones are 0).
+    #[arg(long, value_delimiter = ',', conflicts_with = "params")]
+    y: Vec<f64>,
+    /// Map annotations with the RBF network instead of linear regression.
+    #[arg(long)]
+    rbf: bool,
+    /// Write the whole shape space instead: the mean body with one morph target per
+    /// component (scaled by its standard deviation), rigged and animated.
+    #[arg(long, conflicts_with_all = ["params", "y"])]
+    shape_space: bool,
+    /// Output model (.glb rigged with every clip of the reference, .obj, .x3d).
+    output: PathBuf,
+}
+
+/// Runs `populace synthesize`.
+pub fn run(args: &SynthArgs) -> Outcome {
+    io::format_of(&args.output)?;
+    let db = Database::load(&args.db)?;
+    let synth = pipeline::synthesizer(&db)?;
+    let name = io::model_name(&args.output);
+    if args.shape_space {
+        let m = synth.shape_space_model(&name)?;
+        io::save(&m, &args.output)?;
+        return out(&format!(
+            "wrote {} (mean body + {} morph targets, one sigma each)\n",
+            args.output.display(),
+            m.morphs.len()
+        ));
+    }
+    let mut text = String::new();
+    let y = if args.params.is_empty() {
+        args.y.clone()
+    } else {
+        let mut params = BTreeMap::new();
+        for p in &args.params {
+            let r = Range::parse(p)?;
+            params.insert(r.name, r.start);
+        }
+        let maps = Mappings::of(&db)?;
+        let method = if args.rbf {
+            Method::Rbf
+        } else {
+            Method::Linear
+        };
+        let placed = maps.coords(synth.space(), &params, method, &SolveConfig::default())?;
+        if let Some(s) = &placed.solution {
+            for (n, t, got) in &s.targets {
+                let _ = writeln!(text, "  {n:<15} target {t:.1}, reached {got:.2}");
+            }
+            if !s.converged {
+                let _ = writeln!(
+                    text,
+                    "  note: the request is not fully reachable within the plausible range (components held at the bound: {:?})",
+                    s.clamped
+                );
+            }
+        }
+        if !placed.clamped_annotations.is_empty() {
+            let _ = writeln!(
+                text,
+                "  note: clamped to the examples' range: {}",
+                placed.clamped_annotations.join(", ")
+            );
+        }
+        placed.y
+    };
+    let m = synth.synthesize(&y, &name)?;
+    io::save(&m, &args.output)?;
+    let meas = pipeline::measurement_map(&synth, &y);
+    let _ = writeln!(
+        text,
+        "wrote {} ({} vertices, {} bones, {} clips)",
+        args.output.display(),
+        m.mesh.vertex_count(),
+        m.rig.as_ref().map_or(0, |r| r.skeleton.bone_count()),
+        m.clips.len()
+    );
+    for (k, v) in meas {
+        let _ = writeln!(text, "  {k:<15} {v:.1}");
+    }
+    out(&text)
+}
