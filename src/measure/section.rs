@@ -36,7 +36,7 @@ pub fn section_pieces(
             segments.push(seg);
         }
     }
-    ends.sort_by(|a, b| a.0.cmp(&b.0));
+    ends.sort_by_key(|e| e.0);
     ends.dedup_by(|a, b| a.0 == b.0);
     let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
     // Union-find over the section points.
