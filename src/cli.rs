@@ -4,6 +4,7 @@
 //! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
 
 mod analyze;
+mod batch;
 mod bench;
 mod inspect;
 mod map;
@@ -88,6 +89,8 @@ enum Command {
     Map(map::MapArgs),
     /// Make one rigged body from parameters or coordinates, or export the shape space.
     Synthesize(synthesize::SynthArgs),
+    /// Make many rigged bodies: random draws, grids over parameters, or a JSON spec; shardable.
+    Batch(batch::BatchArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -112,6 +115,7 @@ pub fn main() -> ExitCode {
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Batch(args) => batch::run(&args),
         Command::Map(args) => map::run(&args),
         Command::Synthesize(args) => synthesize::run(&args),
         Command::Normalize(args) => normalize::run(&args),

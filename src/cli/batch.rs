@@ -1,0 +1,204 @@
+//! `populace batch`: many rigged bodies, in parallel, resumable and shardable.
+
+use super::{Outcome, out, progress};
+use clap::Args;
+use populace::batch::{Member, Range, Shard, Spec};
+use populace::io::{self, db::Database};
+use populace::mapping::artistic::Method;
+use populace::mapping::store::Mappings;
+use populace::pipeline;
+use populace::render::{self, sheet};
+use rayon::prelude::*;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `populace batch`.
+#[derive(Args, Debug)]
+pub struct BatchArgs {
+    /// The database.
+    #[arg(long)]
+    db: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Random draws: how many bodies (when no --param or --spec is given).
+    #[arg(long, default_value_t = 100)]
+    count: usize,
+    /// Seed of the random draws.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// Truncation of the random draws, in standard deviations.
+    #[arg(long, default_value_t = 2.5)]
+    truncate: f64,
+    /// Smallest distance between two random bodies, in standard deviations (0: any).
+    #[arg(long, default_value_t = 0.0)]
+    min_distance: f64,
+    /// A grid axis `name=start..end:step` (repeatable): a measurement in cm or an annotation.
+    #[arg(long = "param")]
+    params: Vec<String>,
+    /// A JSON batch spec ({"kind": "random" | "grid" | "list", ...}) instead of the flags.
+    #[arg(long, conflicts_with = "params")]
+    spec: Option<PathBuf>,
+    /// Make only shard I of N (`--shard 3/16`, e.g. `$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Output format of the bodies.
+    #[arg(long, default_value = "glb", value_parser = ["glb", "obj", "x3d"])]
+    format: String,
+    /// Map annotations with the RBF network instead of linear regression.
+    #[arg(long)]
+    rbf: bool,
+    /// Skip the contact sheet.
+    #[arg(long)]
+    no_sheet: bool,
+}
+
+/// Most bodies drawn on the contact sheet.
+const SHEET_MAX: usize = 48;
+
+/// True when `path` holds a complete output (outputs are written atomically, so a file that
+/// exists is whole unless something else wrote it; a GLB's declared length is checked too).
+fn complete(path: &Path) -> bool {
+    let Ok(meta) = std::fs::metadata(path) else {
+        return false;
+    };
+    if meta.len() == 0 {
+        return false;
+    }
+    if path.extension().is_some_and(|e| e == "glb") {
+        let Ok(b) = std::fs::read(path) else {
+            return false;
+        };
+        return b.len() >= 12
+            && &b[..4] == b"glTF"
+            && u32::from_le_bytes([b[8], b[9], b[10], b[11]]) as usize == b.len();
+    }
+    true
+}
+
+/// Runs `populace batch`.
+pub fn run(args: &BatchArgs) -> Outcome {
+    let spec = match (&args.spec, args.params.is_empty()) {
+        (Some(p), _) => {
+            Spec::from_json(&std::fs::read_to_string(p).map_err(|e| populace::Error::io(p, e))?)
+                .map_err(|e| e.in_file(p))?
+        }
+        (None, false) => Spec::Grid {
+            ranges: args
+                .params
+                .iter()
+                .map(|s| Range::parse(s))
+                .collect::<Result<_, _>>()?,
+        },
+        (None, true) => Spec::Random {
+            count: args.count,
+            seed: args.seed,
+            truncate: args.truncate,
+            min_distance: args.min_distance,
+        },
+    };
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    let db = Database::load(&args.db)?;
+    let synth = pipeline::synthesizer(&db)?;
+    let maps = Mappings::of(&db)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| populace::Error::io(&args.out, e))?;
+    let members: Vec<Member> = spec
+        .members()
+        .into_iter()
+        .filter(|m| shard.is_none_or(|s| s.owns(m.index)))
+        .collect();
+    let method = if args.rbf {
+        Method::Rbf
+    } else {
+        Method::Linear
+    };
+    let placed = pipeline::place_members(&synth, &maps, &spec, &members, method)?;
+    let (bar, _) = progress(members.len() as u64, "batch");
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<serde_json::Value> = members
+        .par_iter()
+        .zip(placed.par_iter())
+        .map(|(m, p)| {
+            let file = format!("{}.{}", m.name, args.format);
+            let path = args.out.join(&file);
+            let entry = match p {
+                Err(e) => json!({ "name": m.name, "params": m.params, "status": "failed", "error": e.to_string() }),
+                Ok(p) => {
+                    let status = if complete(&path) {
+                        Ok("kept")
+                    } else {
+                        synth.synthesize(&p.y, &m.name).and_then(|body| io::save(&body, &path)).map(|_| "made")
+                    };
+                    match status {
+                        Ok(s) => json!({
+                            "name": m.name, "file": file, "params": m.params, "y": p.y, "status": s,
+                            "measurements": pipeline::measurement_map(&synth, &p.y),
+                            "reached": p.solution.as_ref().map(|s| s.converged),
+                        }),
+                        Err(e) => json!({ "name": m.name, "params": m.params, "status": "failed", "error": e.to_string() }),
+                    }
+                }
+            };
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            bar.set_position(n as u64);
+            entry
+        })
+        .collect();
+    bar.finish_and_clear();
+    let suffix = shard.map_or(String::new(), |s| format!("-{}-of-{}", s.index, s.count));
+    let count = |s: &str| results.iter().filter(|r| r["status"] == s).count();
+    let manifest = json!({
+        "database": args.db.display().to_string(),
+        "spec": spec,
+        "shard": shard.map(|s| json!({ "index": s.index, "count": s.count })),
+        "format": args.format,
+        "members": results,
+    });
+    let manifest_path = args.out.join(format!("manifest{suffix}.json"));
+    io::write_atomic(
+        &manifest_path,
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
+    let mut text = format!(
+        "{} bodies in {}: {} made, {} already complete, {} failed; manifest {}\n",
+        members.len(),
+        args.out.display(),
+        count("made"),
+        count("kept"),
+        count("failed"),
+        manifest_path.display()
+    );
+    if !args.no_sheet && !members.is_empty() {
+        let sheet_path = args.out.join(format!("sheet{suffix}.png"));
+        let bodies: Vec<populace::Model> = members
+            .iter()
+            .zip(&placed)
+            .filter_map(|(m, p)| p.as_ref().ok().map(|p| (m, p)))
+            .take(SHEET_MAX)
+            .filter_map(|(m, p)| synth.synthesize(&p.y, &m.name).ok())
+            .collect();
+        let items: Vec<sheet::SheetItem> = bodies.iter().map(sheet::SheetItem::model).collect();
+        if !items.is_empty() {
+            render::save_png(
+                &sheet::contact_sheet(&items, &sheet::SheetOptions::default())?,
+                &sheet_path,
+            )?;
+            text.push_str(&format!(
+                "contact sheet {} ({} bodies)\n",
+                sheet_path.display(),
+                items.len()
+            ));
+        }
+    }
+    out(&text)?;
+    let failed = count("failed");
+    if failed > 0 {
+        return Err(populace::Error::invalid(
+            "batch",
+            format!("{failed} bodies failed (see the manifest)"),
+            "check the failed members' parameters",
+        )
+        .into());
+    }
+    Ok(())
+}
