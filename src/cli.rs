@@ -6,6 +6,7 @@
 mod analyze;
 mod batch;
 mod bench;
+mod demo;
 mod inspect;
 mod map;
 mod measure;
@@ -91,6 +92,8 @@ enum Command {
     Synthesize(synthesize::SynthArgs),
     /// Make many rigged bodies: random draws, grids over parameters, or a JSON spec; shardable.
     Batch(batch::BatchArgs),
+    /// Run the whole pipeline on the built-in samples into populace-demo/.
+    Demo(demo::DemoArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
 }
@@ -115,6 +118,7 @@ pub fn main() -> ExitCode {
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Demo(args) => demo::run(&args),
         Command::Batch(args) => batch::run(&args),
         Command::Map(args) => map::run(&args),
         Command::Synthesize(args) => synthesize::run(&args),
