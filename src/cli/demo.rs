@@ -119,7 +119,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
     );
     render::save_png(
         &plot::plot_energy(p.eigenvalues(), 0.999, &spec)?,
-        &out_dir.join("energy.png"),
+        out_dir.join("energy.png"),
     )?;
     if let Some(q) = db.quality() {
         let xs: Vec<f64> = q.k.iter().map(|&k| k as f64).collect();
@@ -132,7 +132,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
                 ("specificity S(k)", q.specificity_mm.clone()),
             ],
         )?;
-        render::save_png(&img, &out_dir.join("quality.png"))?;
+        render::save_png(&img, out_dir.join("quality.png"))?;
     }
     log(
         "Analyze",
@@ -170,7 +170,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
     );
     render::save_png(
         &plot::plot_series(&spec, &[("best fitness", gar.best_fitness.clone())])?,
-        &out_dir.join("ga-stature.png"),
+        out_dir.join("ga-stature.png"),
     )?;
     maps.ga.insert("stature".into(), GaRecord::from(&gar));
     maps.store(&mut db);
@@ -204,7 +204,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
     let items: Vec<sheet::SheetItem> = bodies.iter().map(sheet::SheetItem::model).collect();
     render::save_png(
         &sheet::contact_sheet(&items, &sheet::SheetOptions::default())?,
-        &out_dir.join("sheet.png"),
+        out_dir.join("sheet.png"),
     )?;
     let walk = bodies
         .first()
@@ -227,7 +227,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
         };
         render::save_png(
             &sheet::contact_sheet(&items, &opts)?,
-            &out_dir.join("walk.png"),
+            out_dir.join("walk.png"),
         )?;
     }
     log(
