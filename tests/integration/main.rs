@@ -14,3 +14,4 @@ mod pca;
 mod regressor;
 mod render;
 mod samples;
+mod synth;

@@ -1,0 +1,227 @@
+//! Synthesis: round trips, animation reuse, exports, batches.
+
+use crate::common::{database_low, populace, text};
+use populace::geom::Vec3;
+use populace::mapping::store;
+use populace::pipeline;
+use populace::rig::Pose;
+
+#[test]
+fn each_examples_own_coordinates_give_back_its_normalized_model() {
+    let Some(db) = database_low() else { return };
+    let (_, normalized) = crate::common::normalized_low().unwrap();
+    let synth = pipeline::synthesizer(&db).unwrap();
+    for (j, n) in normalized.iter().enumerate() {
+        let m = synth
+            .synthesize(db.pca().example_coords(j), &n.name)
+            .unwrap();
+        let d = m
+            .mesh
+            .positions
+            .iter()
+            .zip(&n.rest)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(d < 1e-6, "{}: {d} m", n.name);
+    }
+}
+
+/// Largest and smallest edge length ratio (posed / rest) per edge over the walk cycle.
+fn walk_stretch(model: &populace::Model) -> Vec<(f64, f64)> {
+    let edges = model.mesh.edges();
+    let rig = model.rig.as_ref().unwrap();
+    let rest = rig.deform(&model.mesh.positions, &Pose::rest(&rig.skeleton));
+    let mut out = vec![(1.0f64, 1.0f64); edges.len()];
+    for f in 0..24 {
+        let posed = model.animated_mesh("walk", f as f64 / 24.0).unwrap();
+        for (e, &(a, b)) in edges.iter().enumerate() {
+            let r = (posed.positions[a as usize] - posed.positions[b as usize]).norm()
+                / (rest[a as usize] - rest[b as usize]).norm().max(1e-12);
+            out[e].0 = out[e].0.max(r);
+            out[e].1 = out[e].1.min(r);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_reference_walk_plays_on_synthesized_bodies() {
+    let Some(db) = database_low() else { return };
+    let synth = pipeline::synthesizer(&db).unwrap();
+    let reference = walk_stretch(db.reference());
+    let ys = populace::synth::draw(synth.space().sigma(), 8, &Default::default()).unwrap();
+    let mut worst: f64 = 0.0;
+    for (i, y) in ys.iter().enumerate() {
+        let body = synth.synthesize(y, &format!("b{i}")).unwrap();
+        assert_eq!(body.clips.len(), 1);
+        for (s, r) in walk_stretch(&body).iter().zip(&reference) {
+            // Stretch and shrink, each relative to what the clip does to the reference.
+            let worse = (s.0 / r.0).max(r.1 / s.1);
+            worst = worst.max(worse);
+        }
+    }
+    eprintln!("worst edge stretch relative to the reference's own: {worst:.3}x");
+    assert!(worst <= 1.25, "{worst}");
+}
+
+#[test]
+fn synthesized_skeletons_follow_the_body() {
+    let Some(db) = database_low() else { return };
+    let synth = pipeline::synthesizer(&db).unwrap();
+    let k = synth.space().dim();
+    let mut tall = vec![0.0; k];
+    tall[0] = 2.0 * synth.space().sigma()[0];
+    let (a, b) = (
+        synth.synthesize(&vec![0.0; k], "mean").unwrap(),
+        synth.synthesize(&tall, "tall").unwrap(),
+    );
+    let head = |m: &populace::Model| {
+        let sk = &m.rig.as_ref().unwrap().skeleton;
+        sk.rest_heads()[sk.find("head").unwrap()]
+    };
+    let top = |m: &populace::Model| {
+        m.mesh
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::MIN, f64::max)
+    };
+    let (dh, dt) = (head(&b).y - head(&a).y, top(&b) - top(&a));
+    assert!(dt.abs() > 0.05, "the first component changes size");
+    assert!(
+        (dh - dt).abs() < 0.3 * dt.abs(),
+        "head joint moved {dh} m with the top of the head {dt} m"
+    );
+    // Rest pose skins to the stored mesh (bind pose = rest pose).
+    let rig = b.rig.as_ref().unwrap();
+    let rest = rig.deform(&b.mesh.positions, &Pose::rest(&rig.skeleton));
+    let d = rest
+        .iter()
+        .zip(&b.mesh.positions)
+        .map(|(p, q): (&Vec3, &Vec3)| (p - q).norm())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-9, "{d}");
+    let _ = store::example_coords(&db);
+}
+
+#[test]
+fn cli_synthesize_batch_shards_and_resumes() {
+    let Some(db) = database_low() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let dbp = dir.path().join("mh.safetensors");
+    db.save(&dbp).unwrap();
+    let d = dbp.to_str().unwrap();
+    let o = populace(
+        dir.path(),
+        &[
+            "synthesize",
+            "--db",
+            d,
+            "--param",
+            "stature=175",
+            "--param",
+            "weight=0.6",
+            "one.glb",
+        ],
+    );
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert!(text(&o).0.contains("stature"));
+    let m = populace::io::load(dir.path().join("one.glb")).unwrap();
+    assert_eq!(m.rig.as_ref().unwrap().skeleton.bone_count(), 53);
+    let o = populace(
+        dir.path(),
+        &["synthesize", "--db", d, "--shape-space", "space.glb"],
+    );
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert_eq!(
+        populace::io::load(dir.path().join("space.glb"))
+            .unwrap()
+            .morphs
+            .len(),
+        db.pca().kept()
+    );
+    // Two shards make the whole batch between them; a re-run keeps what is complete.
+    for s in ["0/2", "1/2"] {
+        let o = populace(
+            dir.path(),
+            &[
+                "batch",
+                "--db",
+                d,
+                "--out",
+                "b",
+                "--count",
+                "6",
+                "--shard",
+                s,
+                "--no-sheet",
+            ],
+        );
+        assert!(o.status.success(), "{:?}", text(&o));
+    }
+    let glbs = std::fs::read_dir(dir.path().join("b"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "glb")
+        })
+        .count();
+    assert_eq!(glbs, 6);
+    let o = populace(
+        dir.path(),
+        &[
+            "batch",
+            "--db",
+            d,
+            "--out",
+            "b",
+            "--count",
+            "6",
+            "--shard",
+            "0/2",
+            "--no-sheet",
+        ],
+    );
+    assert!(
+        text(&o).0.contains("0 made, 3 already complete"),
+        "{:?}",
+        text(&o)
+    );
+    let man: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("b/manifest-0-of-2.json")).unwrap())
+            .unwrap();
+    assert_eq!(man["members"].as_array().unwrap().len(), 3);
+    assert!(
+        man["members"][0]["measurements"]["stature"]
+            .as_f64()
+            .unwrap()
+            > 100.0
+    );
+    // A grid over measurements and annotations, with its contact sheet.
+    let o = populace(
+        dir.path(),
+        &[
+            "batch",
+            "--db",
+            d,
+            "--out",
+            "g",
+            "--param",
+            "stature=160..180:20",
+            "--param",
+            "weight=0.3..0.6:0.3",
+        ],
+    );
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert!(dir.path().join("g/stature_180_weight_0.6.glb").exists());
+    assert!(dir.path().join("g/sheet.png").exists());
+    let o = populace(
+        dir.path(),
+        &["batch", "--db", d, "--out", "x", "--shard", "2/2"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("--shard 2/2"));
+}
