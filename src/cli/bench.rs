@@ -9,6 +9,7 @@ mod normalize_suite;
 mod pca_suite;
 mod render_suite;
 mod samples_suite;
+mod synth_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -33,6 +34,9 @@ pub struct BenchArgs {
     /// closest: the query points, `x y z` a line (default: the one `MESH-N.xyz` beside --mesh).
     #[arg(long)]
     queries: Option<PathBuf>,
+    /// synth, map: the database to use.
+    #[arg(long)]
+    db: Option<PathBuf>,
     /// One JSON object per case instead of a table.
     #[arg(long)]
     json: bool,
@@ -56,6 +60,10 @@ enum Suite {
     PcaThesis,
     /// Closest-point queries: tree build, queries/s on all threads and one (--mesh, --queries).
     Closest,
+    /// Synthesis on a database (--db): one body, skinning, 1,000 GLBs written.
+    Synth,
+    /// Mappings on a database (--db): measuring, a constrained solve, a GA generation.
+    Map,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -145,6 +153,20 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Synth | Suite::Map => {
+            let db = args.db.as_ref().ok_or_else(|| {
+                populace::Error::invalid(
+                    "bench synth/map",
+                    "no database",
+                    "give --db DB (made with populace analyze and populace map)",
+                )
+            })?;
+            if matches!(args.suite, Suite::Synth) {
+                synth_suite::run_synth(db, args.repeats)?
+            } else {
+                synth_suite::run_map(db, args.repeats)?
+            }
+        }
         Suite::Render => render_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,

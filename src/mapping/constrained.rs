@@ -16,6 +16,7 @@ use super::regression::LinearMap;
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Settings of a solve.
@@ -230,16 +231,18 @@ impl ConstrainedMapping {
         // Then Levenberg-Marquardt on the true measurements, with their Jacobian at this body
         // (one-sided differences) kept current by Broyden's rule.
         let fd_jacobian = |z: &[Real], m: &[Real]| {
-            let mut jac = DMatrix::from_fn(rows.len(), k, |a, b| self.jacobian[rows[a].0 * k + b]);
-            for b in 0..k {
-                let mut zp = z.to_vec();
-                zp[b] += FD_STEP;
-                let mp = measure_z(&zp);
-                for a in 0..rows.len() {
-                    jac[(a, b)] = (mp[rows[a].0] - m[rows[a].0]) / FD_STEP;
-                }
-            }
-            jac
+            // One body per column, measured in parallel.
+            let cols: Vec<Vec<Real>> = (0..k)
+                .into_par_iter()
+                .map(|b| {
+                    let mut zp = z.to_vec();
+                    zp[b] += FD_STEP;
+                    measure_z(&zp)
+                })
+                .collect();
+            DMatrix::from_fn(rows.len(), k, |a, b| {
+                (cols[b][rows[a].0] - m[rows[a].0]) / FD_STEP
+            })
         };
         let mut jac = fd_jacobian(&z, &m);
         let mut fresh = true;
