@@ -16,6 +16,7 @@ use super::regression::LinearMap;
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Settings of a solve.
@@ -206,10 +207,13 @@ impl ConstrainedMapping {
         let mut z: Vec<Real> = (0..k)
             .map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound))
             .collect();
+        let mut which = vec![false; defs.len()];
+        for &(i, _) in &rows {
+            which[i] = true;
+        }
         let measure_z = |z: &[Real]| {
-            space
-                .measure(&z.iter().zip(sigma).map(|(a, s)| a * s).collect::<Vec<_>>())
-                .values
+            let y: Vec<Real> = z.iter().zip(sigma).map(|(a, s)| a * s).collect();
+            space.measure_selected(&y, &which).values
         };
         let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
         let mut m = measure_z(&z);
@@ -227,16 +231,18 @@ impl ConstrainedMapping {
         // Then Levenberg-Marquardt on the true measurements, with their Jacobian at this body
         // (one-sided differences) kept current by Broyden's rule.
         let fd_jacobian = |z: &[Real], m: &[Real]| {
-            let mut jac = DMatrix::from_fn(rows.len(), k, |a, b| self.jacobian[rows[a].0 * k + b]);
-            for b in 0..k {
-                let mut zp = z.to_vec();
-                zp[b] += FD_STEP;
-                let mp = measure_z(&zp);
-                for a in 0..rows.len() {
-                    jac[(a, b)] = (mp[rows[a].0] - m[rows[a].0]) / FD_STEP;
-                }
-            }
-            jac
+            // One body per column, measured in parallel.
+            let cols: Vec<Vec<Real>> = (0..k)
+                .into_par_iter()
+                .map(|b| {
+                    let mut zp = z.to_vec();
+                    zp[b] += FD_STEP;
+                    measure_z(&zp)
+                })
+                .collect();
+            DMatrix::from_fn(rows.len(), k, |a, b| {
+                (cols[b][rows[a].0] - m[rows[a].0]) / FD_STEP
+            })
         };
         let mut jac = fd_jacobian(&z, &m);
         let mut fresh = true;
@@ -287,6 +293,7 @@ impl ConstrainedMapping {
             .filter(|&i| z[i].abs() >= cfg.bound - 1e-12)
             .collect();
         let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
+        let m = space.measure(&y).values;
         let name = |i: usize| defs[i].name.clone();
         Ok(Solution {
             targets: rows[..n_targets]

@@ -15,3 +15,4 @@ mod regressor;
 mod render;
 mod samples;
 mod script;
+mod synth;
