@@ -25,6 +25,12 @@ for s in statures {
         let params = #{stature: s};
         params[key] = w;
         let p = db.solve(params);
+        // Stature and an annotation can pull against each other (short and heavy bodies are
+        // rare in the data): then take the annotation's body and reach the stature from it,
+        // its girths pinned, so the weight is kept as well as the data allows.
+        if !p.converged {
+            p = db.solve(#{stature: s}, #{from: p.y, max_steps: 40});
+        }
         let name = `stature_${s.round()}_${key}_${w}`;
         let body = synthesize_y(db, p.y, name);
         let m = measure(body);

@@ -291,6 +291,8 @@ pub fn docs() -> Result<Arc<Vec<FnDoc>>> {
 /// # Errors
 /// [`ScriptError`] with the file, line, column and source line of a compile or run error;
 /// [`ErrorKind::Cancelled`] when the cancel token stopped it.
+// One error per failed script: its plain fields are what callers read.
+#[allow(clippy::result_large_err)]
 pub fn run_script(
     engine: &Engine,
     name: &str,

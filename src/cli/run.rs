@@ -148,6 +148,8 @@ pub fn run(a: &RunArgs) -> Outcome {
     let engine = script::engine(&cfg)?;
     let name = path.display().to_string();
     let args = a.args.clone();
+    // The error comes back once, from the script thread: its size does not matter.
+    #[allow(clippy::result_large_err)]
     let result = std::thread::Builder::new()
         .name("script".into())
         .stack_size(script::STACK_BYTES)

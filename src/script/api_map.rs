@@ -228,6 +228,7 @@ fn batch_export(
     let prefix = o.string("prefix")?.unwrap_or_else(|| "body".into());
     o.finish()?;
     let dir = c.path(folder)?;
+    core(std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e)))?;
     let ys: Vec<Vec<f64>> = ys
         .iter()
         .enumerate()
@@ -369,7 +370,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "batch_export",
         ["db", "ys", "folder", "options"],
-        "Synthesizes and writes one body per coordinate vector, in parallel, as `folder/body_0000.glb` ...; returns the paths. Options: `format` (\"glb\", \"obj\", \"x3d\"), `prefix` (\"body\").",
+        "Synthesizes and writes one body per coordinate vector, in parallel, as `folder/body_0000.glb` ... (the folder is created); returns the paths. Options: `format` (\"glb\", \"obj\", \"x3d\"), `prefix` (\"body\").",
         move |d: ScriptDb, ys: Array, folder: &str, o: Map| batch_export(&c, &d, &ys, folder, &o),
     );
     let c = ctx.clone();

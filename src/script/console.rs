@@ -61,6 +61,8 @@ impl Console {
     /// # Errors
     /// [`ScriptError`] for a parse error (the pending input is dropped) or a run error (the
     /// scope keeps what ran before the error).
+    // One error per failed input, never in a loop: its plain fields are the console's contract.
+    #[allow(clippy::result_large_err)]
     pub fn eval(&mut self, line: &str) -> Result<Reply, ScriptError> {
         if self.pending.is_empty() {
             if let Some(text) = self.help_command(line.trim()) {

@@ -172,7 +172,7 @@ mod tests {
         {
             std::os::unix::fs::symlink(&other, inside.join("link")).unwrap();
             assert!(j.resolve("link/x.obj").is_err());
-            let j2 = Jail::new(&inside, &[other.clone()]).unwrap();
+            let j2 = Jail::new(&inside, std::slice::from_ref(&other)).unwrap();
             assert!(j2.resolve("link/x.obj").is_ok());
             assert!(j2.resolve("../data/y.obj").is_ok());
         }

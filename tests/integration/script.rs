@@ -22,12 +22,14 @@ pub fn config(dir: &Path) -> (ScriptConfig, OutputBuffer) {
 }
 
 /// Runs `src` in `dir` on a thread with the engine's stack; the printed lines or the error.
+#[allow(clippy::result_large_err)] // the library's error type, read by the tests
 pub fn run_in(dir: &Path, src: &str) -> Result<Vec<String>, ScriptError> {
     let (cfg, buf) = config(dir);
     run_with(&cfg, src).map(|()| buf.take())
 }
 
 /// Runs `src` with `cfg`.
+#[allow(clippy::result_large_err)] // the library's error type, read by the tests
 pub fn run_with(cfg: &ScriptConfig, src: &str) -> Result<(), ScriptError> {
     let engine = script::engine(cfg).expect("engine builds");
     let src = src.to_string();

@@ -64,7 +64,7 @@ fn data_sizes_are_limited_and_limits_can_be_raised_not_removed() {
         operations: 0,
         ..Limits::default()
     };
-    let err = script::engine(&cfg).err().expect("a zero limit is refused");
+    let err = script::engine(&cfg).expect_err("a zero limit is refused");
     assert!(
         err.to_string().contains("cannot be removed") || err.to_string().contains("not removed"),
         "{err}"
