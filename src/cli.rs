@@ -32,7 +32,7 @@ pub struct Cli {
 enum Command {
     /// Counts, bounds, validation, skeleton tree, clips and landmarks of a model file.
     Inspect {
-        /// An OBJ, GLB or glTF file.
+        /// An OBJ, GLB or glTF file, or a database (.db, .safetensors).
         file: PathBuf,
         /// Print JSON instead of text.
         #[arg(long)]

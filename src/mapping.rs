@@ -85,20 +85,11 @@ impl ShapeSpace {
     /// The body at coordinates `y` (missing trailing coordinates are 0): `x = mean + A^T y`.
     ///
     /// # Performance
-    /// Memory-bound: one pass over the components (0.3 ms for 40k values x 23 components).
+    /// Memory-bound: one pass over the components ([`crate::pca::combine`]; 0.3 ms for 40k
+    /// values x 23 components on one core).
     pub fn synthesize(&self, y: &[Real]) -> Vec<Vec3> {
-        let m = self.mean.len();
-        let mut x = self.mean.clone();
-        for (i, &yi) in y.iter().enumerate().take(self.dim()) {
-            if yi == 0.0 {
-                continue;
-            }
-            let row = &self.components[i * m..(i + 1) * m];
-            for (xv, a) in x.iter_mut().zip(row) {
-                *xv += yi * a;
-            }
-        }
-        x.chunks_exact(3)
+        crate::pca::combine(&self.mean, &self.components, y)
+            .chunks_exact(3)
             .map(|c| Vec3::new(c[0], c[1], c[2]))
             .collect()
     }

@@ -370,16 +370,44 @@ impl PcaModel {
                 "give one finite value per kept component",
             ));
         }
-        let mut x = self.mean.clone();
-        for (i, &yi) in y.iter().enumerate() {
-            if yi != 0.0 {
-                x.iter_mut()
-                    .zip(self.component(i))
-                    .for_each(|(a, c)| *a += yi * c);
+        Ok(combine(&self.mean, &self.components, y))
+    }
+}
+
+/// `mean + sum_i y_i * components[i]` with `components` row-major (one row of `mean.len()`
+/// values per coordinate; extra coordinates are ignored).
+///
+/// # Performance
+/// Memory-bound: each component is read once, while the output is built in blocks that stay
+/// in the L1 cache (a row-at-a-time loop re-reads and re-writes the whole output once per
+/// component); blocks run on all threads for large outputs. About numpy's `mean + A.T @ y`.
+pub fn combine(mean: &[f64], components: &[f64], y: &[f64]) -> Vec<f64> {
+    use rayon::prelude::*;
+    const BLOCK: usize = 1024;
+    let m = mean.len();
+    let used: Vec<(usize, f64)> = y
+        .iter()
+        .copied()
+        .enumerate()
+        .take(components.len() / m.max(1))
+        .filter(|(_, v)| *v != 0.0)
+        .collect();
+    let mut x = mean.to_vec();
+    let block = |(b, xs): (usize, &mut [f64])| {
+        let start = b * BLOCK;
+        for &(i, yi) in &used {
+            let row = &components[i * m + start..i * m + start + xs.len()];
+            for (a, c) in xs.iter_mut().zip(row) {
+                *a += yi * c;
             }
         }
-        Ok(x)
+    };
+    if m >= 16 * BLOCK {
+        x.par_chunks_mut(BLOCK).enumerate().for_each(block);
+    } else {
+        x.chunks_mut(BLOCK).enumerate().for_each(block);
     }
+    x
 }
 
 /// The dot product of two equally long slices.

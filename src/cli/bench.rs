@@ -5,6 +5,7 @@
 
 mod closest_suite;
 mod io_suite;
+mod iso_suite;
 mod normalize_suite;
 mod pca_suite;
 mod render_suite;
@@ -64,6 +65,9 @@ enum Suite {
     Synth,
     /// Mappings on a database (--db): measuring, a constrained solve, a GA generation.
     Map,
+    /// The ISO 20685-1 table (--db): stature +5, waist +8, arm -3 cm on every example body, by
+    /// the constrained mapping and by the GA (--repeats generations), with pins.
+    MapIso,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -153,7 +157,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
-        Suite::Synth | Suite::Map => {
+        Suite::Synth | Suite::Map | Suite::MapIso => {
             let db = args.db.as_ref().ok_or_else(|| {
                 populace::Error::invalid(
                     "bench synth/map",
@@ -163,6 +167,8 @@ pub fn run(args: &BenchArgs) -> Outcome {
             })?;
             if matches!(args.suite, Suite::Synth) {
                 synth_suite::run_synth(db, args.repeats)?
+            } else if matches!(args.suite, Suite::MapIso) {
+                iso_suite::run(db, args.repeats)?
             } else {
                 synth_suite::run_map(db, args.repeats)?
             }

@@ -7,8 +7,13 @@ use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// `populace inspect FILE [--json]`.
+mod database;
+
+/// `populace inspect FILE [--json]`: a model, or a database (`.db`, `.safetensors`).
 pub fn run(file: &Path, as_json: bool) -> Outcome {
+    if database::is_database(file) {
+        return database::run(file, as_json);
+    }
     let model = io::load(file)?;
     if as_json {
         out(&(serde_json::to_string_pretty(&summary(&model))? + "\n"))

@@ -131,6 +131,15 @@ fn analyze_writes_a_database_that_rebuilds_the_reference() {
     let csv = std::fs::read_to_string(dir.path().join("bodies.quality.csv")).unwrap();
     assert_eq!(csv.lines().count(), 24);
 
+    // `inspect` reads databases too.
+    let o = populace(dir.path(), &["inspect", db_path.to_str().unwrap()]);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stdout.contains("database of 24 examples, 1229 vertices, 8 components")
+            && stdout.contains("mappings      none yet"),
+        "{stdout}"
+    );
     let db = Database::load(&db_path).unwrap();
     assert_eq!(db.pca().kept(), 8);
     assert_eq!(db.names()[0], "body_000.rest-low");
