@@ -67,6 +67,15 @@ impl ShapeSpace {
         })
     }
 
+    /// Component `i` (M values: x, y, z per vertex), one unit of coordinate `y_i`.
+    ///
+    /// # Panics
+    /// When `i >= self.dim()`.
+    pub fn component(&self, i: usize) -> &[Real] {
+        let m = self.mean.len();
+        &self.components[i * m..(i + 1) * m]
+    }
+
     /// Number of components k.
     pub fn dim(&self) -> usize {
         self.sigma.len()

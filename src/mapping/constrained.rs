@@ -14,7 +14,7 @@
 use super::ShapeSpace;
 use super::regression::LinearMap;
 use crate::error::{Error, Result};
-use crate::geom::Real;
+use crate::geom::{Real, Vec3};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -231,13 +231,23 @@ impl ConstrainedMapping {
         // Then Levenberg-Marquardt on the true measurements, with their Jacobian at this body
         // (one-sided differences) kept current by Broyden's rule.
         let fd_jacobian = |z: &[Real], m: &[Real]| {
-            // One body per column, measured in parallel.
+            // One body per column, measured in parallel. The body is linear in z, so each
+            // column's body is this body plus one scaled component: one pass over it, not k.
+            let y: Vec<Real> = z.iter().zip(sigma).map(|(a, s)| a * s).collect();
+            let x = space.synthesize(&y);
             let cols: Vec<Vec<Real>> = (0..k)
                 .into_par_iter()
                 .map(|b| {
-                    let mut zp = z.to_vec();
-                    zp[b] += FD_STEP;
-                    measure_z(&zp)
+                    let h = FD_STEP * sigma[b];
+                    let moved: Vec<Vec3> = x
+                        .iter()
+                        .zip(space.component(b).chunks_exact(3))
+                        .map(|(p, c)| p + h * Vec3::new(c[0], c[1], c[2]))
+                        .collect();
+                    space
+                        .measurer()
+                        .measure_selected(&moved, Some(&which))
+                        .values
                 })
                 .collect();
             DMatrix::from_fn(rows.len(), k, |a, b| {
