@@ -14,4 +14,5 @@ mod pca;
 mod regressor;
 mod render;
 mod samples;
+mod script;
 mod synth;
