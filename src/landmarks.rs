@@ -5,6 +5,8 @@
 //! annotations are free named numbers (the artistic parameters). The file format lives in
 //! [`crate::io::sidecar`].
 
+pub mod auto;
+
 use crate::error::{Error, Result};
 use crate::geom::{Mat3, Real, Vec3};
 use std::collections::BTreeMap;

@@ -1,0 +1,116 @@
+//! The five extremities (head top, hand tips, toe tips) by farthest-point picks on the surface
+//! distance, their labels, and the body's front.
+
+use super::geodesic::{Field, farthest_points};
+use super::surface::Surface;
+use crate::error::{Error, Result};
+use crate::geom::{Real, Vec3};
+
+/// The labelled extremities.
+#[derive(Debug, Clone)]
+pub struct Extremities {
+    /// The vertex the picks started from (nearest the surface centroid).
+    pub seed: Field,
+    /// Head top pick.
+    pub head: Field,
+    /// Hand tip picks, left then right.
+    pub hands: [Field; 2],
+    /// Toe tip picks, left then right.
+    pub feet: [Field; 2],
+    /// The smallest surface distance between a pick and the others (as a fraction of the
+    /// body's height): small means some limb was not found as a separate branch.
+    pub separation: Real,
+    /// The body's front (horizontal unit vector, mesh frame).
+    pub front: Vec3,
+}
+
+/// Finds and labels the extremities of the body on `s` (mesh frame, +Y up).
+///
+/// # Errors
+/// [`Error::Invalid`] when five well-separated extremities are not found (not a humanoid in
+/// an A- or T-pose).
+pub fn find(s: &Surface) -> Result<Extremities> {
+    let h = s.height();
+    let seed_v = s.nearest_vertex(&s.centroid());
+    let seed = Field::from(s, seed_v);
+    let picks = farthest_points(s, &seed, 5);
+    let separation = picks.iter().map(|p| p.1).fold(Real::INFINITY, Real::min) / h;
+    if separation < 0.15 {
+        return Err(Error::invalid(
+            "automatic landmarks",
+            format!(
+                "found only {} well-separated extremities (head, hands, feet); the fifth is {:.0}% of the height from the others",
+                picks.iter().filter(|p| p.1 / h >= 0.15).count(),
+                separation * 100.0
+            ),
+            "the detector needs a humanoid standing in an A- or T-pose with arms away from the body; place the landmarks by hand or give --reference",
+        ));
+    }
+    let mut fields: Vec<Field> = picks.into_iter().map(|p| p.0).collect();
+    let y = |f: &Field| s.positions[f.source as usize].y;
+    fields.sort_by(|a, b| y(a).total_cmp(&y(b)));
+    let pick = fields.pop().expect("five picks");
+    // The farthest point of the head may be the chin or the back of the skull; the head's
+    // extremity is its top.
+    let top = (0..s.positions.len())
+        .filter(|&v| pick.dist[v] <= 0.15 * h)
+        .max_by(|&a, &b| s.positions[a].y.total_cmp(&s.positions[b].y))
+        .unwrap_or(pick.source as usize);
+    let head = Field::from(s, top as u32);
+    let mut it = fields.into_iter();
+    let (f0, f1, h0, h1) = (
+        it.next().expect("five"),
+        it.next().expect("five"),
+        it.next().expect("five"),
+        it.next().expect("five"),
+    );
+    let p = |f: &Field| s.positions[f.source as usize];
+    let flat = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+    // Lateral axis: the hands and the feet lie on either side.
+    let ah = flat(p(&h0) - p(&h1));
+    let mut af = flat(p(&f0) - p(&f1));
+    if af.dot(&ah) < 0.0 {
+        af = -af;
+    }
+    let lateral = (ah + af).try_normalize(1e-9).unwrap_or(Vec3::x());
+    let mut front = lateral.cross(&Vec3::y());
+    // The toes are ahead of the ankles.
+    let mut ahead = 0.0;
+    for f in [&f0, &f1] {
+        let toe = p(f);
+        let (lo, hi) = (s.y_range[0] + 0.05 * h, s.y_range[0] + 0.08 * h);
+        let mut c = Vec3::zeros();
+        let mut w = 0.0;
+        for (v, q) in s.positions.iter().enumerate() {
+            if q.y >= lo && q.y <= hi && f.dist[v] < 0.3 * h {
+                c += q * s.areas[v];
+                w += s.areas[v];
+            }
+        }
+        if w > 0.0 {
+            ahead += flat(toe - c / w).dot(&front);
+        }
+    }
+    if ahead < 0.0 {
+        front = -front;
+    }
+    let left = Vec3::y().cross(&front);
+    let (hl, hr) = if p(&h0).dot(&left) >= p(&h1).dot(&left) {
+        (h0, h1)
+    } else {
+        (h1, h0)
+    };
+    let (fl, fr) = if p(&f0).dot(&left) >= p(&f1).dot(&left) {
+        (f0, f1)
+    } else {
+        (f1, f0)
+    };
+    Ok(Extremities {
+        seed,
+        head,
+        hands: [hl, hr],
+        feet: [fl, fr],
+        separation,
+        front,
+    })
+}

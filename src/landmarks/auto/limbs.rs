@@ -1,0 +1,266 @@
+//! Limb axes: from an extremity towards the body's centre, the level rings of the surface
+//! distance give a first axis; plane sections across that axis give the centres and girths
+//! that the joints are read from.
+
+use super::body::{Axis, Feature};
+use super::geodesic::Field;
+use super::rings::rings;
+use super::section::{Piece, Slicer, around};
+use super::surface::Surface;
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+
+/// One cross-section of a limb.
+#[derive(Debug, Clone)]
+pub struct Cut {
+    /// Distance along the axis from the extremity.
+    pub s: Real,
+    /// Centre of the section piece.
+    pub center: Vec3,
+    /// Unit axis direction (towards the body).
+    pub dir: Vec3,
+    /// Girth of the piece.
+    pub girth: Real,
+    /// The section piece.
+    pub piece: Piece,
+}
+
+/// A traced limb.
+#[derive(Debug, Clone)]
+pub struct Limb {
+    /// The extremity's vertex.
+    pub tip: u32,
+    /// Ring centroids from the extremity inward (the rough axis).
+    pub rough: Vec<Vec3>,
+    /// Ring perimeters parallel to `rough`.
+    pub rough_perimeter: Vec<Real>,
+    /// Sections across the axis from the extremity inward, every `step`, up to where the limb
+    /// joins the body (the last cut is the first that no longer goes around the limb alone).
+    pub cuts: Vec<Cut>,
+}
+
+/// Traces the limb whose extremity is `field`'s source, towards `seed`, with sections every
+/// `step`.
+pub fn trace(s: &Surface, field: &Field, seed: u32, step: Real) -> Limb {
+    let path = field.path_to(seed);
+    let max = field.dist[seed as usize];
+    let r = rings(s, field, &path, step, max);
+    let rough: Vec<Vec3> = r.iter().map(|x| x.centroid).collect();
+    let rough_perimeter: Vec<Real> = r.iter().map(|x| x.perimeter).collect();
+    let axis = resample(&smooth(&rough, 2), step);
+    let h = s.height();
+    // Only the limb and what is near it can meet the cuts.
+    let tris: Vec<u32> = (0..s.triangles.len() as u32)
+        .filter(|&t| {
+            s.triangles[t as usize]
+                .iter()
+                .any(|&i| field.dist[i as usize] <= max)
+        })
+        .collect();
+    let overall = match (axis.first(), axis.last()) {
+        (Some(a), Some(b)) => (b - a).try_normalize(1e-12).unwrap_or(Vec3::y()),
+        _ => Vec3::y(),
+    };
+    let slicer = Slicer::new(s, overall, step, Some(&tris));
+    let reach = 0.15 * h;
+    let mut cuts: Vec<Cut> = Vec::new();
+    for i in 0..axis.len() {
+        let a = axis[i.saturating_sub(2)];
+        let b = axis[(i + 2).min(axis.len() - 1)];
+        let Some(dir) = (b - a).try_normalize(1e-12) else {
+            continue;
+        };
+        let plane = Plane {
+            point: axis[i],
+            normal: dir,
+        };
+        let pieces = slicer.pieces(s, &plane, &axis[i], reach);
+        let Some(k) = around(&pieces, &axis[i]) else {
+            continue;
+        };
+        let piece = pieces[k].clone();
+        cuts.push(Cut {
+            s: i as Real * step,
+            center: piece.centroid,
+            dir,
+            girth: piece.girth,
+            piece,
+        });
+    }
+    Limb {
+        tip: field.source,
+        rough,
+        rough_perimeter,
+        cuts,
+    }
+}
+
+/// Moving average over `2 w + 1` points (shorter at the ends).
+pub fn smooth(p: &[Vec3], w: usize) -> Vec<Vec3> {
+    (0..p.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(w), (i + w).min(p.len().saturating_sub(1)));
+            p[a..=b].iter().sum::<Vec3>() / (b - a + 1) as Real
+        })
+        .collect()
+}
+
+/// Points every `step` of arc length along the polyline `p` (starting at its first point).
+pub fn resample(p: &[Vec3], step: Real) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    if p.is_empty() {
+        return out;
+    }
+    out.push(p[0]);
+    let mut carry = 0.0;
+    for w in p.windows(2) {
+        let seg = (w[1] - w[0]).norm();
+        if seg <= 0.0 {
+            continue;
+        }
+        let mut t = step - carry;
+        while t <= seg {
+            out.push(w[0] + (w[1] - w[0]) * (t / seg));
+            t += step;
+        }
+        carry = seg - (t - step);
+    }
+    out
+}
+
+/// The distance along the limb at which the section plane passes through `p`: the first cut
+/// (past `from`) whose plane has `p` behind it, interpolated; extrapolated past the last cut.
+pub fn plane_crossing(limb: &Limb, p: &Vec3, from: Real) -> Real {
+    let mut prev: Option<(Real, Real)> = None;
+    for c in limb.cuts.iter().filter(|c| c.s >= from) {
+        let ahead = (p - c.center).dot(&c.dir);
+        if ahead <= 0.0 {
+            return match prev {
+                Some((s0, a0)) => s0 + (c.s - s0) * a0 / (a0 - ahead),
+                None => c.s + ahead,
+            };
+        }
+        prev = Some((c.s, ahead));
+    }
+    prev.map_or(from, |(s, a)| s + a)
+}
+
+/// Cuts with `lo <= s <= hi`.
+fn cut_range(limb: &Limb, lo: Real, hi: Real) -> impl Iterator<Item = (usize, &Cut)> {
+    limb.cuts
+        .iter()
+        .enumerate()
+        .filter(move |(_, c)| c.s >= lo && c.s <= hi)
+}
+
+/// The distance of the extreme girth at cut `i`, refined by a parabola through its
+/// neighbours (the cuts are a step apart; joints are wanted closer than that).
+fn refined(limb: &Limb, i: usize) -> Real {
+    let c = &limb.cuts;
+    if i == 0 || i + 1 >= c.len() {
+        return c[i].s;
+    }
+    let (a, b, d) = (c[i - 1].girth, c[i].girth, c[i + 1].girth);
+    let den = a - 2.0 * b + d;
+    if den.abs() < 1e-15 {
+        return c[i].s;
+    }
+    let off = (0.5 * (a - d) / den).clamp(-1.0, 1.0);
+    if off >= 0.0 {
+        c[i].s + off * (c[i + 1].s - c[i].s)
+    } else {
+        c[i].s + off * (c[i].s - c[i - 1].s)
+    }
+}
+
+/// The cut of least (`widest = false`) or greatest girth in `[lo, hi]`, refined.
+fn extreme_girth(limb: &Limb, lo: Real, hi: Real, widest: bool) -> Option<Real> {
+    let pick = cut_range(limb, lo, hi).max_by(|a, b| {
+        let o = a.1.girth.total_cmp(&b.1.girth);
+        if widest { o } else { o.reverse() }
+    })?;
+    Some(refined(limb, pick.0))
+}
+
+/// The narrowest section past the widest one in `[lo, hi]`, within `after` of it: the wrist
+/// past the palm, the ankle past the heel.
+fn narrowest_after_widest(limb: &Limb, lo: Real, hi: Real, after: Real) -> Option<Real> {
+    let widest = extreme_girth(limb, lo, hi, true)?;
+    extreme_girth(limb, widest, widest + after, false)
+}
+
+/// Where the girth first reaches `girth` past distance `from` (interpolated).
+fn girth_crossing(limb: &Limb, girth: Real, from: Real) -> Option<Real> {
+    limb.cuts.windows(2).find_map(|w| {
+        (w[1].s >= from && w[0].girth < girth && w[1].girth >= girth)
+            .then(|| w[0].s + (w[1].s - w[0].s) * (girth - w[0].girth) / (w[1].girth - w[0].girth))
+    })
+}
+
+/// Where the axis rises to height `y` (interpolated; extrapolated along the
+/// last cuts when it never gets there).
+fn height_crossing(limb: &Limb, y: Real) -> Option<Real> {
+    let c = &limb.cuts;
+    c.windows(2)
+        .find_map(|w| {
+            let (a, b) = (w[0].center.y - y, w[1].center.y - y);
+            (a <= 0.0 && b >= 0.0 && b > a).then(|| w[0].s + (w[1].s - w[0].s) * (-a) / (b - a))
+        })
+        .or_else(|| {
+            let n = c.len();
+            (n >= 2).then(|| {
+                let (p, q) = (&c[n - 2], &c[n - 1]);
+                let dy = q.center.y - p.center.y;
+                if dy.abs() < 1e-12 {
+                    q.s
+                } else {
+                    q.s + (y - q.center.y) * (q.s - p.s) / dy
+                }
+            })
+        })
+}
+
+/// An arm's axis and features: hand tip, wrist (the narrowest section past the palm),
+/// shoulder (where the girth first passes 1.4 times the forearm's), up to past the plane
+/// through the armpit.
+pub fn arm_axis(limb: &Limb, axilla: &Vec3, h: Real) -> Axis {
+    let wrist = narrowest_after_widest(limb, 0.02 * h, 0.09 * h, 0.08 * h).unwrap_or(0.1 * h);
+    let forearm = cut_range(limb, wrist + 0.1 * h, wrist + 0.2 * h)
+        .map(|(_, c)| c.girth)
+        .fold(0.0, Real::max);
+    let shoulder = girth_crossing(limb, 1.4 * forearm, wrist + 0.15 * h).unwrap_or(wrist + 0.3 * h);
+    let root = plane_crossing(limb, axilla, wrist);
+    let end = root.max(shoulder);
+    let keep: Vec<&Cut> = limb.cuts.iter().filter(|c| c.s <= end).collect();
+    Axis {
+        points: keep.iter().map(|c| c.center).collect(),
+        s: keep.iter().map(|c| c.s).collect(),
+        features: vec![
+            (Feature::Tip, 0.0),
+            (Feature::Wrist, wrist),
+            (Feature::Shoulder, shoulder),
+        ],
+    }
+}
+
+/// A leg's axis and features: toe tip, ankle (the narrowest section past the heel), calf
+/// (the widest above it), knee (the narrowest above the calf), crotch level.
+pub fn leg_axis(limb: &Limb, crotch_y: Real, h: Real) -> Axis {
+    let ankle = narrowest_after_widest(limb, 0.03 * h, 0.16 * h, 0.1 * h).unwrap_or(0.14 * h);
+    let calf =
+        extreme_girth(limb, ankle + 0.05 * h, ankle + 0.22 * h, true).unwrap_or(ankle + 0.15 * h);
+    let knee = extreme_girth(limb, calf, calf + 0.12 * h, false).unwrap_or(calf + 0.07 * h);
+    let level = height_crossing(limb, crotch_y - 0.02 * h).unwrap_or(knee + 0.2 * h);
+    let keep: Vec<&Cut> = limb.cuts.iter().filter(|c| c.s <= level).collect();
+    Axis {
+        points: keep.iter().map(|c| c.center).collect(),
+        s: keep.iter().map(|c| c.s).collect(),
+        features: vec![
+            (Feature::Tip, 0.0),
+            (Feature::Ankle, ankle),
+            (Feature::Calf, calf),
+            (Feature::Knee, knee),
+            (Feature::CrotchLevel, level),
+        ],
+    }
+}

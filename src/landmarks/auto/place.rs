@@ -1,0 +1,109 @@
+//! Applying a convention to an analyzed body: probes to surface points, cuts to contour rings,
+//! each with a confidence in [0, 1].
+
+use super::body::{Body, Feature, Part};
+use super::convention::{Cut, Probe};
+use super::section::around;
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+
+/// How far (log ratio) a ray's hit distance may differ from the learned one before the
+/// confidence halves: bodies differ in girth by up to about 1.6x.
+const RADIUS_TOLERANCE: Real = 0.45;
+
+impl Body {
+    /// The surface point of `probe` (detector frame) and its confidence.
+    pub fn place(&self, probe: &Probe) -> (Vec3, Real) {
+        let s = &self.surface;
+        let h = s.height();
+        match *probe {
+            Probe::Crotch { front } => {
+                let z = self.frame(Part::Torso, Feature::Crotch, 0.0).origin.z + front * h;
+                match self.crotch_at(z) {
+                    Some(p) => (p, self.torso.crotch_confidence),
+                    None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),
+                }
+            }
+            Probe::Extreme { part, dir, window } => {
+                let f = self.probe_frame(part);
+                let d = f.world(&dir);
+                let field = self.extremity(part);
+                let region = self.window(part, window);
+                let best = region
+                    .iter()
+                    .copied()
+                    .max_by(|&a, &b| s.positions[a].dot(&d).total_cmp(&s.positions[b].dot(&d)));
+                match best {
+                    // At the edge of the window the true extreme may lie beyond it.
+                    Some(v) => {
+                        let x = field.dist[v] / h;
+                        let inner = if window[0] > 0.0 { x - window[0] } else { 1.0 };
+                        let margin = (window[1] - x).min(inner) / 0.02;
+                        (
+                            s.positions[v],
+                            margin.clamp(0.3, 1.0) * self.part_confidence(part),
+                        )
+                    }
+                    None => (s.positions[field.source as usize], 0.1),
+                }
+            }
+            Probe::Ray {
+                part,
+                anchor,
+                offset,
+                dir,
+                radius,
+            } => {
+                let f = self.frame(part, anchor, offset);
+                let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
+                let expect = (radius * h).max(1e-3 * h);
+                match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
+                    Some(hit) => {
+                        let r = (hit.t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
+                        let c = (-0.5 * r * r).exp() * std::f64::consts::SQRT_2;
+                        (
+                            f.origin + d * hit.t,
+                            c.min(1.0) * self.part_confidence(part),
+                        )
+                    }
+                    None => {
+                        let hit = s.bvh.closest(&(f.origin + d * expect));
+                        (hit.point, 0.2 * self.part_confidence(part))
+                    }
+                }
+            }
+        }
+    }
+
+    /// The first downward-facing surface above the gap between the legs at depth `z`.
+    pub fn crotch_at(&self, z: Real) -> Option<Vec3> {
+        let g = self.torso.gap;
+        super::torso::first_down_facing(
+            &self.surface,
+            Vec3::new(g.x, g.y, z),
+            Vec3::y(),
+            self.surface.height(),
+        )
+        .map(|(p, _)| p)
+    }
+
+    /// The ring of `cut` resampled to `n` points (detector frame) and its confidence; `None`
+    /// when the plane misses the body.
+    pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
+        let h = self.surface.height();
+        let f = self.frame(cut.part, cut.anchor, cut.offset);
+        let point = f.origin + f.world(&cut.shift) * h;
+        let normal = f.world(&cut.normal).try_normalize(1e-12)?;
+        let plane = Plane { point, normal };
+        let reach = if cut.part == Part::Torso {
+            0.3 * h
+        } else {
+            0.15 * h
+        };
+        let pieces = self.slicer.pieces(&self.surface, &plane, &point, reach);
+        let k = around(&pieces, &plane.project(&f.origin))?;
+        let piece = &pieces[k];
+        let c = if piece.closed { 1.0 } else { 0.4 };
+        Some((piece.resample(n), c * self.part_confidence(cut.part)))
+    }
+}

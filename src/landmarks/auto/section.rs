@@ -1,0 +1,289 @@
+//! Plane sections of the detector's surface, split into connected pieces, with the triangles
+//! binned along one direction so that many parallel or nearly parallel cuts stay cheap.
+
+use super::surface::Surface;
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+use crate::measure::section::girth;
+use std::collections::HashMap;
+
+/// One connected piece of a section.
+#[derive(Debug, Clone)]
+pub struct Piece {
+    /// Where mesh edges cross the plane, in order along the piece.
+    pub points: Vec<Vec3>,
+    /// True when the piece is a closed loop (the last point joins the first).
+    pub closed: bool,
+    /// Mean of the points.
+    pub centroid: Vec3,
+    /// Tape-measure girth: perimeter of the convex hull in the plane.
+    pub girth: Real,
+}
+
+impl Piece {
+    fn new(points: Vec<Vec3>, closed: bool, plane: &Plane) -> Piece {
+        let centroid = points.iter().sum::<Vec3>() / points.len().max(1) as Real;
+        let girth = girth(&points, plane);
+        Piece {
+            points,
+            closed,
+            centroid,
+            girth,
+        }
+    }
+
+    /// Length along the piece (including the closing segment of a loop).
+    pub fn length(&self) -> Real {
+        let open: Real = self.points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        match (self.closed, self.points.first(), self.points.last()) {
+            (true, Some(a), Some(b)) => open + (a - b).norm(),
+            _ => open,
+        }
+    }
+
+    /// `n` points evenly spaced along the piece (on the surface: every segment of a section
+    /// lies in a triangle).
+    pub fn resample(&self, n: usize) -> Vec<Vec3> {
+        let mut pts = self.points.clone();
+        if self.closed
+            && let Some(&first) = pts.first()
+        {
+            pts.push(first);
+        }
+        let total: Real = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        if pts.len() < 2 || total <= 0.0 || n == 0 {
+            return self.points.iter().take(n).copied().collect();
+        }
+        let count = if self.closed { n } else { n.max(2) - 1 };
+        let step = total / count as Real;
+        let mut out = Vec::with_capacity(n);
+        let (mut i, mut run) = (0usize, 0.0);
+        for k in 0..n {
+            let target = k as Real * step;
+            while i + 2 < pts.len() && run + (pts[i + 1] - pts[i]).norm() < target {
+                run += (pts[i + 1] - pts[i]).norm();
+                i += 1;
+            }
+            let seg = (pts[i + 1] - pts[i]).norm();
+            let f = if seg > 0.0 {
+                ((target - run) / seg).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            out.push(pts[i] + (pts[i + 1] - pts[i]) * f);
+        }
+        out
+    }
+
+    /// The smallest distance from `p` to one of the piece's points.
+    pub fn distance(&self, p: &Vec3) -> Real {
+        self.points
+            .iter()
+            .map(|q| (q - p).norm_squared())
+            .fold(Real::INFINITY, Real::min)
+            .sqrt()
+    }
+
+    /// Largest distance of a point from the centroid.
+    pub fn radius(&self) -> Real {
+        self.points
+            .iter()
+            .map(|q| (q - self.centroid).norm_squared())
+            .fold(0.0, Real::max)
+            .sqrt()
+    }
+}
+
+/// Triangles binned by their extent along one axis.
+#[derive(Debug, Clone)]
+pub struct Slicer {
+    axis: Vec3,
+    lo: Real,
+    step: Real,
+    bins: Vec<Vec<u32>>,
+}
+
+impl Slicer {
+    /// Bins `triangles` (a subset of the surface's, by index; all when `None`) along unit
+    /// `axis` with bins of width `step`.
+    pub fn new(s: &Surface, axis: Vec3, step: Real, triangles: Option<&[u32]>) -> Slicer {
+        let all: Vec<u32>;
+        let ids = match triangles {
+            Some(t) => t,
+            None => {
+                all = (0..s.triangles.len() as u32).collect();
+                &all
+            }
+        };
+        let span = |t: u32| {
+            let d = s.triangles[t as usize].map(|i| s.positions[i as usize].dot(&axis));
+            (d[0].min(d[1]).min(d[2]), d[0].max(d[1]).max(d[2]))
+        };
+        let lo = ids
+            .iter()
+            .map(|&t| span(t).0)
+            .fold(Real::INFINITY, Real::min);
+        let hi = ids
+            .iter()
+            .map(|&t| span(t).1)
+            .fold(Real::NEG_INFINITY, Real::max);
+        let n = if lo.is_finite() {
+            ((hi - lo) / step).floor() as usize + 1
+        } else {
+            0
+        };
+        let mut bins = vec![Vec::new(); n];
+        for &t in ids {
+            let (a, b) = span(t);
+            let (i0, i1) = (((a - lo) / step) as usize, ((b - lo) / step) as usize);
+            for bin in &mut bins[i0..=i1.min(n - 1)] {
+                bin.push(t);
+            }
+        }
+        Slicer {
+            axis,
+            lo,
+            step,
+            bins,
+        }
+    }
+
+    /// The pieces of the section by `plane`, from the triangles in the bins that `plane`
+    /// can meet: all its points within `reach` of `center` (the plane may be tilted from
+    /// the binning axis).
+    pub fn pieces(&self, s: &Surface, plane: &Plane, center: &Vec3, reach: Real) -> Vec<Piece> {
+        if self.bins.is_empty() {
+            return Vec::new();
+        }
+        // Along the binning axis, the plane's points within `reach` of the centre span at most
+        // `reach * sin(tilt)` either side of the centre's coordinate.
+        let cos = plane.normal.dot(&self.axis).abs().min(1.0);
+        let half = reach * (1.0 - cos * cos).sqrt() + self.step;
+        let c = center.dot(&self.axis);
+        let n = self.bins.len();
+        let i0 = (((c - half - self.lo) / self.step).floor().max(0.0) as usize).min(n - 1);
+        let i1 = (((c + half - self.lo) / self.step).floor().max(0.0) as usize).min(n - 1);
+        let mut ids: Vec<u32> = self.bins[i0..=i1].iter().flatten().copied().collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let tris = ids.into_iter().filter_map(|t| {
+            let tri = s.triangles[t as usize];
+            let near = tri
+                .iter()
+                .any(|&i| (s.positions[i as usize] - center).norm_squared() <= reach * reach);
+            near.then_some(tri)
+        });
+        loops(&s.positions, tris, plane)
+            .into_iter()
+            .filter(|(p, _)| p.len() >= 3)
+            .map(|(p, closed)| Piece::new(p, closed, plane))
+            .collect()
+    }
+}
+
+/// The section of `triangles` by `plane` as ordered pieces (points, closed?): every mesh edge
+/// crossing the plane gives a point, every triangle crossed joins two of them.
+pub fn loops(
+    positions: &[Vec3],
+    triangles: impl Iterator<Item = [u32; 3]>,
+    plane: &Plane,
+) -> Vec<(Vec<Vec3>, bool)> {
+    let mut index: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut points: Vec<Vec3> = Vec::new();
+    let mut links: Vec<[usize; 2]> = Vec::new();
+    let link = |a: usize, b: usize, links: &mut Vec<[usize; 2]>| {
+        for (x, y) in [(a, b), (b, a)] {
+            if links.len() <= x {
+                links.resize(x + 1, [usize::MAX; 2]);
+            }
+            let l = &mut links[x];
+            if l[0] == usize::MAX {
+                l[0] = y;
+            } else if l[1] == usize::MAX {
+                l[1] = y;
+            }
+        }
+    };
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        let d = p.map(|q| plane.distance(&q));
+        let mut ends = [0usize; 2];
+        let mut m = 0;
+        for k in 0..3 {
+            let (a, b) = (k, (k + 1) % 3);
+            // Half-open test so a vertex exactly on the plane counts on one side only.
+            if (d[a] < 0.0) != (d[b] < 0.0) && m < 2 {
+                let key = (t[a].min(t[b]), t[a].max(t[b]));
+                ends[m] = *index.entry(key).or_insert_with(|| {
+                    let f = d[a] / (d[a] - d[b]);
+                    points.push(p[a] + (p[b] - p[a]) * f);
+                    points.len() - 1
+                });
+                m += 1;
+            }
+        }
+        if m == 2 && ends[0] != ends[1] {
+            link(ends[0], ends[1], &mut links);
+        }
+    }
+    links.resize(points.len(), [usize::MAX; 2]);
+    let mut seen = vec![false; points.len()];
+    let mut out = Vec::new();
+    // Open chains first (start at an end), then the loops that remain.
+    let ends: Vec<usize> = (0..points.len())
+        .filter(|&i| links[i][1] == usize::MAX)
+        .collect();
+    let walk = |start: usize, seen: &mut Vec<bool>| -> (Vec<usize>, bool) {
+        let mut chain = vec![start];
+        seen[start] = true;
+        let (mut prev, mut cur) = (usize::MAX, start);
+        loop {
+            let next = links[cur]
+                .iter()
+                .copied()
+                .find(|&n| n != usize::MAX && n != prev && !seen[n]);
+            match next {
+                Some(n) => {
+                    seen[n] = true;
+                    chain.push(n);
+                    prev = cur;
+                    cur = n;
+                }
+                None => {
+                    let closed = chain.len() > 2 && links[cur].contains(&start);
+                    return (chain, closed);
+                }
+            }
+        }
+    };
+    for start in ends.into_iter().chain(0..points.len()) {
+        if seen[start] {
+            continue;
+        }
+        let (chain, closed) = walk(start, &mut seen);
+        out.push((chain.into_iter().map(|i| points[i]).collect(), closed));
+    }
+    out
+}
+
+/// Among `pieces`, the one that goes around `p`: the nearest to it among those whose
+/// centroid is within their own radius of `p`; else the one with the nearest point.
+pub fn around(pieces: &[Piece], p: &Vec3) -> Option<usize> {
+    let inside = pieces
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| (q.centroid - p).norm() <= q.radius())
+        .min_by(|a, b| {
+            (a.1.centroid - p)
+                .norm_squared()
+                .total_cmp(&(b.1.centroid - p).norm_squared())
+        })
+        .map(|(i, _)| i);
+    inside.or_else(|| {
+        pieces
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
+            .map(|(i, _)| i)
+    })
+}

@@ -1,0 +1,217 @@
+//! The example's surface as the detector sees it: the largest connected piece of the mesh,
+//! turned so the body faces +Z, with its edge graph, vertex areas and a ray/closest-point tree.
+
+use crate::bvh::Bvh;
+use crate::error::{Error, Result};
+use crate::geom::{Mat3, Real, Vec3};
+use crate::mesh::Mesh;
+
+/// A mesh prepared for detection.
+#[derive(Debug, Clone)]
+pub struct Surface {
+    /// Vertex positions in the detector's frame (see [`Surface::to_world`]).
+    pub positions: Vec<Vec3>,
+    /// Triangles of the largest connected component (indices into `positions`).
+    pub triangles: Vec<[u32; 3]>,
+    /// Compressed-row neighbour lists: neighbours of `v` are
+    /// `neighbors[offsets[v]..offsets[v + 1]]`, with edge lengths in `lengths`.
+    pub offsets: Vec<u32>,
+    /// Neighbour vertex indices.
+    pub neighbors: Vec<u32>,
+    /// Edge lengths parallel to `neighbors`.
+    pub lengths: Vec<Real>,
+    /// A third of the area of the triangles around each vertex (0 outside the component).
+    pub areas: Vec<Real>,
+    /// Closest-point and ray tree over `triangles` in the detector's frame.
+    pub bvh: Bvh,
+    /// World = `rotation * detector`: the turn about +Y that made the body face +Z.
+    pub rotation: Mat3,
+    /// Lowest and highest vertex height.
+    pub y_range: [Real; 2],
+}
+
+impl Surface {
+    /// Prepares `mesh` (world frame, +Y up). The rotation is the identity until
+    /// [`Surface::turned`] is called with the body's front.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when the mesh has no triangles or non-finite positions, or its
+    /// largest piece is too small to be a body.
+    pub fn new(mesh: &Mesh) -> Result<Surface> {
+        if mesh.triangles.is_empty() {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                "the mesh has no triangles",
+                "give a closed humanoid mesh (OBJ or GLB)",
+            ));
+        }
+        if let Some(i) = mesh
+            .positions
+            .iter()
+            .position(|p| !p.iter().all(|x| x.is_finite()))
+        {
+            return Err(Error::invalid(
+                format!("automatic landmarks, vertex {i}"),
+                "the vertex has a non-finite coordinate",
+                "fix or remove the vertex (`populace inspect` validates meshes)",
+            ));
+        }
+        let n = mesh.positions.len();
+        if let Some(t) = mesh
+            .triangles
+            .iter()
+            .find(|t| t.iter().any(|&i| i as usize >= n))
+        {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                format!("triangle {t:?} refers past the mesh's {n} vertices"),
+                "validate the mesh first (`populace inspect` lists bad faces)",
+            ));
+        }
+        // The body is the largest piece (by vertex count); loose eyes, teeth or props are not.
+        let (label, count) = mesh.connected_components();
+        let mut size = vec![0usize; count];
+        for t in &mesh.triangles {
+            size[label[t[0] as usize] as usize] += 1;
+        }
+        let body = (0..count).max_by_key(|&c| size[c]).unwrap_or(0) as u32;
+        let triangles: Vec<[u32; 3]> = mesh
+            .triangles
+            .iter()
+            .filter(|t| label[t[0] as usize] == body)
+            .copied()
+            .collect();
+        if triangles.len() < 100 {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                format!(
+                    "the largest connected piece of the mesh has only {} triangles",
+                    triangles.len()
+                ),
+                "give a humanoid body mesh (at least a few hundred triangles)",
+            ));
+        }
+        let positions = mesh.positions.clone();
+        let mut nb: Vec<Vec<u32>> = vec![Vec::new(); n];
+        let mut areas = vec![0.0; n];
+        for t in &triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                nb[a as usize].push(b);
+                nb[b as usize].push(a);
+            }
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            let area = (b - a).cross(&(c - a)).norm() / 6.0;
+            for &i in t {
+                areas[i as usize] += area;
+            }
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut neighbors = Vec::new();
+        offsets.push(0u32);
+        for list in &mut nb {
+            list.sort_unstable();
+            list.dedup();
+            neighbors.extend_from_slice(list);
+            offsets.push(neighbors.len() as u32);
+        }
+        let mut s = Surface {
+            positions,
+            triangles,
+            offsets,
+            neighbors,
+            lengths: Vec::new(),
+            areas,
+            bvh: Bvh::new(&[Vec3::zeros(); 3], &[[0, 1, 2]])?,
+            rotation: Mat3::identity(),
+            y_range: [0.0, 0.0],
+        };
+        s.refresh()?;
+        Ok(s)
+    }
+
+    /// Recomputes edge lengths, the tree and the height range after positions changed.
+    fn refresh(&mut self) -> Result<()> {
+        let mut lengths = Vec::with_capacity(self.neighbors.len());
+        for v in 0..self.positions.len() {
+            for &u in self.neighbors_of(v) {
+                lengths.push((self.positions[u as usize] - self.positions[v]).norm());
+            }
+        }
+        self.lengths = lengths;
+        self.bvh = Bvh::new(&self.positions, &self.triangles)?;
+        let b = self.bvh.bounds();
+        self.y_range = [b.min.y, b.max.y];
+        Ok(())
+    }
+
+    /// The same surface turned about +Y so that `front` (horizontal, world frame) becomes +Z.
+    ///
+    /// # Errors
+    /// As [`Bvh::new`] (cannot happen for a surface that was built once).
+    pub fn turned(mut self, front: &Vec3) -> Result<Surface> {
+        let f = Vec3::new(front.x, 0.0, front.z)
+            .try_normalize(1e-12)
+            .unwrap_or(Vec3::z());
+        // Columns: where the detector's X (left), Y and Z (front) point in the world.
+        let left = Vec3::y().cross(&f);
+        let world_from_new = Mat3::from_columns(&[left, Vec3::y(), f]);
+        // Positions are in the old frame (world = old * p); the new frame has world = new * q.
+        let to_new = world_from_new.transpose() * self.rotation;
+        for p in &mut self.positions {
+            *p = to_new * *p;
+        }
+        self.rotation = world_from_new;
+        self.refresh()?;
+        Ok(self)
+    }
+
+    /// A point of the detector's frame in the mesh's own frame.
+    pub fn to_world(&self, p: &Vec3) -> Vec3 {
+        self.rotation * p
+    }
+
+    /// Neighbours of vertex `v`.
+    pub fn neighbors_of(&self, v: usize) -> &[u32] {
+        &self.neighbors[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+
+    /// Body height (extent along +Y).
+    pub fn height(&self) -> Real {
+        self.y_range[1] - self.y_range[0]
+    }
+
+    /// True when vertex `v` belongs to the body (has triangles).
+    pub fn is_body(&self, v: usize) -> bool {
+        self.offsets[v + 1] > self.offsets[v]
+    }
+
+    /// The body vertex nearest to `p` (the corner of the closest triangle nearest to it).
+    pub fn nearest_vertex(&self, p: &Vec3) -> u32 {
+        let hit = self.bvh.closest(p);
+        let t = self.triangles_of_hit(hit.triangle);
+        t.into_iter()
+            .min_by(|&a, &b| {
+                (self.positions[a as usize] - p)
+                    .norm_squared()
+                    .total_cmp(&(self.positions[b as usize] - p).norm_squared())
+            })
+            .unwrap_or(t[0])
+    }
+
+    /// The corners of body triangle `t` (the tree's triangle index).
+    pub fn triangles_of_hit(&self, t: u32) -> [u32; 3] {
+        self.triangles[t as usize]
+    }
+
+    /// The area-weighted centroid of the body's surface.
+    pub fn centroid(&self) -> Vec3 {
+        let mut c = Vec3::zeros();
+        let mut w = 0.0;
+        for (p, a) in self.positions.iter().zip(&self.areas) {
+            c += p * *a;
+            w += a;
+        }
+        c / w.max(Real::MIN_POSITIVE)
+    }
+}

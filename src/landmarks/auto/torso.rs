@@ -1,0 +1,274 @@
+//! The torso and head by horizontal sections from the crotch up: the crotch itself (the first
+//! downward-facing surface straight above the gap between the legs), the armpits (where an arm
+//! joins the tracked torso section), the neck (the narrowest section between shoulders and
+//! head top).
+
+use super::body::{Axis, Feature};
+use super::limbs::Limb;
+use super::section::{Piece, Slicer, around};
+use super::surface::Surface;
+use crate::error::{Error, Result};
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+
+/// One horizontal section of the torso, neck or head.
+#[derive(Debug, Clone)]
+pub struct Slice {
+    /// Height.
+    pub y: Real,
+    /// The section piece that goes around the body's axis.
+    pub piece: Piece,
+    /// Leftmost (+X) and rightmost extent of the piece.
+    pub x_range: [Real; 2],
+}
+
+/// The torso's features.
+#[derive(Debug, Clone)]
+pub struct Torso {
+    /// Sections every `step` from just above the crotch to the head top.
+    pub slices: Vec<Slice>,
+    /// The crotch: the first downward-facing surface point above the gap between the legs.
+    pub crotch: Vec3,
+    /// Where the crotch ray starts: between the legs, at a third of the height.
+    pub gap: Vec3,
+    /// How sure the crotch is: 1 when found above the legs' gap.
+    pub crotch_confidence: Real,
+    /// The armpits, left then right: the top of the gap between arm and torso.
+    pub axillae: [Vec3; 2],
+    /// How sure each armpit is: 1 when a ray from the gap found it, less for a fallback.
+    pub axilla_confidence: [Real; 2],
+    /// Height of the narrowest neck section.
+    pub neck_y: Real,
+    /// Head top height.
+    pub top_y: Real,
+}
+
+/// How far (fraction of the height) the torso section's side may move out between two slices
+/// before it counts as an arm joining.
+const ARM_JUMP: Real = 0.04;
+
+/// Analyzes the torso of `s` given the two traced legs (left, right).
+///
+/// # Errors
+/// [`Error::Invalid`] when no surface lies above the gap between the legs or the torso
+/// sections do not reach the head.
+pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
+    let h = s.height();
+    let y0 = s.y_range[0];
+    let (crotch, gap) = find_crotch(s, legs, y0 + 0.3 * h)?;
+    let slicer = Slicer::new(s, Vec3::y(), step, None);
+    let mut slices: Vec<Slice> = Vec::new();
+    let mut center = crotch + Vec3::new(0.0, step, 0.0);
+    let mut y = crotch.y + step;
+    while y < s.y_range[1] - 0.5 * step {
+        let plane = Plane {
+            point: Vec3::new(center.x, y, center.z),
+            normal: Vec3::y(),
+        };
+        let pieces = slicer.pieces(s, &plane, &plane.point, 0.4 * h);
+        if let Some(k) = around(&pieces, &plane.point) {
+            let piece = pieces[k].clone();
+            let (lo, hi) = piece
+                .points
+                .iter()
+                .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p.x), b.max(p.x))
+                });
+            center = piece.centroid;
+            slices.push(Slice {
+                y,
+                piece,
+                x_range: [hi, lo],
+            });
+        }
+        y += step;
+    }
+    if slices.len() < 20 {
+        return Err(Error::invalid(
+            "automatic landmarks",
+            "the torso could not be followed from the crotch to the head",
+            "the detector needs a standing humanoid with +Y up; check the model's orientation",
+        ));
+    }
+    let top_y = s.y_range[1];
+    // Armpits: the first slice (from the hips up) whose side jumps out.
+    let start = crotch.y + 0.1 * h;
+    let mut axilla_y = [None, None];
+    for w in slices.windows(2) {
+        if w[0].y < start {
+            continue;
+        }
+        for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
+            let jump = sign * (w[1].x_range[side] - w[0].x_range[side]);
+            if axilla_y[side].is_none() && jump > ARM_JUMP * h {
+                axilla_y[side] = Some((w[0].y, sign * w[0].x_range[side]));
+            }
+        }
+    }
+    let mut axillae = [Vec3::zeros(); 2];
+    let mut axilla_confidence = [1.0; 2];
+    for side in 0..2 {
+        let Some((ya, _)) = axilla_y[side] else {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                format!(
+                    "the {} arm never joins the torso's sections",
+                    ["left", "right"][side]
+                ),
+                "the detector needs the arms away from the body in an A- or T-pose",
+            ));
+        };
+        (axillae[side], axilla_confidence[side]) = find_axilla(s, &slicer, &slices, side, ya, h);
+    }
+    let above = axillae[0].y.max(axillae[1].y) + 0.02 * h;
+    let neck_y = slices
+        .iter()
+        .filter(|sl| sl.y > above && sl.y < top_y - 0.08 * h)
+        .min_by(|a, b| a.piece.girth.total_cmp(&b.piece.girth))
+        .map(|sl| sl.y)
+        .ok_or_else(|| {
+            Error::invalid(
+                "automatic landmarks",
+                "no neck between the shoulders and the head top",
+                "the detector needs a standing humanoid with +Y up",
+            )
+        })?;
+    Ok(Torso {
+        slices,
+        crotch,
+        gap,
+        crotch_confidence: 1.0,
+        axillae,
+        axilla_confidence,
+        neck_y,
+        top_y,
+    })
+}
+
+/// The centre of a leg's section nearest to height `y` (its last cut if none is near).
+fn leg_center_at(leg: &Limb, y: Real) -> Option<Vec3> {
+    leg.cuts
+        .iter()
+        .min_by(|a, b| (a.center.y - y).abs().total_cmp(&(b.center.y - y).abs()))
+        .map(|c| c.center)
+}
+
+/// The first downward-facing surface point straight above `from` (rays re-cast past upward
+/// or sideways facing hits, so touching thighs do not stop them).
+pub fn first_down_facing(s: &Surface, from: Vec3, dir: Vec3, max: Real) -> Option<(Vec3, Real)> {
+    let mut o = from;
+    let mut travelled = 0.0;
+    for _ in 0..16 {
+        let hit = s.bvh.ray_within(&o, &dir, max - travelled)?;
+        let p = o + dir * hit.t;
+        let n = s.bvh.face_normal(hit.triangle).unwrap_or(Vec3::zeros());
+        if n.dot(&dir) < -0.3 {
+            return Some((p, travelled + hit.t));
+        }
+        o = p + dir * 1e-6;
+        travelled += hit.t + 1e-6;
+    }
+    None
+}
+
+/// The crotch: the first downward-facing surface above the midpoint of the legs at height
+/// `y_start`.
+fn find_crotch(s: &Surface, legs: [&Limb; 2], y_start: Real) -> Result<(Vec3, Vec3)> {
+    let (Some(l), Some(r)) = (
+        leg_center_at(legs[0], y_start),
+        leg_center_at(legs[1], y_start),
+    ) else {
+        return Err(Error::invalid(
+            "automatic landmarks",
+            "the legs could not be followed",
+            "the detector needs a standing humanoid with +Y up",
+        ));
+    };
+    let m = (l + r) / 2.0;
+    let from = Vec3::new(m.x, y_start, m.z);
+    first_down_facing(s, from, Vec3::y(), s.height())
+        .map(|(p, _)| (p, from))
+        .ok_or_else(|| {
+            Error::invalid(
+                "automatic landmarks",
+                "no surface above the gap between the legs",
+                "the detector needs a standing humanoid with the legs apart and +Y up",
+            )
+        })
+}
+
+/// The armpit on `side` (0 left, +X): the highest downward-facing surface above the gap
+/// between the torso and the arm, just below the height `ya` where they join.
+fn find_axilla(
+    s: &Surface,
+    slicer: &Slicer,
+    slices: &[Slice],
+    side: usize,
+    ya: Real,
+    h: Real,
+) -> (Vec3, Real) {
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    // A little below the join the torso and the arm are separate pieces.
+    let yb = ya - 0.03 * h;
+    let sl = slices
+        .iter()
+        .min_by(|a, b| (a.y - yb).abs().total_cmp(&(b.y - yb).abs()))
+        .expect("slices exist");
+    let plane = Plane {
+        point: sl.piece.centroid,
+        normal: Vec3::y(),
+    };
+    let pieces = slicer.pieces(s, &plane, &plane.point, 0.4 * h);
+    let side_x = sign * sl.x_range[side];
+    // The torso's side point, and the nearest point of another piece beyond it.
+    let torso_side = sl
+        .piece
+        .points
+        .iter()
+        .copied()
+        .max_by(|a, b| (sign * a.x).total_cmp(&(sign * b.x)))
+        .unwrap_or(plane.point);
+    let arm_point = pieces
+        .iter()
+        .filter(|p| (p.centroid - sl.piece.centroid).norm() > 1e-9)
+        .flat_map(|p| p.points.iter().copied())
+        .filter(|p| sign * p.x > side_x)
+        .min_by(|a, b| {
+            (a - torso_side)
+                .norm_squared()
+                .total_cmp(&(b - torso_side).norm_squared())
+        });
+    let gap = match arm_point {
+        Some(a) => (a + torso_side) / 2.0,
+        None => torso_side + Vec3::new(sign * 0.01 * h, 0.0, 0.0),
+    };
+    let mut best: Option<Vec3> = None;
+    for k in -4..=4 {
+        let from = Vec3::new(gap.x, yb - 0.02 * h, gap.z + k as Real * 0.005 * h);
+        if let Some((p, _)) = first_down_facing(s, from, Vec3::y(), 0.15 * h)
+            && best.is_none_or(|b| p.y > b.y)
+        {
+            best = Some(p);
+        }
+    }
+    match best {
+        Some(p) => (p, 1.0),
+        None => (Vec3::new(gap.x, ya, gap.z), 0.5),
+    }
+}
+
+/// The torso's axis: slice centres by height, with the crotch, mean armpit, neck and head top
+/// heights.
+pub fn axis(t: &Torso) -> Axis {
+    let armpit = (t.axillae[0].y + t.axillae[1].y) / 2.0;
+    Axis {
+        points: t.slices.iter().map(|s| s.piece.centroid).collect(),
+        s: t.slices.iter().map(|s| s.y).collect(),
+        features: vec![
+            (Feature::Crotch, t.crotch.y),
+            (Feature::Armpit, armpit),
+            (Feature::Neck, t.neck_y),
+            (Feature::Top, t.top_y),
+        ],
+    }
+}
