@@ -45,7 +45,9 @@ pub struct Frame {
 }
 
 impl Frame {
-    fn new(origin: Vec3, t: Vec3) -> Frame {
+    /// The frame at `origin` with `t` along `t` (any length), `v` the body's front made
+    /// perpendicular to it.
+    pub fn along(origin: Vec3, t: Vec3) -> Frame {
         let t = t.try_normalize(1e-12).unwrap_or(Vec3::y());
         let f = Vec3::z();
         let v = (f - t * f.dot(&t))
@@ -92,6 +94,10 @@ pub enum Feature {
     Armpit,
     /// The torso's narrowest neck section.
     Neck,
+    /// Below the neck, where the torso's girth first reaches 1.25 times the neck's.
+    NeckBase,
+    /// Above the neck, where the girth first reaches 1.25 times the neck's (the jaw).
+    Jaw,
     /// The head top height.
     Top,
 }
@@ -147,13 +153,13 @@ impl Axis {
             let j = q.iter().position(|&x| x >= q[0] + tail).unwrap_or(n - 1);
             let d = dir_over(0, j).try_normalize(1e-12).unwrap_or(Vec3::y());
             let k = (q[j] - q[0]).max(1e-12);
-            return Frame::new(p[0] + dir_over(0, j) * ((s - q[0]) / k), d);
+            return Frame::along(p[0] + dir_over(0, j) * ((s - q[0]) / k), d);
         }
         if s >= q[n - 1] {
             let j = q.iter().rposition(|&x| x <= q[n - 1] - tail).unwrap_or(0);
             let d = dir_over(j, n - 1);
             let k = (q[n - 1] - q[j]).max(1e-12);
-            return Frame::new(p[n - 1] + d * ((s - q[n - 1]) / k), d);
+            return Frame::along(p[n - 1] + d * ((s - q[n - 1]) / k), d);
         }
         let i = q.partition_point(|&x| x <= s).saturating_sub(1).min(n - 2);
         let f = (s - q[i]) / (q[i + 1] - q[i]).max(1e-12);
@@ -164,7 +170,7 @@ impl Axis {
             .partition_point(|&x| x <= s + tail / 2.0)
             .saturating_sub(1);
         let (a, b) = if b > a { (a, b) } else { (i, i + 1) };
-        Frame::new(origin, dir_over(a, b))
+        Frame::along(origin, dir_over(a, b))
     }
 }
 

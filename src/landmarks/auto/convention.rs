@@ -143,7 +143,8 @@ pub fn anchor_of(name: &str) -> Option<Feature> {
         "knee" => Feature::Knee,
         "hip" | "thigh" | "mid_thigh" => Feature::CrotchLevel,
         "crotch" | "hips" | "waist" | "chest" => Feature::Crotch,
-        "head_top" | "nape" | "throat" | "neck" => Feature::Top,
+        "head_top" => Feature::Top,
+        "nape" | "throat" | "neck" => Feature::NeckBase,
         _ => return None,
     })
 }
@@ -221,23 +222,34 @@ impl Body {
             .unwrap_or(Part::Torso)
     }
 
-    /// The frame an extremity probe of `part` uses: for legs the foot's heading (along the
-    /// horizontal part of the axis, up, and across), else the axis frame at the extremity.
+    /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
+    /// heading (from the toe tip towards the ankle, horizontal), up, and across; for an arm
+    /// the hand's direction (from the tip towards the wrist) and the body's front across it;
+    /// for the head its direction (from the neck towards the centre of the head).
     pub fn probe_frame(&self, part: Part) -> Frame {
-        let f = self.frame(part, self.extremity_anchor(part), 0.0);
-        if matches!(part, Part::LeftLeg | Part::RightLeg) {
-            let t = Vec3::new(f.t.x, 0.0, f.t.z)
-                .try_normalize(1e-9)
-                .unwrap_or(-Vec3::z());
-            let v = Vec3::y();
-            return Frame {
-                origin: f.origin,
-                t,
-                v,
-                w: t.cross(&v),
-            };
+        let s = &self.surface;
+        let tip = s.positions[self.extremity(part).source as usize];
+        let along = |a: Feature| self.frame(part, a, 0.0).origin;
+        match part {
+            Part::LeftLeg | Part::RightLeg => {
+                let d = along(Feature::Ankle) - tip;
+                let t = Vec3::new(d.x, 0.0, d.z)
+                    .try_normalize(1e-9)
+                    .unwrap_or(-Vec3::z());
+                let v = Vec3::y();
+                Frame {
+                    origin: tip,
+                    t,
+                    v,
+                    w: t.cross(&v),
+                }
+            }
+            Part::LeftArm | Part::RightArm => Frame::along(tip, along(Feature::Wrist) - tip),
+            Part::Torso => {
+                let neck = along(Feature::Neck);
+                Frame::along(tip, self.torso.head_center - neck)
+            }
         }
-        f
     }
 
     /// The field of the extremity that ends `part`.
@@ -279,7 +291,13 @@ impl Body {
         let f = self.probe_frame(part);
         let v = s.nearest_vertex(p) as usize;
         let d0 = self.extremity(part).dist[v] / h;
-        let window = [(d0 - EXTREME_WINDOW).max(0.0), d0 + EXTREME_WINDOW];
+        // Near the extremity the window covers the whole hand, foot or head: another finger
+        // or toe may stand out farther on another body.
+        let window = if d0 < EXTREME_WINDOW {
+            [0.0, 2.0 * EXTREME_WINDOW]
+        } else {
+            [d0 - EXTREME_WINDOW, d0 + EXTREME_WINDOW]
+        };
         let region = self.window(part, window);
         let n = self.normal_near(p, 0.01 * h);
         let (a, b) = orthonormal(&n);
@@ -362,7 +380,7 @@ impl Convention {
             };
             let p = to_body * pw;
             let probe = if name == "crotch" {
-                let axis_z = body.frame(Part::Torso, Feature::Crotch, 0.0).origin.z;
+                let axis_z = body.torso.crotch_depth;
                 Probe::Crotch {
                     front: (p.z - axis_z) / h,
                 }

@@ -189,6 +189,21 @@ fn narrowest_after_widest(limb: &Limb, lo: Real, hi: Real, after: Real) -> Optio
     extreme_girth(limb, widest, widest + after, false)
 }
 
+/// The first local maximum of girth in `[lo, hi]` that no cut within `radius` on either side
+/// exceeds (the calf, before the thigh grows wider still), refined.
+fn first_bulge(limb: &Limb, lo: Real, hi: Real, radius: Real) -> Option<Real> {
+    let c = &limb.cuts;
+    (0..c.len())
+        .filter(|&i| c[i].s >= lo && c[i].s <= hi)
+        .find(|&i| {
+            c.iter()
+                .filter(|o| (o.s - c[i].s).abs() <= radius)
+                .all(|o| o.girth <= c[i].girth)
+                && c.iter().any(|o| o.s > c[i].s + radius)
+        })
+        .map(|i| refined(limb, i))
+}
+
 /// Where the girth first reaches `girth` past distance `from` (interpolated).
 fn girth_crossing(limb: &Limb, girth: Real, from: Real) -> Option<Real> {
     limb.cuts.windows(2).find_map(|w| {
@@ -247,8 +262,9 @@ pub fn arm_axis(limb: &Limb, axilla: &Vec3, h: Real) -> Axis {
 /// (the widest above it), knee (the narrowest above the calf), crotch level.
 pub fn leg_axis(limb: &Limb, crotch_y: Real, h: Real) -> Axis {
     let ankle = narrowest_after_widest(limb, 0.03 * h, 0.16 * h, 0.1 * h).unwrap_or(0.14 * h);
-    let calf =
-        extreme_girth(limb, ankle + 0.05 * h, ankle + 0.22 * h, true).unwrap_or(ankle + 0.15 * h);
+    let calf = first_bulge(limb, ankle + 0.05 * h, ankle + 0.3 * h, 0.03 * h)
+        .or_else(|| extreme_girth(limb, ankle + 0.05 * h, ankle + 0.22 * h, true))
+        .unwrap_or(ankle + 0.15 * h);
     let knee = extreme_girth(limb, calf, calf + 0.12 * h, false).unwrap_or(calf + 0.07 * h);
     let level = height_crossing(limb, crotch_y - 0.02 * h).unwrap_or(knee + 0.2 * h);
     let keep: Vec<&Cut> = limb.cuts.iter().filter(|c| c.s <= level).collect();

@@ -1,7 +1,7 @@
 //! Applying a convention to an analyzed body: probes to surface points, cuts to contour rings,
 //! each with a confidence in [0, 1].
 
-use super::body::{Body, Feature, Part};
+use super::body::{Body, Part};
 use super::convention::{Cut, Probe};
 use super::section::around;
 use crate::geom::{Real, Vec3};
@@ -18,7 +18,7 @@ impl Body {
         let h = s.height();
         match *probe {
             Probe::Crotch { front } => {
-                let z = self.frame(Part::Torso, Feature::Crotch, 0.0).origin.z + front * h;
+                let z = self.torso.crotch_depth + front * h;
                 match self.crotch_at(z) {
                     Some(p) => (p, self.torso.crotch_confidence),
                     None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),

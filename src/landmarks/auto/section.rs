@@ -84,6 +84,24 @@ impl Piece {
             .sqrt()
     }
 
+    /// True when the closed piece winds around `p` (which lies in or near the piece's plane):
+    /// the angles subtended by its segments, seen from `p` in the piece's plane, add up to a
+    /// full turn.
+    pub fn encloses(&self, p: &Vec3) -> bool {
+        let n = match Plane::fit(&self.points) {
+            Some(pl) => pl.normal,
+            None => return false,
+        };
+        let m = self.points.len();
+        let mut turn = 0.0;
+        for i in 0..m {
+            let a = self.points[i] - p;
+            let b = self.points[(i + 1) % m] - p;
+            turn += a.cross(&b).dot(&n).atan2(a.dot(&b));
+        }
+        turn.abs() > std::f64::consts::PI
+    }
+
     /// Largest distance of a point from the centroid.
     pub fn radius(&self) -> Real {
         self.points
@@ -266,20 +284,16 @@ pub fn loops(
     out
 }
 
-/// Among `pieces`, the one that goes around `p`: the nearest to it among those whose
-/// centroid is within their own radius of `p`; else the one with the nearest point.
+/// Among `pieces` (of a section by a plane through `p`), the one that goes around `p`: the
+/// widest closed piece enclosing it; when none does, the piece passing nearest to it.
 pub fn around(pieces: &[Piece], p: &Vec3) -> Option<usize> {
-    let inside = pieces
+    let enclosing = pieces
         .iter()
         .enumerate()
-        .filter(|(_, q)| (q.centroid - p).norm() <= q.radius())
-        .min_by(|a, b| {
-            (a.1.centroid - p)
-                .norm_squared()
-                .total_cmp(&(b.1.centroid - p).norm_squared())
-        })
+        .filter(|(_, q)| q.closed && q.encloses(p))
+        .max_by(|a, b| a.1.girth.total_cmp(&b.1.girth))
         .map(|(i, _)| i);
-    inside.or_else(|| {
+    enclosing.or_else(|| {
         pieces
             .iter()
             .enumerate()

@@ -39,8 +39,15 @@ pub struct Torso {
     pub axilla_confidence: [Real; 2],
     /// Height of the narrowest neck section.
     pub neck_y: Real,
+    /// Heights below and above the neck where the girth reaches 1.25 times the neck's.
+    pub neck_ends: [Real; 2],
     /// Head top height.
     pub top_y: Real,
+    /// Girth-weighted mean of the section centres above the jaw: the head's centre.
+    pub head_center: Vec3,
+    /// Girth-weighted mean depth (z) of the sections in the lowest 8% of the height above the
+    /// crotch: where the crotch ray is cast from front to back.
+    pub crotch_depth: Real,
 }
 
 /// How far (fraction of the height) the torso section's side may move out between two slices
@@ -133,7 +140,19 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
                 "the detector needs a standing humanoid with +Y up",
             )
         })?;
+    let neck_ends = neck_ends(&slices, neck_y, NECK_END);
+    let mean = |lo: Real, hi: Real| {
+        let (mut c, mut w) = (Vec3::zeros(), 0.0);
+        for sl in slices.iter().filter(|sl| sl.y >= lo && sl.y <= hi) {
+            c += sl.piece.centroid * sl.piece.girth;
+            w += sl.piece.girth;
+        }
+        c / w.max(Real::MIN_POSITIVE)
+    };
+    let head_center = mean(neck_ends[1], top_y);
+    let crotch_depth = mean(crotch.y, crotch.y + 0.08 * h).z;
     Ok(Torso {
+        neck_ends,
         slices,
         crotch,
         gap,
@@ -142,7 +161,41 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
         axilla_confidence,
         neck_y,
         top_y,
+        head_center,
+        crotch_depth,
     })
+}
+
+/// How much wider than the neck a section is where the neck ends (shoulders below, jaw above).
+const NECK_END: Real = 1.25;
+
+/// Heights below and above `neck_y` where the slices' girth first reaches `factor` times the
+/// girth there (interpolated; the neck's height when never reached).
+fn neck_ends(slices: &[Slice], neck_y: Real, factor: Real) -> [Real; 2] {
+    let Some(i) = slices.iter().position(|s| s.y >= neck_y) else {
+        return [neck_y, neck_y];
+    };
+    let g = factor * slices[i].piece.girth;
+    let cross = |a: &Slice, b: &Slice| {
+        let (ga, gb) = (a.piece.girth, b.piece.girth);
+        let f = if (gb - ga).abs() > 1e-12 { (g - ga) / (gb - ga) } else { 0.0 };
+        a.y + (b.y - a.y) * f.clamp(0.0, 1.0)
+    };
+    let mut below = neck_y;
+    for k in (1..=i).rev() {
+        if slices[k - 1].piece.girth >= g {
+            below = cross(&slices[k], &slices[k - 1]);
+            break;
+        }
+    }
+    let mut above = neck_y;
+    for k in i..slices.len().saturating_sub(1) {
+        if slices[k + 1].piece.girth >= g {
+            above = cross(&slices[k], &slices[k + 1]);
+            break;
+        }
+    }
+    [below, above]
 }
 
 /// The centre of a leg's section nearest to height `y` (its last cut if none is near).
@@ -268,6 +321,8 @@ pub fn axis(t: &Torso) -> Axis {
             (Feature::Crotch, t.crotch.y),
             (Feature::Armpit, armpit),
             (Feature::Neck, t.neck_y),
+            (Feature::NeckBase, t.neck_ends[0]),
+            (Feature::Jaw, t.neck_ends[1]),
             (Feature::Top, t.top_y),
         ],
     }
