@@ -5,6 +5,7 @@
 
 mod bench;
 mod inspect;
+mod landmarks;
 mod measure;
 mod models;
 mod normalize;
@@ -62,6 +63,8 @@ enum Command {
     },
     /// Fit the reference to every example and bring each back to the rest pose.
     Normalize(normalize::NormalizeArgs),
+    /// Place landmarks and contours on an example automatically and write its sidecar.
+    Landmarks(landmarks::LandmarksArgs),
     /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
     Samples {
         /// Output folder (created if missing).
@@ -96,6 +99,7 @@ pub fn main() -> ExitCode {
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Bench(args) => bench::run(&args),
         Command::Normalize(args) => normalize::run(&args),
+        Command::Landmarks(args) => landmarks::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
     };
     finish(result)

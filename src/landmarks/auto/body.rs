@@ -5,6 +5,7 @@
 
 use super::extremities::{self, Extremities};
 use super::limbs::{self, Limb};
+use super::profile::{self, Profile};
 use super::section::Slicer;
 use super::surface::Surface;
 use super::torso::{self, Torso};
@@ -191,9 +192,62 @@ pub struct Body {
     pub axes: [Axis; 5],
     /// How well each part was found, in [`Part`] order, in [0, 1].
     pub quality: [Real; 5],
+    /// How well each part's profile features were found (1 when found and the left and right
+    /// limbs agree), in [`Part`] order; features not listed count 1.
+    pub feature_quality: [Vec<(Feature, Real)>; 5],
     /// All triangles binned by height, for contour cuts.
     pub slicer: Slicer,
 }
+
+/// Features of a left and right limb: read from the mean of their profiles, then on each
+/// side near there. Returns each side's features and a confidence per side: 1 when every
+/// feature was found and both sides agree, less the more they differ (limbs have equal
+/// lengths) or when one is missing.
+fn paired(
+    limbs: &[Limb; 2],
+    step: Real,
+    h: Real,
+    features: impl Fn(&Profile, Option<&[Real]>) -> Vec<Option<Real>>,
+) -> ([Vec<Option<Real>>; 2], [Vec<Real>; 2]) {
+    let sides = [Profile::of(&limbs[0]), Profile::of(&limbs[1])];
+    let mean = Profile::mean(&sides[0], &sides[1], step);
+    let common = features(&mean, None);
+    let near: Option<Vec<Real>> = common.iter().copied().collect();
+    let found = [0, 1].map(|i| {
+        let own = features(&sides[i], near.as_deref());
+        // Where the sides' common feature cannot be matched, the side's own one stands.
+        let free = features(&sides[i], None);
+        own.iter()
+            .zip(&free)
+            .map(|(a, b)| a.or(*b))
+            .collect::<Vec<_>>()
+    });
+    let n = common.len();
+    let mut quality = [vec![1.0; n], vec![1.0; n]];
+    for k in 0..n {
+        match (found[0][k], found[1][k]) {
+            (Some(a), Some(b)) => {
+                let r = (a - b) / (SIDE_AGREEMENT * h);
+                let q = (-0.5 * r * r).exp().max(0.05);
+                quality[0][k] = q;
+                quality[1][k] = q;
+            }
+            (a, b) => {
+                if a.is_none() {
+                    quality[0][k] = 0.3;
+                }
+                if b.is_none() {
+                    quality[1][k] = 0.3;
+                }
+            }
+        }
+    }
+    (found, quality)
+}
+
+/// How much (fraction of height) a feature may differ between the left and right limb before
+/// the confidence of both sides falls to 0.6.
+const SIDE_AGREEMENT: Real = 0.02;
 
 /// Section spacing as a fraction of the body's height.
 pub const STEP: Real = 0.01;
@@ -220,8 +274,24 @@ impl Body {
             limbs::trace(&s, &ex.feet[1], seed, step),
         ];
         let torso = torso::analyze(&s, [&legs[0], &legs[1]], 0.5 * step)?;
-        let arm_axes = [0, 1].map(|i| limbs::arm_axis(&arms[i], &torso.axillae[i], h));
-        let leg_axes = [0, 1].map(|i| limbs::leg_axis(&legs[i], torso.crotch.y, h));
+        let (arm_f, arm_q) = paired(&arms, step, h, |p, n| {
+            profile::arm_features(p, h, n.map(|n| [n[0], n[1]])).to_vec()
+        });
+        let (leg_f, leg_q) = paired(&legs, step, h, |p, n| {
+            profile::leg_features(p, h, n.map(|n| [n[0], n[1], n[2]])).to_vec()
+        });
+        // Features not found fall back to typical proportions (and low confidence).
+        let arm_axes = [0, 1].map(|i| {
+            let w = arm_f[i][0].unwrap_or(0.1 * h);
+            let sh = arm_f[i][1].unwrap_or(w + 0.3 * h);
+            limbs::arm_axis(&arms[i], &torso.axillae[i], w, sh)
+        });
+        let leg_axes = [0, 1].map(|i| {
+            let a = leg_f[i][0].unwrap_or(0.14 * h);
+            let c = leg_f[i][1].unwrap_or(a + 0.15 * h);
+            let k = leg_f[i][2].unwrap_or(c + 0.07 * h);
+            limbs::leg_axis(&legs[i], torso.crotch.y, h, [a, c, k])
+        });
         let [la, ra] = arm_axes;
         let [ll, rl] = leg_axes;
         let axes = [torso::axis(&torso), la, ra, ll, rl];
@@ -232,6 +302,26 @@ impl Body {
             torso.crotch_confidence,
             torso.crotch_confidence,
         ];
+        let arm_feature = |i: usize| {
+            vec![
+                (Feature::Wrist, arm_q[i][0]),
+                (Feature::Shoulder, arm_q[i][1]),
+            ]
+        };
+        let leg_feature = |i: usize| {
+            vec![
+                (Feature::Ankle, leg_q[i][0]),
+                (Feature::Calf, leg_q[i][1]),
+                (Feature::Knee, leg_q[i][2]),
+            ]
+        };
+        let feature_quality = [
+            Vec::new(),
+            arm_feature(0),
+            arm_feature(1),
+            leg_feature(0),
+            leg_feature(1),
+        ];
         let slicer = Slicer::new(&s, Vec3::y(), step, None);
         Ok(Body {
             surface: s,
@@ -241,6 +331,7 @@ impl Body {
             torso,
             axes,
             quality,
+            feature_quality,
             slicer,
         })
     }
@@ -253,6 +344,15 @@ impl Body {
     /// How well `part` was found, in [0, 1].
     pub fn part_confidence(&self, part: Part) -> Real {
         self.quality[part as usize]
+    }
+
+    /// How well `part` and its feature `f` were found, in [0, 1].
+    pub fn feature_confidence(&self, part: Part, f: Feature) -> Real {
+        let q = self.feature_quality[part as usize]
+            .iter()
+            .find(|x| x.0 == f)
+            .map_or(1.0, |x| x.1);
+        q * self.part_confidence(part)
     }
 
     /// The frame of `part` at `offset` (fraction of height) past `anchor`, or at the anchor

@@ -87,21 +87,13 @@ fn side(name: &str) -> Option<usize> {
     }
 }
 
-/// Landmarks that are extreme points of the surface in some direction: the ends of the body,
-/// and the bony points (acromion, trochanter, patella, malleolus, olecranon) that stand out.
+/// Landmarks that are extreme points of the surface in some direction: the ends of the body
+/// (on the MakeHuman set the bony points along the limbs are found better by rays).
 pub fn is_extreme(name: &str) -> bool {
-    let extra: Vec<&str> = std::env::var("AUTOLM_EXTREME")
-        .map(|v| {
-            v.split(',')
-                .map(|x| Box::leak(x.to_string().into_boxed_str()) as &str)
-                .collect()
-        })
-        .unwrap_or_default();
     name == "head_top"
         || name.ends_with("hand_tip")
         || name.ends_with("_toe")
         || name.ends_with("_heel")
-        || extra.iter().any(|e| name.ends_with(e))
 }
 
 /// The part a standard landmark or contour name belongs to.
@@ -324,16 +316,7 @@ impl Body {
                 }
             }
         }
-        let (_, mut d) = best?;
-        if std::env::var("AUTOLM_DIR").is_ok_and(|v| v == "axis") && part == Part::Torso {
-            d = f.t;
-        }
-        if std::env::var("AUTOLM_DIR").is_ok_and(|v| v == "up") && part == Part::Torso {
-            d = Vec3::y();
-        }
-        if std::env::var("AUTOLM_DIR").is_ok_and(|v| v == "normal") {
-            d = n;
-        }
+        let (_, d) = best?;
         Some(Probe::Extreme {
             part,
             dir: f.local(&d),

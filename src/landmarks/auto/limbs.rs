@@ -145,73 +145,6 @@ pub fn plane_crossing(limb: &Limb, p: &Vec3, from: Real) -> Real {
     prev.map_or(from, |(s, a)| s + a)
 }
 
-/// Cuts with `lo <= s <= hi`.
-fn cut_range(limb: &Limb, lo: Real, hi: Real) -> impl Iterator<Item = (usize, &Cut)> {
-    limb.cuts
-        .iter()
-        .enumerate()
-        .filter(move |(_, c)| c.s >= lo && c.s <= hi)
-}
-
-/// The distance of the extreme girth at cut `i`, refined by a parabola through its
-/// neighbours (the cuts are a step apart; joints are wanted closer than that).
-fn refined(limb: &Limb, i: usize) -> Real {
-    let c = &limb.cuts;
-    if i == 0 || i + 1 >= c.len() {
-        return c[i].s;
-    }
-    let (a, b, d) = (c[i - 1].girth, c[i].girth, c[i + 1].girth);
-    let den = a - 2.0 * b + d;
-    if den.abs() < 1e-15 {
-        return c[i].s;
-    }
-    let off = (0.5 * (a - d) / den).clamp(-1.0, 1.0);
-    if off >= 0.0 {
-        c[i].s + off * (c[i + 1].s - c[i].s)
-    } else {
-        c[i].s + off * (c[i].s - c[i - 1].s)
-    }
-}
-
-/// The cut of least (`widest = false`) or greatest girth in `[lo, hi]`, refined.
-fn extreme_girth(limb: &Limb, lo: Real, hi: Real, widest: bool) -> Option<Real> {
-    let pick = cut_range(limb, lo, hi).max_by(|a, b| {
-        let o = a.1.girth.total_cmp(&b.1.girth);
-        if widest { o } else { o.reverse() }
-    })?;
-    Some(refined(limb, pick.0))
-}
-
-/// The narrowest section past the widest one in `[lo, hi]`, within `after` of it: the wrist
-/// past the palm, the ankle past the heel.
-fn narrowest_after_widest(limb: &Limb, lo: Real, hi: Real, after: Real) -> Option<Real> {
-    let widest = extreme_girth(limb, lo, hi, true)?;
-    extreme_girth(limb, widest, widest + after, false)
-}
-
-/// The first local maximum of girth in `[lo, hi]` that no cut within `radius` on either side
-/// exceeds (the calf, before the thigh grows wider still), refined.
-fn first_bulge(limb: &Limb, lo: Real, hi: Real, radius: Real) -> Option<Real> {
-    let c = &limb.cuts;
-    (0..c.len())
-        .filter(|&i| c[i].s >= lo && c[i].s <= hi)
-        .find(|&i| {
-            c.iter()
-                .filter(|o| (o.s - c[i].s).abs() <= radius)
-                .all(|o| o.girth <= c[i].girth)
-                && c.iter().any(|o| o.s > c[i].s + radius)
-        })
-        .map(|i| refined(limb, i))
-}
-
-/// Where the girth first reaches `girth` past distance `from` (interpolated).
-fn girth_crossing(limb: &Limb, girth: Real, from: Real) -> Option<Real> {
-    limb.cuts.windows(2).find_map(|w| {
-        (w[1].s >= from && w[0].girth < girth && w[1].girth >= girth)
-            .then(|| w[0].s + (w[1].s - w[0].s) * (girth - w[0].girth) / (w[1].girth - w[0].girth))
-    })
-}
-
 /// Where the axis rises to height `y` (interpolated; extrapolated along the
 /// last cuts when it never gets there).
 fn height_crossing(limb: &Limb, y: Real) -> Option<Real> {
@@ -235,15 +168,9 @@ fn height_crossing(limb: &Limb, y: Real) -> Option<Real> {
         })
 }
 
-/// An arm's axis and features: hand tip, wrist (the narrowest section past the palm),
-/// shoulder (where the girth first passes 1.4 times the forearm's), up to past the plane
-/// through the armpit.
-pub fn arm_axis(limb: &Limb, axilla: &Vec3, h: Real) -> Axis {
-    let wrist = narrowest_after_widest(limb, 0.02 * h, 0.09 * h, 0.08 * h).unwrap_or(0.1 * h);
-    let forearm = cut_range(limb, wrist + 0.1 * h, wrist + 0.2 * h)
-        .map(|(_, c)| c.girth)
-        .fold(0.0, Real::max);
-    let shoulder = girth_crossing(limb, 1.4 * forearm, wrist + 0.15 * h).unwrap_or(wrist + 0.3 * h);
+/// An arm's axis and features: hand tip, wrist and shoulder (from [`super::profile`]), up to
+/// past the plane through the armpit.
+pub fn arm_axis(limb: &Limb, axilla: &Vec3, wrist: Real, shoulder: Real) -> Axis {
     let root = plane_crossing(limb, axilla, wrist);
     let end = root.max(shoulder);
     let keep: Vec<&Cut> = limb.cuts.iter().filter(|c| c.s <= end).collect();
@@ -258,14 +185,9 @@ pub fn arm_axis(limb: &Limb, axilla: &Vec3, h: Real) -> Axis {
     }
 }
 
-/// A leg's axis and features: toe tip, ankle (the narrowest section past the heel), calf
-/// (the widest above it), knee (the narrowest above the calf), crotch level.
-pub fn leg_axis(limb: &Limb, crotch_y: Real, h: Real) -> Axis {
-    let ankle = narrowest_after_widest(limb, 0.03 * h, 0.16 * h, 0.1 * h).unwrap_or(0.14 * h);
-    let calf = first_bulge(limb, ankle + 0.05 * h, ankle + 0.3 * h, 0.03 * h)
-        .or_else(|| extreme_girth(limb, ankle + 0.05 * h, ankle + 0.22 * h, true))
-        .unwrap_or(ankle + 0.15 * h);
-    let knee = extreme_girth(limb, calf, calf + 0.12 * h, false).unwrap_or(calf + 0.07 * h);
+/// A leg's axis and features: toe tip, ankle, calf and knee (from [`super::profile`]), and
+/// the crotch level (where the axis rises to 2% of the height below the crotch).
+pub fn leg_axis(limb: &Limb, crotch_y: Real, h: Real, [ankle, calf, knee]: [Real; 3]) -> Axis {
     let level = height_crossing(limb, crotch_y - 0.02 * h).unwrap_or(knee + 0.2 * h);
     let keep: Vec<&Cut> = limb.cuts.iter().filter(|c| c.s <= level).collect();
     Axis {

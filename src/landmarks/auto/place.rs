@@ -20,7 +20,9 @@ impl Body {
             Probe::Crotch { front } => {
                 let z = self.torso.crotch_depth + front * h;
                 match self.crotch_at(z) {
-                    Some(p) => (p, self.torso.crotch_confidence),
+                    // Passing other surfaces first means the thighs touch below the crotch.
+                    Some((p, 0)) => (p, self.torso.crotch_confidence),
+                    Some((p, _)) => (p, 0.45 * self.torso.crotch_confidence),
                     None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),
                 }
             }
@@ -68,15 +70,16 @@ impl Body {
                     }
                     None => {
                         let hit = s.bvh.closest(&(f.origin + d * expect));
-                        (hit.point, 0.2 * self.part_confidence(part))
+                        (hit.point, 0.2 * self.feature_confidence(part, anchor))
                     }
                 }
             }
         }
     }
 
-    /// The first downward-facing surface above the gap between the legs at depth `z`.
-    pub fn crotch_at(&self, z: Real) -> Option<Vec3> {
+    /// The first downward-facing surface above the gap between the legs at depth `z`, and
+    /// how many other surfaces the ray passed first.
+    pub fn crotch_at(&self, z: Real) -> Option<(Vec3, usize)> {
         let g = self.torso.gap;
         super::torso::first_down_facing(
             &self.surface,
@@ -84,7 +87,6 @@ impl Body {
             Vec3::y(),
             self.surface.height(),
         )
-        .map(|(p, _)| p)
     }
 
     /// The ring of `cut` resampled to `n` points (detector frame) and its confidence; `None`
@@ -104,6 +106,9 @@ impl Body {
         let k = around(&pieces, &plane.project(&f.origin))?;
         let piece = &pieces[k];
         let c = if piece.closed { 1.0 } else { 0.4 };
-        Some((piece.resample(n), c * self.part_confidence(cut.part)))
+        Some((
+            piece.resample(n),
+            c * self.feature_confidence(cut.part, cut.anchor),
+        ))
     }
 }

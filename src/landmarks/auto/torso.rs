@@ -178,7 +178,11 @@ fn neck_ends(slices: &[Slice], neck_y: Real, factor: Real) -> [Real; 2] {
     let g = factor * slices[i].piece.girth;
     let cross = |a: &Slice, b: &Slice| {
         let (ga, gb) = (a.piece.girth, b.piece.girth);
-        let f = if (gb - ga).abs() > 1e-12 { (g - ga) / (gb - ga) } else { 0.0 };
+        let f = if (gb - ga).abs() > 1e-12 {
+            (g - ga) / (gb - ga)
+        } else {
+            0.0
+        };
         a.y + (b.y - a.y) * f.clamp(0.0, 1.0)
     };
     let mut below = neck_y;
@@ -208,15 +212,16 @@ fn leg_center_at(leg: &Limb, y: Real) -> Option<Vec3> {
 
 /// The first downward-facing surface point straight above `from` (rays re-cast past upward
 /// or sideways facing hits, so touching thighs do not stop them).
-pub fn first_down_facing(s: &Surface, from: Vec3, dir: Vec3, max: Real) -> Option<(Vec3, Real)> {
+/// Returns the point and how many other surfaces the ray passed first.
+pub fn first_down_facing(s: &Surface, from: Vec3, dir: Vec3, max: Real) -> Option<(Vec3, usize)> {
     let mut o = from;
     let mut travelled = 0.0;
-    for _ in 0..16 {
+    for skipped in 0..16 {
         let hit = s.bvh.ray_within(&o, &dir, max - travelled)?;
         let p = o + dir * hit.t;
         let n = s.bvh.face_normal(hit.triangle).unwrap_or(Vec3::zeros());
         if n.dot(&dir) < -0.3 {
-            return Some((p, travelled + hit.t));
+            return Some((p, skipped));
         }
         o = p + dir * 1e-6;
         travelled += hit.t + 1e-6;

@@ -1,0 +1,112 @@
+//! `populace landmarks EXAMPLE [--reference REF] [--transfer] --out SIDECAR`: automatic
+//! landmarks and contours.
+
+use super::{Outcome, out};
+use clap::Args;
+use populace::io;
+use populace::job::Job;
+use populace::landmarks::auto::{self, AutoConfig, Detection};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Arguments of `populace landmarks`.
+#[derive(Args, Debug)]
+pub struct LandmarksArgs {
+    /// The example (OBJ or GLB): a humanoid in a rough A- or T-pose, +Y up, any turn about +Y,
+    /// any scale and topology. A sidecar beside it is ignored except for its annotations.
+    example: PathBuf,
+    /// A model with landmarks whose convention to follow (default: the built-in MakeHuman
+    /// convention).
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Carry the reference's own landmarks and contours over by a rough skeleton fit to the
+    /// detected ones (needs a rigged reference).
+    #[arg(long, requires = "reference")]
+    transfer: bool,
+    /// Where to write the landmarks sidecar (for example EXAMPLE.landmarks.json).
+    #[arg(long)]
+    out: PathBuf,
+    /// Points per contour ring (12 to 40).
+    #[arg(long, default_value_t = 24)]
+    contour_points: usize,
+    /// Print the result as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `populace landmarks`.
+pub fn run(args: &LandmarksArgs) -> Outcome {
+    let example = io::load(&args.example)?;
+    let mut cfg = match &args.reference {
+        Some(r) => {
+            let reference = io::load(r)?;
+            let cfg = AutoConfig::from_reference(&reference).map_err(|e| e.in_file(r))?;
+            if args.transfer {
+                reference.require_rig().map_err(|e| e.in_file(r))?;
+            }
+            (cfg, Some(reference))
+        }
+        None => (AutoConfig::default(), None),
+    };
+    cfg.0.contour_points = args.contour_points;
+    let (cfg, reference) = cfg;
+    let mut d = match (&reference, args.transfer) {
+        (Some(r), true) => auto::transfer(r, &example.mesh, &cfg, &Job::silent()),
+        _ => auto::detect(&example.mesh, &cfg),
+    }
+    .map_err(|e| e.in_file(&args.example))?;
+    if let Some(old) = &example.landmarks {
+        d.landmarks.annotations = old.annotations.clone();
+    }
+    io::sidecar::write(&args.out, &d.landmarks)?;
+    if args.json {
+        out(&(serde_json::to_string_pretty(&report_json(args, &d))? + "\n"))
+    } else {
+        out(&report_text(args, &d))
+    }
+}
+
+fn report_json(args: &LandmarksArgs, d: &Detection) -> serde_json::Value {
+    json!({
+        "example": args.example.display().to_string(),
+        "out": args.out.display().to_string(),
+        "method": d.method,
+        "yaw_deg": d.yaw_degrees(),
+        "height_m": d.height,
+        "landmarks": d.landmarks.landmarks.len(),
+        "contours": d.landmarks.contours.len(),
+        "confidence": d.confidence,
+        "contour_confidence": d.contour_confidence,
+        "low_confidence": d.low,
+    })
+}
+
+fn report_text(args: &LandmarksArgs, d: &Detection) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} landmarks, {} contours ({}), turned {:.1} deg, height {:.3} m",
+        args.example.display(),
+        d.landmarks.landmarks.len(),
+        d.landmarks.contours.len(),
+        d.method,
+        d.yaw_degrees(),
+        d.height
+    );
+    for (name, c) in &d.confidence {
+        let flag = if d.low.contains(name) { "  LOW" } else { "" };
+        let _ = writeln!(s, "  {name:<12} {c:.2}{flag}");
+    }
+    if d.low.is_empty() {
+        let _ = writeln!(s, "  no landmark or contour below the confidence threshold");
+    } else {
+        let _ = writeln!(
+            s,
+            "  low confidence (check these by hand): {}",
+            d.low.join(", ")
+        );
+    }
+    let _ = writeln!(s, "wrote {}", args.out.display());
+    s
+}
