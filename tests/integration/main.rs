@@ -4,6 +4,7 @@
 //! Tests that need `../shared` call [`common::shared`]: with `CI=true` a missing folder fails
 //! the test; elsewhere the test prints why it skipped and passes.
 
+mod autolm;
 mod common;
 mod fit;
 mod foundation;
