@@ -4,6 +4,7 @@
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
 mod io_suite;
+mod landmarks_suite;
 mod normalize_suite;
 mod samples_suite;
 
@@ -37,6 +38,8 @@ enum Suite {
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
     Samples,
+    /// Automatic landmarks on MakeHuman examples (detect, learn, transfer).
+    Landmarks,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -128,6 +131,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
+        Suite::Landmarks => landmarks_suite::run(&args.data, args.repeats)?,
     };
     report(&stats, args.json)
 }
