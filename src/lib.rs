@@ -8,7 +8,7 @@
 //! - [`geom`]: nalgebra aliases, tolerances, the thesis's rotation and stretch matrices.
 //! - [`mesh`]: [`mesh::Mesh`] (positions, triangles, kept polygons), `validate()`, topology.
 //! - [`rig`]: skeleton, skin weights, poses (the thesis's bone operations), LBS, clips.
-//! - [`landmarks`]: landmarks, contours, annotations; contour planes.
+//! - [`landmarks`]: landmarks, contours, annotations; contour planes; automatic placement and hand editing (`landmarks::auto`).
 //! - [`mapping`]: intuitive parameters to components: the thesis's GA, the constrained mapping, artistic parameters.
 //! - [`measure`]: anthropometric measurements (stature, lengths, tape-measure girths, mass, BMI).
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.

@@ -388,3 +388,43 @@ fn cli_landmarks_rejects_what_is_not_a_humanoid() {
     );
     assert_ne!(o.status.code(), Some(0));
 }
+
+/// A T-pose: the samples' reference with both arms raised to the horizontal by its rig gets
+/// every landmark, each near where the reference's own landmark vertex went.
+#[test]
+fn a_t_pose_gets_every_landmark() {
+    use populace::geom::Quat;
+    use populace::rig::Pose;
+    let dir = root().join("samples");
+    let reference = io::load(dir.join("reference.glb")).unwrap();
+    let cfg = AutoConfig::from_reference(&reference).unwrap();
+    let sk = &reference.rig.as_ref().unwrap().skeleton;
+    let mut pose = Pose::rest(sk);
+    for (bone, sign) in [("upperarm_l", 1.0), ("upperarm_r", -1.0)] {
+        let b = sk.find(bone).unwrap();
+        let raise = Quat::from_axis_angle(
+            &Vec3::z_axis(),
+            sign * populace::samples::body::A_POSE_ARM_DEG.to_radians(),
+        );
+        pose.bones[b].rotation *= raise;
+    }
+    let mesh = reference.posed_mesh(&pose).unwrap();
+    let lm = reference.landmarks.as_ref().unwrap();
+    let hand = lm.point("l_hand_tip", &mesh.positions).unwrap();
+    let shoulder = lm.point("l_shoulder", &mesh.positions).unwrap();
+    let down = ((shoulder.y - hand.y) / (hand.x - shoulder.x))
+        .atan()
+        .to_degrees();
+    assert!(
+        down.abs() < 15.0,
+        "not a T-pose: the arm is {down} deg below horizontal"
+    );
+    let d = auto::detect(&mesh, &cfg).unwrap();
+    assert!(d.landmarks.missing_standard().is_empty());
+    for name in LANDMARK_NAMES {
+        let err = (d.landmarks.point(name, &[]).unwrap()
+            - lm.point(name, &mesh.positions).unwrap())
+        .norm();
+        assert!(err < 0.08 * d.height, "{name}: {err} m");
+    }
+}

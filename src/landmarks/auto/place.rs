@@ -1,7 +1,7 @@
 //! Applying a convention to an analyzed body: probes to surface points, cuts to contour rings,
 //! each with a confidence in [0, 1].
 
-use super::body::{Body, Part};
+use super::body::{Body, Feature, Frame, Part};
 use super::convention::{Cut, Probe};
 use super::section::around;
 use crate::geom::{Real, Vec3};
@@ -12,6 +12,66 @@ use crate::landmarks::Plane;
 const RADIUS_TOLERANCE: Real = 0.45;
 
 impl Body {
+    /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
+    /// heading (from the toe tip towards the ankle, horizontal), up, and across; for an arm
+    /// the hand's direction (from the tip towards the wrist) and the body's front across it;
+    /// for the head its direction (from the neck towards the centre of the head).
+    pub fn probe_frame(&self, part: Part) -> Frame {
+        let s = &self.surface;
+        let tip = s.positions[self.extremity(part).source as usize];
+        let along = |a: Feature| self.frame(part, a, 0.0).origin;
+        match part {
+            Part::LeftLeg | Part::RightLeg => {
+                let d = along(Feature::Ankle) - tip;
+                let t = Vec3::new(d.x, 0.0, d.z)
+                    .try_normalize(1e-9)
+                    .unwrap_or(-Vec3::z());
+                let v = Vec3::y();
+                Frame {
+                    origin: tip,
+                    t,
+                    v,
+                    w: t.cross(&v),
+                }
+            }
+            Part::LeftArm | Part::RightArm => Frame::along(tip, along(Feature::Wrist) - tip),
+            Part::Torso => {
+                let neck = along(Feature::Neck);
+                Frame::along(tip, self.torso.head_center - neck)
+            }
+        }
+    }
+
+    /// The field of the extremity that ends `part`.
+    pub fn extremity(&self, part: Part) -> &super::geodesic::Field {
+        let e = &self.extremities;
+        match part {
+            Part::Torso => &e.head,
+            Part::LeftArm => &e.hands[0],
+            Part::RightArm => &e.hands[1],
+            Part::LeftLeg => &e.feet[0],
+            Part::RightLeg => &e.feet[1],
+        }
+    }
+
+    /// The feature at `part`'s extremity end.
+    pub fn extremity_anchor(&self, part: Part) -> Feature {
+        match part {
+            Part::Torso => Feature::Top,
+            _ => Feature::Tip,
+        }
+    }
+
+    /// Vertices whose surface distance from `part`'s extremity lies in `window` (fractions of
+    /// height).
+    pub fn window(&self, part: Part, window: [Real; 2]) -> Vec<usize> {
+        let h = self.surface.height();
+        let f = self.extremity(part);
+        (0..self.surface.positions.len())
+            .filter(|&v| f.dist[v] >= window[0] * h && f.dist[v] <= window[1] * h)
+            .collect()
+    }
+
     /// The surface point of `probe` (detector frame) and its confidence.
     pub fn place(&self, probe: &Probe) -> (Vec3, Real) {
         let s = &self.surface;

@@ -50,9 +50,12 @@ pub struct Torso {
     pub crotch_depth: Real,
 }
 
-/// How far (fraction of the height) the torso section's side may move out between two slices
-/// before it counts as an arm joining.
-const ARM_JUMP: Real = 0.04;
+/// How far (fraction of the height) the torso section's side may move out over
+/// [`ARM_WINDOW`] of height before it counts as an arm joining.
+const ARM_JUMP: Real = 0.05;
+
+/// The height (fraction of the body's) over which the torso section's side is compared.
+const ARM_WINDOW: Real = 0.03;
 
 /// Analyzes the torso of `s` given the two traced legs (left, right).
 ///
@@ -98,24 +101,31 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
         ));
     }
     let top_y = s.y_range[1];
-    // Armpits: the first slice (from the hips up) whose side jumps out.
+    // Armpits: the first slice (from the hips up) whose side has moved out by more than
+    // ARM_JUMP over the last ARM_WINDOW of height: an arm joining (at once for a hanging arm,
+    // over a few slices for a raised one), not the torso widening towards the chest.
     let start = crotch.y + 0.1 * h;
     let mut axilla_y = [None, None];
-    for w in slices.windows(2) {
-        if w[0].y < start {
+    for (i, sl) in slices.iter().enumerate() {
+        if sl.y < start {
             continue;
         }
         for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
-            let jump = sign * (w[1].x_range[side] - w[0].x_range[side]);
-            if axilla_y[side].is_none() && jump > ARM_JUMP * h {
-                axilla_y[side] = Some((w[0].y, sign * w[0].x_range[side]));
+            let below = slices[..i]
+                .iter()
+                .rev()
+                .find(|b| b.y <= sl.y - ARM_WINDOW * h)
+                .unwrap_or(&slices[0]);
+            let out = sign * (sl.x_range[side] - below.x_range[side]);
+            if axilla_y[side].is_none() && out > ARM_JUMP * h {
+                axilla_y[side] = Some(below.y);
             }
         }
     }
     let mut axillae = [Vec3::zeros(); 2];
     let mut axilla_confidence = [1.0; 2];
     for side in 0..2 {
-        let Some((ya, _)) = axilla_y[side] else {
+        let Some(ya) = axilla_y[side] else {
             return Err(Error::invalid(
                 "automatic landmarks",
                 format!(
