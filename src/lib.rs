@@ -17,8 +17,11 @@
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
 //! - [`synth`]: synthesis from coordinates, rigged by the joint regressor; random draws; the shape-space model.
 //! - [`batch`]: batch specs (random draws, grids, lists), member names, farm shards.
+//! - [`pipeline`]: the stages as calls on values (normalize all, analyze, synthesizer, batch placement), shared by CLI, scripts and TUI.
 //! - [`job`]: progress reports and cancel tokens for long work.
+//! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
+//! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
@@ -35,6 +38,9 @@ pub mod mapping;
 pub mod measure;
 pub mod mesh;
 pub mod model;
+pub mod pca;
+pub mod pipeline;
+pub mod render;
 pub mod rig;
 pub mod samples;
 pub mod synth;

@@ -19,6 +19,7 @@ pub mod artistic;
 pub mod constrained;
 pub mod ga;
 pub mod regression;
+pub mod store;
 
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
@@ -105,6 +106,12 @@ impl ShapeSpace {
     /// The measurements of the body at `y`.
     pub fn measure(&self, y: &[Real]) -> Measurements {
         self.measurer.measure(&self.synthesize(y))
+    }
+
+    /// Only the measurements marked in `which` (the others NaN).
+    pub fn measure_selected(&self, y: &[Real], which: &[bool]) -> Measurements {
+        self.measurer
+            .measure_selected(&self.synthesize(y), Some(which))
     }
 
     /// Index of the measurement named `name`.

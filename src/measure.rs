@@ -176,7 +176,9 @@ fn evaluate(
     src: &dyn Source,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
+    which: Option<&[bool]>,
 ) -> Vec<Real> {
+    let wanted = |i: usize| which.is_none_or(|w| w.get(i).copied().unwrap_or(false));
     let floor = positions
         .iter()
         .map(|p| p.y)
@@ -191,38 +193,55 @@ fn evaluate(
         |p| p.y,
     );
     let stature_m = top - floor;
-    let volume_m3 = triangles
+    let needs_volume = defs
         .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            a.dot(&b.cross(&c)) / 6.0
-        })
-        .sum::<Real>()
-        .abs();
+        .enumerate()
+        .any(|(i, d)| wanted(i) && matches!(d.kind, Kind::Volume | Kind::Mass | Kind::Bmi));
+    let volume_m3 = if needs_volume {
+        triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                a.dot(&b.cross(&c)) / 6.0
+            })
+            .sum::<Real>()
+            .abs()
+    } else {
+        Real::NAN
+    };
     let mass = volume_m3 * BODY_DENSITY;
     defs.iter()
-        .map(|d| match &d.kind {
-            Kind::Stature => stature_m * 100.0,
-            Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
-            Kind::Path(paths) => mean(paths.iter().map(|path| {
-                let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
-                pts.map_or(Real::NAN, |p| {
-                    p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
-                })
-            })),
-            Kind::Girth(names) => mean(names.iter().map(|n| {
-                let Some(pts) = src.contour(n) else {
-                    return Real::NAN;
-                };
-                let Some(plane) = girth_plane(n, &pts, src) else {
-                    return Real::NAN;
-                };
-                let pieces = src.pieces(n, &plane);
-                section::tape(&pieces, &pts, &plane).map_or(Real::NAN, |g| g * 100.0)
-            })),
-            Kind::Volume => volume_m3 * 1000.0,
-            Kind::Mass => mass,
-            Kind::Bmi => mass / (stature_m * stature_m),
+        .enumerate()
+        .map(|(i, d)| {
+            if !wanted(i) {
+                Real::NAN
+            } else {
+                match &d.kind {
+                    Kind::Stature => stature_m * 100.0,
+                    Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
+                    Kind::Path(paths) => mean(paths.iter().map(|path| {
+                        let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
+                        pts.map_or(Real::NAN, |p| {
+                            p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
+                        })
+                    })),
+                    Kind::Girth(names) => mean(names.iter().map(|n| {
+                        let Some(pts) = src.contour(n) else {
+                            return Real::NAN;
+                        };
+                        let Some(plane) = girth_plane(n, &pts, src) else {
+                            return Real::NAN;
+                        };
+                        let pieces = src.pieces(n, &plane);
+                        let inside = axis_point(n, &plane, src);
+                        section::tape(&pieces, &pts, &plane, inside.as_ref())
+                            .map_or(Real::NAN, |g| g * 100.0)
+                    })),
+                    Kind::Volume => volume_m3 * 1000.0,
+                    Kind::Mass => mass,
+                    Kind::Bmi => mass / (stature_m * stature_m),
+                }
+            }
         })
         .collect()
 }
@@ -252,6 +271,27 @@ fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
     })
 }
 
+/// The two points of a contour's body axis (the means of its landmark sets), if known.
+fn axis_line(name: &str, src: &dyn Source) -> Option<(Vec3, Vec3)> {
+    let (from, to) = contour_axis(name)?;
+    let m = |names: &[String]| -> Option<Vec3> {
+        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
+        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
+    };
+    Some((m(&from)?, m(&to)?))
+}
+
+/// Where a contour's body axis crosses its girth plane: a point inside the limb or torso the
+/// tape goes around.
+fn axis_point(name: &str, plane: &Plane, src: &dyn Source) -> Option<Vec3> {
+    let (a, b) = axis_line(name, src)?;
+    let d = (b - a).dot(&plane.normal);
+    if d.abs() < 1e-9 {
+        return None;
+    }
+    Some(a + (b - a) * ((plane.point - a).dot(&plane.normal) / d))
+}
+
 /// True when contour members outline a plane well: enough of them, spread in two directions.
 fn well_conditioned(pts: &[Vec3]) -> bool {
     if pts.len() < 8 {
@@ -276,12 +316,8 @@ fn girth_plane(name: &str, pts: &[Vec3], src: &dyn Source) -> Option<Plane> {
     if well_conditioned(pts) {
         return Plane::fit(pts);
     }
-    let (from, to) = contour_axis(name)?;
-    let m = |names: &[String]| -> Option<Vec3> {
-        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
-        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
-    };
-    let normal = (m(&to)? - m(&from)?).try_normalize(1e-9)?;
+    let (a, b) = axis_line(name, src)?;
+    let normal = (b - a).try_normalize(1e-9)?;
     Some(Plane {
         point: pts.iter().sum::<Vec3>() / pts.len() as Real,
         normal,
@@ -331,7 +367,13 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
     };
     Ok(Measurements {
         definitions: defs.to_vec(),
-        values: evaluate(defs, &src, &model.mesh.positions, &model.mesh.triangles),
+        values: evaluate(
+            defs,
+            &src,
+            &model.mesh.positions,
+            &model.mesh.triangles,
+            None,
+        ),
     })
 }
 
@@ -460,6 +502,12 @@ impl Measurer {
     /// # Performance
     /// O(V + F) for volume plus the contour bands: about 0.3 ms for the 13k-vertex reference.
     pub fn measure(&self, positions: &[Vec3]) -> Measurements {
+        self.measure_selected(positions, None)
+    }
+
+    /// Measures only the definitions marked in `which` (others are NaN); the mappings'
+    /// searches measure only what they compare.
+    pub fn measure_selected(&self, positions: &[Vec3], which: Option<&[bool]>) -> Measurements {
         struct Fixed<'a> {
             m: &'a Measurer,
             p: &'a [Vec3],
@@ -489,7 +537,7 @@ impl Measurer {
         };
         Measurements {
             definitions: self.defs.clone(),
-            values: evaluate(&self.defs, &src, positions, &self.triangles),
+            values: evaluate(&self.defs, &src, positions, &self.triangles, which),
         }
     }
 }

@@ -228,6 +228,29 @@ fn facing_filter_skips_the_wrong_side() {
 }
 
 #[test]
+fn batch_facing_equals_single_queries() {
+    let (pos, tris) = uv_sphere(10, 12);
+    let bvh = Bvh::new(&pos, &tris).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let pts: Vec<Vec3> = (0..200).map(|_| rand_vec(&mut rng, 1.5)).collect();
+    let mut normals: Vec<Vec3> = (0..200).map(|_| rand_vec(&mut rng, 1.0)).collect();
+    normals[3] = Vec3::zeros();
+    let many = bvh.closest_many_facing(&pts, &normals, 0.7, 0.5).unwrap();
+    for ((p, n), m) in pts.iter().zip(&normals).zip(&many) {
+        let one = Facing::new(n, 0.7).and_then(|f| bvh.closest_facing(p, &f, 0.5));
+        assert_eq!(&one, m);
+    }
+    assert!(many[3].is_none());
+    assert!(many.iter().filter(|h| h.is_some()).count() > 20);
+    let e = bvh.closest_many_facing(&pts, &normals[1..], 0.7, 0.5);
+    assert!(
+        e.unwrap_err()
+            .to_string()
+            .contains("200 points but 199 normals")
+    );
+}
+
+#[test]
 fn filtered_matches_brute_force_over_accepted_triangles() {
     let (pos, tris) = uv_sphere(20, 24);
     let bvh = Bvh::new(&pos, &tris).unwrap();
@@ -263,7 +286,11 @@ fn rays_match_brute_force() {
         let d = (rand_vec(&mut rng, 1.2) - o) * rng.random_range(0.1..10.0);
         let got = bvh.ray(&o, &d);
         let want = brute_ray(&pos, &tris, &o, &d);
-        assert_eq!(got.map(|h| h.t), want, "ray {o:?} + t {d:?}");
+        // Through a vertex or an edge, several triangles are hit within rounding of each other.
+        match (got, want) {
+            (Some(g), Some(w)) => assert!((g.t - w).abs() <= 1e-9 * w, "{} vs {w}", g.t),
+            (g, w) => assert_eq!(g.map(|h| h.t), w, "ray {o:?} + t {d:?}"),
+        }
         if let Some(h) = got {
             hits += 1;
             let [a, b, c] = tris[h.triangle as usize].map(|i| pos[i as usize]);
@@ -280,6 +307,12 @@ fn rays_match_brute_force() {
     assert!(bvh.ray(&Vec3::new(0.0, 0.0, 5.0), &Vec3::z()).is_none());
     assert!(bvh.ray(&Vec3::zeros(), &Vec3::zeros()).is_none());
     assert!(bvh.ray_within(&Vec3::zeros(), &Vec3::x(), 0.5).is_none());
+}
+
+#[test]
+fn the_tree_is_shared_across_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Bvh>();
 }
 
 #[test]

@@ -3,9 +3,12 @@
 //! Each case runs a warm-up, then `--repeats` timed runs; the table shows median, min and max,
 //! and `--json` prints one JSON object per case (what BENCHMARKS.md quotes).
 
+mod closest_suite;
 mod io_suite;
 mod landmarks_suite;
 mod normalize_suite;
+mod pca_suite;
+mod render_suite;
 mod samples_suite;
 
 use super::{Outcome, out};
@@ -25,6 +28,12 @@ pub struct BenchArgs {
     /// The MakeHuman data folder.
     #[arg(long, default_value = "../shared/data/makehuman")]
     data: PathBuf,
+    /// closest: a mesh to query (e.g. `bench_closest.py --dump DIR`'s `DIR/ico5.obj`).
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// closest: the query points, `x y z` a line (default: the one `MESH-N.xyz` beside --mesh).
+    #[arg(long)]
+    queries: Option<PathBuf>,
     /// One JSON object per case instead of a table.
     #[arg(long)]
     json: bool,
@@ -34,12 +43,22 @@ pub struct BenchArgs {
 enum Suite {
     /// Loading the reference GLB, parsing a 13k-vertex OBJ, skinning 13k vertices.
     Io,
+    /// Rendering a 13k-vertex body at 320x180 and 1920x1080, a 12-model contact sheet.
+    Render,
     /// Normalizing MakeHuman examples (one on one core, all 24 on all cores).
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
     Samples,
     /// Automatic landmarks on MakeHuman examples (detect, learn, transfer).
     Landmarks,
+    /// The analyzer: `pca-speed` then `pca-thesis`.
+    Pca,
+    /// PCA speed cases (N=100/500/1000) beside numpy and scikit-learn, peak memory.
+    PcaSpeed,
+    /// The thesis's Tests 1a, 1b, 2: Jacobi and Householder + QL on the covariance.
+    PcaThesis,
+    /// Closest-point queries: tree build, queries/s on all threads and one (--mesh, --queries).
+    Closest,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -129,9 +148,23 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Render => render_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
         Suite::Landmarks => landmarks_suite::run(&args.data, args.repeats)?,
+        Suite::Pca => {
+            let mut s = pca_suite::run_speed(&args.data, args.repeats)?;
+            s.extend(pca_suite::run_thesis(args.repeats)?);
+            s
+        }
+        Suite::PcaSpeed => pca_suite::run_speed(&args.data, args.repeats)?,
+        Suite::PcaThesis => pca_suite::run_thesis(args.repeats)?,
+        Suite::Closest => closest_suite::run(
+            &args.data,
+            args.mesh.as_deref(),
+            args.queries.as_deref(),
+            args.repeats,
+        )?,
     };
     report(&stats, args.json)
 }

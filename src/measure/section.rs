@@ -11,35 +11,36 @@ pub fn section_pieces(
     triangles: impl Iterator<Item = [u32; 3]>,
     plane: &Plane,
 ) -> Vec<Vec<Vec3>> {
-    use std::collections::HashMap;
-    let mut point_of: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut points: Vec<Vec3> = Vec::new();
-    let mut links: Vec<(usize, usize)> = Vec::new();
+    // Each crossing triangle gives a segment between two crossed edges; an edge crossed by two
+    // triangles joins their segments. Edges are matched by sorting their keys (no hashing:
+    // this runs thousands of times per second in the mappings).
+    let mut ends: Vec<((u32, u32), Vec3)> = Vec::new();
+    let mut segments: Vec<[(u32, u32); 2]> = Vec::new();
     for t in triangles {
         let p = t.map(|i| positions[i as usize]);
         let d = p.map(|q| plane.distance(&q));
-        let mut ends = [0usize; 2];
+        let mut seg = [(0u32, 0u32); 2];
         let mut k_end = 0;
         for k in 0..3 {
             let (a, b) = (k, (k + 1) % 3);
             // Half-open test so a vertex exactly on the plane counts on one side only.
             if (d[a] < 0.0) != (d[b] < 0.0) && k_end < 2 {
                 let key = (t[a].min(t[b]), t[a].max(t[b]));
-                let idx = *point_of.entry(key).or_insert_with(|| {
-                    let s = d[a] / (d[a] - d[b]);
-                    points.push(p[a] + (p[b] - p[a]) * s);
-                    points.len() - 1
-                });
-                ends[k_end] = idx;
+                let s = d[a] / (d[a] - d[b]);
+                ends.push((key, p[a] + (p[b] - p[a]) * s));
+                seg[k_end] = key;
                 k_end += 1;
             }
         }
         if k_end == 2 {
-            links.push((ends[0], ends[1]));
+            segments.push(seg);
         }
     }
+    ends.sort_by_key(|e| e.0);
+    ends.dedup_by(|a, b| a.0 == b.0);
+    let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
     // Union-find over the section points.
-    let mut parent: Vec<usize> = (0..points.len()).collect();
+    let mut parent: Vec<usize> = (0..ends.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
             p[x] = p[p[x]];
@@ -47,18 +48,26 @@ pub fn section_pieces(
         }
         x
     }
-    for (a, b) in links {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+    for s in &segments {
+        let (ra, rb) = (find(&mut parent, id(&s[0])), find(&mut parent, id(&s[1])));
         if ra != rb {
             parent[ra] = rb;
         }
     }
-    let mut pieces: HashMap<usize, Vec<Vec3>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
-        let r = find(&mut parent, i);
-        pieces.entry(r).or_default().push(*p);
+    let mut roots: Vec<(usize, usize)> =
+        (0..ends.len()).map(|i| (find(&mut parent, i), i)).collect();
+    roots.sort_unstable();
+    let mut out: Vec<Vec<Vec3>> = Vec::new();
+    let mut last = usize::MAX;
+    for (r, i) in roots {
+        if r != last {
+            out.push(Vec::new());
+            last = r;
+        }
+        if let Some(piece) = out.last_mut() {
+            piece.push(ends[i].1);
+        }
     }
-    let mut out: Vec<Vec<Vec3>> = pieces.into_values().collect();
     // Deterministic order: by size, then by first coordinate.
     out.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].x.total_cmp(&b[0].x)));
     out
@@ -68,11 +77,36 @@ pub fn section_pieces(
 /// still be the one the tape goes around.
 const PIECE_SLACK: Real = 0.015;
 
-/// The tape-measure girth of the section `pieces` that a contour's `points` go around: among
-/// the pieces passing near the points (the nearest one, and any within [`PIECE_SLACK`] more),
-/// the largest. A sparse contour on the front of the neck is nearest to a small fold under the
-/// chin, but the tape goes around the whole neck; an arm beside the waist stays out.
-pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane) -> Option<Real> {
+/// The tape-measure girth of the section `pieces` that a contour's `points` go around.
+///
+/// With `inside` (a point on the body's axis in the plane), the tape goes around the smallest
+/// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
+/// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
+/// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
+pub fn tape(
+    pieces: &[Vec<Vec3>],
+    points: &[Vec3],
+    plane: &Plane,
+    inside: Option<&Vec3>,
+) -> Option<Real> {
+    if let Some(c) = inside {
+        let (u, v) = plane_axes(plane);
+        let to2 = |p: &Vec3| {
+            let d = p - plane.point;
+            [d.dot(&u), d.dot(&v)]
+        };
+        let c2 = to2(c);
+        let around = pieces
+            .iter()
+            .filter(|p| hull_contains(&p.iter().map(to2).collect::<Vec<_>>(), c2))
+            .map(|p| girth(p, plane))
+            .fold(None, |acc: Option<Real>, g| {
+                Some(acc.map_or(g, |a| a.min(g)))
+            });
+        if around.is_some() {
+            return around;
+        }
+    }
     let dist: Vec<Real> = pieces
         .iter()
         .map(|piece| {
@@ -100,17 +134,27 @@ pub fn tape(pieces: &[Vec<Vec3>], points: &[Vec3], plane: &Plane) -> Option<Real
         })
 }
 
-/// Perimeter of the 2D convex hull of `points` (monotone chain).
+/// Perimeter of the 2D convex hull of `points`.
 pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
+    convex_hull(points)
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum()
+}
+
+fn cross(o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]) -> Real {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+/// The 2D convex hull of `points`, counter-clockwise and closed (the first point repeated
+/// last), by the monotone chain.
+fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
     let mut p: Vec<[Real; 2]> = points.to_vec();
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
     if p.len() < 2 {
-        return 0.0;
+        return p;
     }
-    let cross = |o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
     let mut hull: Vec<[Real; 2]> = Vec::with_capacity(p.len() * 2);
     for q in &p {
         while hull.len() >= 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
@@ -126,13 +170,17 @@ pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
         }
         hull.push(*q);
     }
-    hull.windows(2)
-        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
-        .sum()
+    hull
 }
 
-/// The tape-measure girth of a section piece: the perimeter of its convex hull in `plane`.
-pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
+/// True when `c` lies inside the convex hull of `pts`.
+fn hull_contains(pts: &[[Real; 2]], c: [Real; 2]) -> bool {
+    let hull = convex_hull(pts);
+    hull.len() >= 4 && hull.windows(2).all(|w| cross(&w[0], &w[1], &c) >= 0.0)
+}
+
+/// Two unit vectors spanning `plane`.
+fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
     let n = plane.normal;
     let u = if n.x.abs() < 0.9 {
         Vec3::x()
@@ -140,7 +188,12 @@ pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
         Vec3::y()
     };
     let u = (u - n * n.dot(&u)).normalize();
-    let v = n.cross(&u);
+    (u, n.cross(&u))
+}
+
+/// The tape-measure girth of a section piece: the perimeter of its convex hull in `plane`.
+pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
+    let (u, v) = plane_axes(plane);
     let pts: Vec<[Real; 2]> = piece
         .iter()
         .map(|p| {

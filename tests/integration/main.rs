@@ -5,9 +5,14 @@
 //! the test; elsewhere the test prints why it skipped and passes.
 
 mod autolm;
+mod bvh;
 mod common;
 mod fit;
 mod foundation;
+mod mapping;
 mod measure;
+mod pca;
 mod regressor;
+mod render;
 mod samples;
+mod synth;
