@@ -264,6 +264,7 @@ pub fn normalize(
         landmarks: landmarks.len(),
         contours: contours.len(),
         landmark_source: "sidecar".into(),
+        low_confidence: Vec::new(),
         yaw_deg: sim.yaw_degrees(),
         scale: sim.scale,
         landmark_rms_mm: (lm_sq.iter().sum::<Real>() / lm_sq.len().max(1) as Real).sqrt() * 1e3,

@@ -4,7 +4,7 @@
 
 use crate::batch::Member;
 use crate::error::{Error, Result};
-use crate::fit::{self, FitConfig, Normalized};
+use crate::fit::{FitConfig, Normalized};
 use crate::geom::Real;
 use crate::io::db::Database;
 use crate::job::Job;
@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Normalizes every example with `reference`, in parallel; one result per example, in order.
+/// An example without landmarks gets automatic ones ([`crate::landmarks::auto::Fallback`]).
 /// Progress counts finished examples; cancellation stops the ones not yet started.
 pub fn normalize_all(
     reference: &Model,
@@ -26,16 +27,12 @@ pub fn normalize_all(
     job: &Job,
 ) -> Vec<Result<Normalized>> {
     let done = std::sync::atomic::AtomicUsize::new(0);
+    let fallback = crate::landmarks::auto::Fallback::new(reference);
     examples
         .par_iter()
         .map(|e| {
             job.check()?;
-            let r = fit::normalize(
-                reference,
-                e,
-                cfg,
-                &Job::with_cancel(job.cancel_token().clone()),
-            );
+            let r = fallback.normalize(e, cfg, &Job::with_cancel(job.cancel_token().clone()));
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             job.progress(n, examples.len(), format!("normalized {}", e.name));
             r

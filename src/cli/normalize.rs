@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use populace::fit::{self, FitConfig};
 use populace::io;
 use populace::job::Job;
+use populace::landmarks::auto::Fallback;
 use rayon::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -20,7 +21,8 @@ pub struct NormalizeArgs {
     /// Output folder (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// Example models (OBJ or GLB, each with NAME.landmarks.json beside it).
+    /// Example models (OBJ or GLB, with NAME.landmarks.json beside it; without one, the
+    /// landmarks are detected automatically and the report says so).
     #[arg(required = true)]
     examples: Vec<PathBuf>,
     /// Also write each normalized model as OBJ.
@@ -58,11 +60,12 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     );
     bar.set_prefix("normalize");
     let cfg = FitConfig::default();
+    let fallback = Fallback::new(&reference);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = args
         .examples
         .par_iter()
         .map(|path| {
-            let r = one(&reference, path, &args.out, args.obj, &cfg);
+            let r = one(&fallback, &reference, path, &args.out, args.obj, &cfg);
             bar.inc(1);
             bar.set_message(io::model_name(path));
             (path.clone(), r)
@@ -127,6 +130,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
 }
 
 fn one(
+    fallback: &Fallback,
     reference: &populace::Model,
     path: &Path,
     out_dir: &Path,
@@ -134,7 +138,8 @@ fn one(
     cfg: &FitConfig,
 ) -> anyhow::Result<fit::report::FitReport> {
     let example = io::load(path)?;
-    let n = fit::normalize(reference, &example, cfg, &Job::silent())
+    let n = fallback
+        .normalize(&example, cfg, &Job::silent())
         .with_context(|| format!("normalizing {}", path.display()))?;
     let model = n.model(reference)?;
     io::save(&model, out_dir.join(format!("{}.glb", n.name)))?;

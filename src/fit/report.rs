@@ -52,6 +52,9 @@ pub struct FitReport {
     pub contours: usize,
     /// Where the example's landmarks came from (`sidecar` or `automatic`).
     pub landmark_source: String,
+    /// Automatic landmarks and contours (`contour:NAME`) the detector is unsure of: worth
+    /// checking by hand (empty for a sidecar).
+    pub low_confidence: Vec<String>,
     /// Rotation of the example about +Y found by the similarity fit (degrees).
     pub yaw_deg: Real,
     /// Overall scale found by the similarity fit.
@@ -85,6 +88,13 @@ impl fmt::Display for FitReport {
             self.landmarks, self.contours, self.landmark_source, self.yaw_deg, self.scale
         )?;
         writeln!(f, "  landmarks    RMS {:.2} mm", self.landmark_rms_mm)?;
+        if self.landmark_source == "automatic" || !self.low_confidence.is_empty() {
+            let unsure = match self.low_confidence.is_empty() {
+                true => "none".to_string(),
+                false => self.low_confidence.join(", "),
+            };
+            writeln!(f, "  unsure of    {unsure}")?;
+        }
         writeln!(f, "  to example   {}", self.to_example)?;
         writeln!(f, "  from example {}", self.from_example)?;
         writeln!(f, "  flips        {}", self.flips)?;

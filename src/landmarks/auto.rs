@@ -18,6 +18,8 @@
 //! With a rigged reference, [`transfer`] also fits the reference's skeleton to the detected
 //! landmarks and carries the reference's own landmarks and contours over.
 //!
+//! [`Fallback`] is how the normalizer gets landmarks for an example that has none.
+//!
 //! [`edit`] has the operations a workstation needs to correct landmarks by hand.
 
 pub mod body;
@@ -26,6 +28,7 @@ pub mod edit;
 pub mod extremities;
 pub mod geodesic;
 pub mod limbs;
+pub mod normalize;
 pub mod place;
 pub mod profile;
 pub mod rings;
@@ -34,6 +37,7 @@ pub mod surface;
 pub mod torso;
 mod transfer;
 
+pub use normalize::Fallback;
 pub use transfer::transfer;
 
 use crate::error::{Error, Result};

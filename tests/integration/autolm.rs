@@ -428,3 +428,134 @@ fn a_t_pose_gets_every_landmark() {
         assert!(err < 0.08 * d.height, "{name}: {err} m");
     }
 }
+
+/// `populace normalize` on an example whose sidecar is hidden (the OBJ copied alone) detects
+/// its landmarks, says so in the report with the unsure ones listed, and normalizes it about
+/// as well as with the given sidecar (same example, same run).
+#[test]
+fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
+    let Some(mh) = makehuman() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let given = mh.join("examples-low/body_021.obj");
+    std::fs::copy(&given, dir.path().join("bare.obj")).unwrap();
+    assert!(!dir.path().join("bare.landmarks.json").exists());
+    let r = mh.join("reference-low.glb");
+    let o = populace(
+        dir.path(),
+        &[
+            "normalize",
+            "--reference",
+            r.to_str().unwrap(),
+            "--out",
+            "out",
+            "--obj",
+            "bare.obj",
+            given.to_str().unwrap(),
+        ],
+    );
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains("(automatic)"), "{stdout}");
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/report.json")).unwrap())
+            .unwrap();
+    let by_name = |n: &str| {
+        rep["examples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["name"] == n)
+            .unwrap_or_else(|| panic!("{n} missing from {rep}"))
+            .clone()
+    };
+    let (auto, side) = (by_name("bare"), by_name("body_021"));
+    assert_eq!(auto["landmark_source"], "automatic");
+    assert_eq!(side["landmark_source"], "sidecar");
+    assert_eq!(side["low_confidence"].as_array().unwrap().len(), 0);
+    // The report lists exactly what the detector is unsure of.
+    let ex = io::load(dir.path().join("bare.obj")).unwrap();
+    let cfg = AutoConfig::from_reference(&io::load(&r).unwrap()).unwrap();
+    let d = auto::detect(&ex.mesh, &cfg).unwrap();
+    let listed: Vec<String> = auto["low_confidence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(listed, d.low);
+    // This body's wrists are among the few the detector flags.
+    assert!(listed.iter().any(|n| n == "l_wrist"), "{listed:?}");
+    assert!(stdout.contains("unsure of"), "{stdout}");
+    for n in &listed {
+        assert!(stdout.contains(n.as_str()), "{n} not shown:\n{stdout}");
+    }
+    assert_eq!(auto["landmarks"], side["landmarks"]);
+    assert!(
+        auto["to_example"]["mean_mm"].as_f64().unwrap() < 5.0,
+        "{auto}"
+    );
+    assert_eq!(auto["flips"], 0);
+    // Correspondence with the truth body: automatic within 30% of the sidecar's.
+    let truth = obj_vertices(&mh.join("truth/body_021.rest-low.obj"));
+    let err = |name: &str| {
+        let v = obj_vertices(&dir.path().join(format!("out/{name}.obj")));
+        assert_eq!(v.len(), truth.len());
+        v.iter()
+            .zip(&truth)
+            .map(|(a, t)| Vec3::new(a[0] - t[0], a[1] - t[1], a[2] - t[2]).norm())
+            .sum::<Real>()
+            / truth.len() as Real
+    };
+    let (a, s) = (err("bare"), err("body_021"));
+    eprintln!(
+        "cli normalize body_021: correspondence {:.1} mm automatic, {:.1} mm sidecar",
+        a * 1e3,
+        s * 1e3
+    );
+    assert!(a <= 1.3 * s, "automatic {a} vs sidecar {s}");
+}
+
+/// `pipeline::normalize_all` gives an example without landmarks automatic ones and keeps the
+/// sidecar of one that has them (built-in samples: no external data needed).
+#[test]
+fn normalize_all_falls_back_to_automatic_landmarks() {
+    let dir = root().join("samples");
+    let reference = io::load(dir.join("reference.glb")).unwrap();
+    let given = io::load(dir.join("example_000.obj")).unwrap();
+    let mut bare = given.clone();
+    bare.name = "bare".into();
+    bare.landmarks = None;
+    let out = populace::pipeline::normalize_all(
+        &reference,
+        &[given, bare],
+        &FitConfig::default(),
+        &Job::silent(),
+    );
+    let [Ok(g), Ok(b)] = &out[..] else {
+        panic!("{out:?}")
+    };
+    assert_eq!(g.report.landmark_source, "sidecar");
+    assert!(g.report.low_confidence.is_empty());
+    assert_eq!(b.report.landmark_source, "automatic");
+    assert_eq!(b.report.landmarks, g.report.landmarks);
+    let d = auto::detect(
+        &io::load(dir.join("example_000.obj")).unwrap().mesh,
+        &AutoConfig::from_reference(&reference).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(b.report.low_confidence, d.low);
+    // The two normalized bodies agree to within a few centimetres on average.
+    let mean = g
+        .rest
+        .iter()
+        .zip(&b.rest)
+        .map(|(p, q)| (p - q).norm())
+        .sum::<Real>()
+        / g.rest.len() as Real;
+    eprintln!(
+        "normalize_all example_000: automatic vs sidecar rest shapes {:.1} mm apart",
+        mean * 1e3
+    );
+    assert!(mean < 0.03, "{mean}");
+    assert!(b.report.to_example.mean_mm < 5.0, "{}", b.report);
+}

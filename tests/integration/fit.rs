@@ -98,10 +98,12 @@ fn low_reference_onto_full_examples_matches_truth() {
 fn cli_normalize_writes_models_and_report_and_skips_failures() {
     let Some(mh) = makehuman() else { return };
     let dir = tempfile::tempdir().unwrap();
-    // An example without a landmarks sidecar fails; the others complete.
-    std::fs::copy(
-        mh.join("examples-low/body_002.obj"),
+    // An example without a landmarks sidecar whose landmarks cannot be detected (a box, not a
+    // humanoid) fails; the others complete.
+    std::fs::write(
         dir.path().join("bare.obj"),
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+         f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 3 4 8 7\nf 2 3 7 6\nf 1 5 8 4\n",
     )
     .unwrap();
     let r = mh.join("reference-low.glb");
