@@ -6,6 +6,7 @@
 mod closest_suite;
 mod io_suite;
 mod iso_suite;
+mod landmarks_suite;
 mod normalize_suite;
 mod pca_suite;
 mod render_suite;
@@ -53,6 +54,8 @@ enum Suite {
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
     Samples,
+    /// Automatic landmarks on MakeHuman examples (detect, learn, transfer).
+    Landmarks,
     /// The analyzer: `pca-speed` then `pca-thesis`.
     Pca,
     /// PCA speed cases (N=100/500/1000) beside numpy and scikit-learn, peak memory.
@@ -176,6 +179,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
         Suite::Render => render_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
+        Suite::Landmarks => landmarks_suite::run(&args.data, args.repeats)?,
         Suite::Pca => {
             let mut s = pca_suite::run_speed(&args.data, args.repeats)?;
             s.extend(pca_suite::run_thesis(args.repeats)?);
