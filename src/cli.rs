@@ -8,6 +8,7 @@ mod batch;
 mod bench;
 mod demo;
 mod inspect;
+mod landmarks;
 mod map;
 mod measure;
 mod models;
@@ -74,6 +75,8 @@ enum Command {
     },
     /// Fit the reference to every example and bring each back to the rest pose.
     Normalize(normalize::NormalizeArgs),
+    /// Place landmarks and contours on an example automatically and write its sidecar.
+    Landmarks(landmarks::LandmarksArgs),
     /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
     Samples {
         /// Output folder (created if missing).
@@ -129,6 +132,7 @@ pub fn main() -> ExitCode {
         Command::Map(args) => map::run(&args),
         Command::Synthesize(args) => synthesize::run(&args),
         Command::Normalize(args) => normalize::run(&args),
+        Command::Landmarks(args) => landmarks::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
         Command::Run(args) => run::run(&args),
         Command::Repl(args) => repl::run(&args),

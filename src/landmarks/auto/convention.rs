@@ -1,0 +1,152 @@
+//! Landmark conventions: where on a body each named landmark and contour goes, relative to the
+//! detected parts, learned from any body whose landmarks are known (a reference model) and
+//! applied to any other.
+//!
+//! A landmark is a *probe*: a ray from a part's axis at parameter `u` in a direction fixed in
+//! the axis's frame (shoulders, elbows, knees, nape, ...), the surface point farthest in a
+//! direction among the vertices near a part's extremity (head top, hand tips, toes, heels), or
+//! the detected crotch. A contour is a plane through a point of a part's frame with a normal
+//! fixed in that frame; its points are the section ring around the axis.
+
+use super::body::{Feature, Part};
+use crate::geom::Real;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+mod learn;
+
+/// How one landmark is found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Probe {
+    /// The first surface hit of a ray from the axis of `part` at `u`, direction `dir` in the
+    /// axis frame (t, v, w); `radius` is how far (fraction of height) the surface was.
+    Ray {
+        /// The part.
+        part: Part,
+        /// The feature the ray's origin is placed from.
+        anchor: Feature,
+        /// Distance of the origin past the feature, fraction of height.
+        offset: Real,
+        /// Unit direction in the frame.
+        dir: [Real; 3],
+        /// Hit distance on the body it was learned from, as a fraction of its height.
+        radius: Real,
+    },
+    /// The vertex farthest along `dir` (frame of `part` at its extremity) among the vertices
+    /// whose surface distance from the extremity lies in `window` (fractions of height).
+    Extreme {
+        /// The part.
+        part: Part,
+        /// Unit direction in the frame.
+        dir: [Real; 3],
+        /// Surface distances from the extremity, fractions of height.
+        window: [Real; 2],
+    },
+    /// The first downward-facing surface straight above the gap between the legs, at the
+    /// torso axis's depth moved `front` (fraction of height) to the front.
+    Crotch {
+        /// Offset to the front of the torso axis, fraction of height.
+        front: Real,
+    },
+}
+
+/// How one contour is cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cut {
+    /// The part whose axis the contour goes around.
+    pub part: Part,
+    /// The feature the contour is placed from.
+    pub anchor: Feature,
+    /// Distance past the feature along the axis, fraction of height.
+    pub offset: Real,
+    /// Plane normal in the axis frame.
+    pub normal: [Real; 3],
+    /// Offset of the plane's point from the axis, in the frame, fraction of height.
+    pub shift: [Real; 3],
+}
+
+/// A landmark convention.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Convention {
+    /// Where it was learned.
+    pub source: String,
+    /// Landmark probes by name.
+    pub landmarks: BTreeMap<String, Probe>,
+    /// Contour cuts by name.
+    pub contours: BTreeMap<String, Cut>,
+}
+
+/// The side of a name (`l_...` left, `r_...` right).
+fn side(name: &str) -> Option<usize> {
+    if name.starts_with("l_") {
+        Some(0)
+    } else if name.starts_with("r_") {
+        Some(1)
+    } else {
+        None
+    }
+}
+
+/// Landmarks that are extreme points of the surface in some direction: the ends of the body
+/// (on the MakeHuman set the bony points along the limbs are found better by rays).
+pub fn is_extreme(name: &str) -> bool {
+    name == "head_top"
+        || name.ends_with("hand_tip")
+        || name.ends_with("_toe")
+        || name.ends_with("_heel")
+}
+
+/// The part a standard landmark or contour name belongs to.
+pub fn part_of(name: &str) -> Option<Part> {
+    let arm = [Part::LeftArm, Part::RightArm];
+    let leg = [Part::LeftLeg, Part::RightLeg];
+    let base = name.get(2..).unwrap_or("");
+    match (side(name), base) {
+        (Some(s), "shoulder" | "elbow" | "wrist" | "hand_tip" | "upper_arm" | "forearm") => {
+            Some(arm[s])
+        }
+        (Some(s), "hip" | "knee" | "ankle" | "heel" | "toe" | "thigh" | "mid_thigh" | "calf") => {
+            Some(leg[s])
+        }
+        _ => match name {
+            "head_top" | "nape" | "throat" | "crotch" | "neck" | "chest" | "waist" | "hips" => {
+                Some(Part::Torso)
+            }
+            _ => None,
+        },
+    }
+}
+
+/// The feature a standard landmark or contour is placed from: the one whose distance to it
+/// varies least between bodies (measured on the MakeHuman set: the toe tip for the foot and
+/// shin, the narrowest knee section for the knee, the crotch's height for the thigh, the wrist
+/// for the forearm and elbow, the shoulder's growth for the upper arm, the crotch for the
+/// trunk, the head top for the neck).
+pub fn anchor_of(name: &str) -> Option<Feature> {
+    let base = if side(name).is_some() {
+        name.get(2..).unwrap_or("")
+    } else {
+        name
+    };
+    Some(match base {
+        "hand_tip" | "toe" | "heel" | "ankle" | "calf" => Feature::Tip,
+        "wrist" | "elbow" | "forearm" => Feature::Wrist,
+        "shoulder" | "upper_arm" => Feature::Shoulder,
+        "knee" => Feature::Knee,
+        "hip" | "thigh" | "mid_thigh" => Feature::CrotchLevel,
+        "crotch" | "hips" | "waist" | "chest" => Feature::Crotch,
+        "head_top" => Feature::Top,
+        "nape" | "throat" | "neck" => Feature::NeckBase,
+        _ => return None,
+    })
+}
+
+/// Parts in [`Part`] order.
+pub const PARTS: [Part; 5] = [
+    Part::Torso,
+    Part::LeftArm,
+    Part::RightArm,
+    Part::LeftLeg,
+    Part::RightLeg,
+];
