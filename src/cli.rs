@@ -9,6 +9,7 @@ mod inspect;
 mod measure;
 mod models;
 mod normalize;
+mod open;
 mod render;
 mod samples;
 
@@ -20,8 +21,9 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "populace", version, about, long_about = None)]
 pub struct Cli {
+    /// The subcommand; none opens the workstation on the current folder.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -84,6 +86,8 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
+    /// The terminal workstation on a project folder or a database (also `populace` alone).
+    Open(open::OpenArgs),
 }
 
 /// What a subcommand returns: text for stdout, or an error with its exit code.
@@ -92,7 +96,11 @@ pub type Outcome = anyhow::Result<()>;
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let Some(command) = cli.command else {
+        return finish(open::run(&open::OpenArgs::default()));
+    };
+    let result = match command {
+        Command::Open(args) => open::run(&args),
         Command::Inspect { file, json } => inspect::run(&file, json),
         Command::Convert { input, output } => models::convert(&input, &output),
         Command::Pose {

@@ -22,12 +22,14 @@
 //! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
 //! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
+//! - [`session`], [`command`]: the workstation's document and the one command vocabulary that changes it; `tui` (feature `tui`): the terminal workstation.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
 //! terminal crates live behind the `tui` feature and only in `tui`; Rhai only in `script`.
 
 pub mod batch;
 pub mod bvh;
+pub mod command;
 pub mod error;
 pub mod fit;
 pub mod geom;
@@ -43,7 +45,10 @@ pub mod pipeline;
 pub mod render;
 pub mod rig;
 pub mod samples;
+pub mod session;
 pub mod synth;
+#[cfg(feature = "tui")]
+pub mod tui;
 
 pub use error::{Error, Location, Result};
 pub use mesh::Mesh;

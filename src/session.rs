@@ -1,0 +1,267 @@
+//! The one mutable document of the workstation: the project's reference and examples, their
+//! normalization, the database, the mappings, the body being edited, the batch queue and a log.
+//!
+//! Nothing here knows a terminal. The state changes only through
+//! [`Session::apply`](crate::command) with a [`crate::command::Command`]; slow work (normalize,
+//! analyze, map, save, export, batch) is returned by `apply` as a [`task::Work`] that the caller
+//! runs where it likes (a worker thread in the TUI, inline in tests and benchmarks), and its
+//! [`task::Outcome`] comes back as [`crate::command::Command::Finish`]. So keys, console lines
+//! and scripts share one vocabulary, and the UI thread never blocks.
+//!
+//! - [`project`]: opening a folder or a database (what is found where).
+//! - [`body`]: the body on the sliders: coordinates, targets, pins, the synthesized model.
+//! - [`task`]: the slow work as values: what to run, what it returns, how it is applied.
+
+pub mod body;
+pub mod project;
+pub mod task;
+
+use crate::fit::report::FitReport;
+use crate::geom::{Real, Vec3};
+use crate::io::db::Database;
+use crate::mapping::store::Mappings;
+use crate::model::Model;
+use crate::pca::PcaModel;
+use crate::synth::Synthesizer;
+use body::{Body, Param};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Default energy threshold of the m-method (the CLI's `--energy` default).
+pub const DEFAULT_THRESHOLD: Real = 0.99;
+/// Most lines kept in the session log.
+pub const MAX_LOG: usize = 500;
+
+/// Where an example stands.
+#[derive(Debug, Clone)]
+pub enum ExampleStatus {
+    /// Loaded, not normalized yet.
+    Pending,
+    /// Normalized (now or in an earlier run, read from `normalized/`).
+    Normalized(Arc<Fit>),
+    /// Loading or normalizing failed; the reason.
+    Failed(String),
+}
+
+/// A normalized example.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The normalized model (the reference's topology, the example's rest shape).
+    pub model: Model,
+    /// The fitted reference in the example's frame and pose (for the side-by-side view);
+    /// `None` when read back from disk.
+    pub fitted: Option<Vec<Vec3>>,
+    /// The normalizer's report (from `normalized/report.json` when read back).
+    pub report: FitReport,
+}
+
+/// One example of the project.
+#[derive(Debug, Clone)]
+pub struct Example {
+    /// Name (the file stem).
+    pub name: String,
+    /// Its file.
+    pub path: PathBuf,
+    /// The loaded example, unless loading failed.
+    pub model: Option<Arc<Model>>,
+    /// Normalization state.
+    pub status: ExampleStatus,
+}
+
+impl Example {
+    /// The fit, when normalized.
+    pub fn fit(&self) -> Option<&Arc<Fit>> {
+        match &self.status {
+            ExampleStatus::Normalized(f) => Some(f),
+            _ => None,
+        }
+    }
+}
+
+/// How serious a log line is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    /// Something happened.
+    Info,
+    /// Something failed; the text says what to do.
+    Error,
+}
+
+/// One line of the session log.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogLine {
+    /// Severity.
+    pub level: Level,
+    /// The text (may span lines).
+    pub text: String,
+}
+
+/// The database and everything derived from it.
+#[derive(Debug, Clone)]
+pub struct Space {
+    /// The database (the selected components).
+    pub db: Arc<Database>,
+    /// The same space with every component, when analyzed in this session (so the threshold
+    /// can be raised again without a new PCA).
+    pub full: Option<Arc<PcaModel>>,
+    /// Its synthesizer.
+    pub synth: Arc<Synthesizer>,
+    /// Its mappings (stored in the database or learned when it was installed).
+    pub mappings: Arc<Mappings>,
+    /// The sliders of the intuitive parameters, with their ranges.
+    pub params: Vec<Param>,
+}
+
+/// The last GA run (live while it runs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaRun {
+    /// The measurement learned.
+    pub parameter: String,
+    /// The example it started from.
+    pub example: String,
+    /// Best fitness per generation so far.
+    pub best_fitness: Vec<Real>,
+    /// Generations in all.
+    pub iterations: usize,
+    /// Largest change of another measurement (cm), once finished.
+    pub crosstalk_cm: Option<Real>,
+}
+
+/// The workstation's document.
+#[derive(Debug, Clone)]
+pub struct Session {
+    pub(crate) dir: PathBuf,
+    pub(crate) reference: Option<(Option<PathBuf>, Arc<Model>)>,
+    pub(crate) examples: Vec<Example>,
+    pub(crate) space: Option<Space>,
+    pub(crate) db_path: PathBuf,
+    pub(crate) db_saved: bool,
+    pub(crate) threshold: Real,
+    pub(crate) body: Body,
+    pub(crate) batch: Vec<(String, Vec<Real>)>,
+    pub(crate) ga: Option<GaRun>,
+    pub(crate) log: Vec<LogLine>,
+    pub(crate) revision: u64,
+    pub(crate) exports: usize,
+}
+
+impl Session {
+    /// An empty session whose outputs go to `dir`.
+    pub fn empty(dir: impl Into<PathBuf>) -> Session {
+        let dir = dir.into();
+        Session {
+            db_path: dir.join(project::DB_FILE),
+            dir,
+            reference: None,
+            examples: Vec::new(),
+            space: None,
+            db_saved: false,
+            threshold: DEFAULT_THRESHOLD,
+            body: Body::default(),
+            batch: Vec::new(),
+            ga: None,
+            log: Vec::new(),
+            revision: 0,
+            exports: 0,
+        }
+    }
+
+    /// The project folder (outputs go to `normalized/`, `export/`, `batch/` under it).
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The reference and its file (`None` when it came from the database).
+    pub fn reference(&self) -> Option<(Option<&Path>, &Model)> {
+        self.reference
+            .as_ref()
+            .map(|(p, m)| (p.as_deref(), m.as_ref()))
+    }
+
+    /// The examples, in file-name order.
+    pub fn examples(&self) -> &[Example] {
+        &self.examples
+    }
+
+    /// The database and its derived synthesizer and mappings, when there is one.
+    pub fn space(&self) -> Option<&Space> {
+        self.space.as_ref()
+    }
+
+    /// The database.
+    pub fn database(&self) -> Option<&Database> {
+        self.space.as_ref().map(|s| s.db.as_ref())
+    }
+
+    /// Where `save` writes the database, and whether the database there is up to date.
+    pub fn database_file(&self) -> (&Path, bool) {
+        (&self.db_path, self.db_saved)
+    }
+
+    /// The energy threshold of the next analysis.
+    pub fn threshold(&self) -> Real {
+        self.threshold
+    }
+
+    /// Components the threshold keeps, from the database's eigenvalues (what the next
+    /// analysis will keep), when there is a database.
+    pub fn kept_at_threshold(&self) -> Option<usize> {
+        let db = self.database()?;
+        let energy = crate::pca::select::cumulative_energy(db.pca().eigenvalues());
+        Some(crate::pca::select::m_method(&energy, self.threshold))
+    }
+
+    /// The body on the sliders.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// Bodies queued for the next batch: name and coordinates.
+    pub fn batch(&self) -> &[(String, Vec<Real>)] {
+        &self.batch
+    }
+
+    /// The last GA run.
+    pub fn ga(&self) -> Option<&GaRun> {
+        self.ga.as_ref()
+    }
+
+    /// The log, oldest first.
+    pub fn log(&self) -> &[LogLine] {
+        &self.log
+    }
+
+    /// A counter bumped by every change (views cache on it).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Normalized models of the examples, in order.
+    pub fn normalized_models(&self) -> Vec<Model> {
+        self.examples
+            .iter()
+            .filter_map(|e| e.fit().map(|f| f.model.clone()))
+            .collect()
+    }
+
+    pub(crate) fn info(&mut self, text: impl Into<String>) {
+        self.push_log(Level::Info, text.into());
+    }
+
+    pub(crate) fn error(&mut self, text: impl Into<String>) {
+        self.push_log(Level::Error, text.into());
+    }
+
+    fn push_log(&mut self, level: Level, text: String) {
+        self.log.push(LogLine { level, text });
+        if self.log.len() > MAX_LOG {
+            let drop = self.log.len() - MAX_LOG;
+            self.log.drain(..drop);
+        }
+        self.revision += 1;
+    }
+
+    pub(crate) fn touch(&mut self) {
+        self.revision += 1;
+    }
+}
