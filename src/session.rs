@@ -244,6 +244,11 @@ impl Session {
             .collect()
     }
 
+    /// `path` as the log shows it: relative to the project folder when inside it.
+    pub fn show(&self, path: &Path) -> String {
+        shown(&self.dir, path)
+    }
+
     pub(crate) fn info(&mut self, text: impl Into<String>) {
         self.push_log(Level::Info, text.into());
     }
@@ -264,4 +269,12 @@ impl Session {
     pub(crate) fn touch(&mut self) {
         self.revision += 1;
     }
+}
+
+/// `path` relative to `dir` when inside it, else as given.
+pub fn shown(dir: &Path, path: &Path) -> String {
+    path.strip_prefix(dir)
+        .ok()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| path.display().to_string(), |p| p.display().to_string())
 }

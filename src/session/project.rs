@@ -187,11 +187,14 @@ impl Session {
             s.install_space(space);
             s.db_path = db.clone();
             s.db_saved = true;
-            s.info(format!("opened database {}", db.display()));
+            s.info(format!("opened database {}", s.show(&db)));
         }
         s.info(format!(
             "opened {}: {} examples, {} normalized",
-            path.display(),
+            path.file_name().map_or_else(
+                || path.display().to_string(),
+                |n| n.to_string_lossy().into_owned()
+            ),
             s.examples.len(),
             s.examples.iter().filter(|e| e.fit().is_some()).count()
         ));
@@ -213,7 +216,7 @@ impl Session {
         s.install_space(space_of(db, None)?);
         s.db_path = path.to_path_buf();
         s.db_saved = true;
-        s.info(format!("opened database {}", path.display()));
+        s.info(format!("opened database {}", s.show(path)));
         Ok(s)
     }
 

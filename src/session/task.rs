@@ -189,15 +189,16 @@ impl Session {
                         .join(EXPORT_DIR)
                         .join(format!("body_{:03}.glb", self.exports))
                 });
+                let shown = self.show(&path);
                 Box::new(move |job| {
-                    job.progress(0, 1, format!("writing {}", path.display()));
+                    job.progress(0, 1, format!("writing {shown}"));
                     mkdir_parent(&path)?;
                     let mut m = (*model).clone();
                     m.name = io::model_name(&path);
                     io::save(&m, &path)?;
                     Ok(Outcome::Wrote(
                         vec![path.clone()],
-                        format!("exported {}", path.display()),
+                        format!("exported {shown}"),
                     ))
                 })
             }
@@ -365,6 +366,7 @@ impl Session {
             .and_then(|(p, _)| p.clone())
             .map(|p| p.display().to_string());
         let norm_dir = self.dir.join(NORMALIZED_DIR);
+        let db_shown = self.show(&db_path);
         if db.is_none() && fits.is_empty() {
             return Err(Error::invalid(
                 "save",
@@ -397,15 +399,24 @@ impl Session {
                 wrote.push(p);
             }
             if let Some((db, maps)) = db {
-                job.progress(total - 1, total, format!("writing {}", db_path.display()));
+                job.progress(total - 1, total, format!("writing {db_shown}"));
                 let mut d = (*db).clone();
                 maps.store(&mut d);
                 mkdir_parent(&db_path)?;
                 d.save(&db_path)?;
                 wrote.push(db_path.clone());
             }
-            let n = wrote.len();
-            Ok(Outcome::Wrote(wrote, format!("saved {n} file(s)")))
+            let mut what = Vec::new();
+            if wrote.contains(&db_path) {
+                what.push(db_shown);
+            }
+            if !fits.is_empty() {
+                what.push(format!("{} normalized models", fits.len()));
+            }
+            Ok(Outcome::Wrote(
+                wrote,
+                format!("saved {}", what.join(" and ")),
+            ))
         }))
     }
 
@@ -420,6 +431,7 @@ impl Session {
         }
         let members = self.batch.clone();
         let dir = self.dir.join(BATCH_DIR);
+        let shown = self.show(&dir);
         Ok(Box::new(move |job| {
             std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
             let done = std::sync::atomic::AtomicUsize::new(0);
@@ -451,7 +463,7 @@ impl Session {
             files.push(mp);
             Ok(Outcome::Wrote(
                 files,
-                format!("wrote a batch of {n} bodies to {}", dir.display()),
+                format!("wrote a batch of {n} bodies to {shown}/"),
             ))
         }))
     }

@@ -65,11 +65,11 @@ fn summary(app: &App, wide: bool) -> Vec<Line<'static>> {
             out.push(Line::from(vec![
                 Span::styled("Database ", th.title()),
                 Span::raw(format!(
-                    "{} examples, {} of {} components, {:.2}% energy",
-                    p.example_count(),
+                    "{} of {} kept ({:.2}% energy), {} examples",
                     p.kept(),
                     p.eigenvalues().len(),
-                    sel.energy * 100.0
+                    sel.energy * 100.0,
+                    p.example_count(),
                 )),
                 Span::styled(
                     format!(

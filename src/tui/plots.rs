@@ -38,7 +38,9 @@ struct Plot {
 
 fn fmt_tick(v: f64) -> String {
     let a = v.abs();
-    if a >= 1000.0 || (a > 0.0 && a < 0.01) {
+    if v.fract() == 0.0 && a < 1e6 {
+        format!("{v:.0}")
+    } else if a >= 1000.0 || (a > 0.0 && a < 0.01) {
         format!("{v:.1e}")
     } else if a >= 100.0 {
         format!("{v:.0}")
@@ -69,7 +71,11 @@ fn draw(p: Plot, area: Rect, buf: &mut Buffer, th: &Theme) {
         Axis::default()
             .title(Span::styled(name, th.dim()))
             .bounds([lo, hi])
-            .labels([fmt_tick(lo), fmt_tick((lo + hi) / 2.0), fmt_tick(hi)])
+            .labels([
+                fmt_tick(lo),
+                fmt_tick(((lo + hi) / 2.0 * 100.0).round() / 100.0),
+                fmt_tick(hi),
+            ])
             .style(th.dim())
     };
     Chart::new(ds)
@@ -101,7 +107,13 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
         return (0.0, 1.0);
     }
     let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-9);
-    (lo - pad, hi + pad)
+    // Errors and distances are not negative; neither is their axis.
+    let bottom = if lo >= 0.0 {
+        (lo - pad).max(0.0)
+    } else {
+        lo - pad
+    };
+    (bottom, hi + pad)
 }
 
 fn energy(app: &App) -> Result<Plot, String> {
@@ -116,54 +128,53 @@ fn energy(app: &App) -> Result<Plot, String> {
     let k_new = app.session.kept_at_threshold().unwrap_or(0);
     let k_now = db.pca().kept();
     let th = &app.theme;
-    let share = ev
-        .iter()
-        .enumerate()
-        .map(|(i, l)| ((i + 1) as f64, l / total.max(1e-300)))
-        .collect();
-    let cumulative = db
-        .pca()
-        .energy()
+    let energy = db.pca().energy();
+    let cumulative: Vec<(f64, f64)> = energy
         .iter()
         .enumerate()
         .map(|(i, e)| ((i + 1) as f64, *e))
         .collect();
-    let x1 = r.max(2) as f64;
+    // The first component of a body set holds most of the variance; the axis starts just
+    // below it (and the threshold) so the knee of the curve shows.
+    let first = energy.first().copied().unwrap_or(0.0).min(t);
+    let lo = ((first - 0.02) * 20.0).floor().max(0.0) / 20.0;
+    let x1 = r.max(2) as f64 + 0.5;
     let note = if k_new == k_now {
         format!("{k_now} of {r} kept")
     } else {
         format!("{k_now} kept, {k_new} at the new threshold (a applies)")
     };
+    let pc1 = ev.first().map_or(0.0, |l| l / total.max(1e-300) * 100.0);
     Ok(Plot {
-        title: format!("Energy: threshold {t:.3} · {note}"),
+        title: format!("Energy: threshold {t:.3} · {note} · pc1 {pc1:.1}%"),
         series: vec![
             Series {
-                name: "share".into(),
-                points: share,
-                kind: GraphType::Bar,
-                style: th.series(0),
-            },
-            Series {
                 name: "cumulative".into(),
-                points: cumulative,
+                points: cumulative.clone(),
                 kind: GraphType::Line,
                 style: th.series(1),
             },
             Series {
+                name: "component".into(),
+                points: cumulative,
+                kind: GraphType::Scatter,
+                style: th.series(0),
+            },
+            Series {
                 name: "threshold".into(),
-                points: vec![(1.0, t), (x1, t)],
+                points: vec![(0.5, t), (x1, t)],
                 kind: GraphType::Line,
                 style: th.series(2),
             },
             Series {
                 name: "kept".into(),
-                points: vec![(k_new as f64, 0.0), (k_new as f64, 1.0)],
+                points: vec![(k_new as f64, lo), (k_new as f64, 1.0)],
                 kind: GraphType::Line,
                 style: th.series(3),
             },
         ],
-        x: (1.0, x1, "component".into()),
-        y: (0.0, 1.0, "energy".into()),
+        x: (0.5, x1, "components".into()),
+        y: (lo, 1.0, "energy".into()),
     })
 }
 

@@ -240,10 +240,13 @@ fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Cells, String>, String
             l.with_color(*color).with_offset(*off)
         })
         .collect();
-    let img = match render_layers(&layers, &cam, &opts) {
+    let mut img = match render_layers(&layers, &cam, &opts) {
         Ok(i) => i,
         Err(e) => return (Err(e.to_string()), sc.caption),
     };
+    if app.theme.mode == ColorMode::None {
+        silhouette(&mut img);
+    }
     (
         Ok(halfblocks(
             &img,
@@ -253,6 +256,17 @@ fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Cells, String>, String
         )),
         sc.caption,
     )
+}
+
+/// Without colour the cells show shape by brightness: every pixel that is not the black
+/// ground becomes white, so shading cannot break the silhouette (wire edges and the ground
+/// stay black).
+fn silhouette(img: &mut crate::render::Image) {
+    for px in img.data_mut().chunks_exact_mut(4) {
+        let on = px[0] as u32 + px[1] as u32 + px[2] as u32 > 24;
+        let v = if on { 255 } else { 0 };
+        px[..3].fill(v);
+    }
 }
 
 /// Draws the preview into `area` of `buf`; returns its caption.

@@ -110,9 +110,9 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         0
     };
     let w = area.width as usize;
-    let value_w = 20.min(w / 3);
-    let name_w = NAME.min(w / 4);
-    let bar_w = w.saturating_sub(name_w + value_w + 4);
+    let value_w = 15.min(w / 2);
+    let name_w = NAME.min((w / 4).max(10));
+    let bar_w = w.saturating_sub(name_w + value_w + 5);
     let lines: Vec<Line> = rows
         .iter()
         .enumerate()
@@ -120,7 +120,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .take(h)
         .map(|(i, r)| {
             let sel = i == app.slider;
-            let mark = if r.pinned { "P" } else { " " };
+            let mark = if r.pinned { " P" } else { "  " };
             let name: String = r.name.chars().take(name_w).collect();
             let mut spans = vec![
                 Span::styled(
@@ -170,7 +170,11 @@ pub fn summary(app: &App) -> String {
         ),
         None => {
             let pins = s.body().state.pins.len();
-            format!("{} pinned (none: default pins) · {batch}", pins)
+            if pins == 0 {
+                format!("pins: default · {batch}")
+            } else {
+                format!("{pins} pinned · {batch}")
+            }
         }
     }
 }

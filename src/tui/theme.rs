@@ -111,6 +111,7 @@ impl Theme {
             o.background = (Rgb::BLACK, Rgb::BLACK);
             o.floor = crate::render::Floor::None;
             o.color = Rgb(235, 235, 235);
+            o.wire_color = Rgb::BLACK;
         } else {
             o.background = (Rgb(28, 30, 36), Rgb(70, 74, 84));
         }

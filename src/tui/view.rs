@@ -7,7 +7,7 @@ use super::{pipeline, plots, preview, sliders};
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget};
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
@@ -89,31 +89,45 @@ fn render_bar(app: &App, area: Rect, buf: &mut Buffer) {
 
 fn render_help(app: &App, area: Rect, buf: &mut Buffer) {
     let th = &app.theme;
-    let w = area.width.clamp(20, 76);
     let items = keys::listed(app.screen, false);
-    let h = (items.len() as u16 + 2).min(area.height);
+    // Two columns when one would not fit the height.
+    let inner_h = area.height.saturating_sub(2).max(1) as usize;
+    let cols = if items.len() > inner_h && area.width >= 60 {
+        2
+    } else {
+        1
+    };
+    let per_col = items.len().div_ceil(cols);
+    let w = area.width.min(if cols == 2 { 100 } else { 50 });
+    let h = (per_col as u16 + 2).min(area.height);
     let r = Rect::new(area.x + (area.width - w) / 2, area.y, w, h);
     Clear.render(r, buf);
-    let lines: Vec<Line> = items
-        .iter()
-        .map(|b| {
-            Line::from(vec![
-                Span::styled(format!("{:>12}  ", b.label), th.key()),
-                Span::raw(b.help),
-            ])
-        })
-        .collect();
-    Paragraph::new(lines)
-        .block(Block::default().borders(Borders::ALL).title(Span::styled(
-            format!("Keys: {} (any key closes)", app.screen.title()),
-            th.title(),
-        )))
-        .render(r, buf);
+    let block = Block::default().borders(Borders::ALL).title(Span::styled(
+        format!("Keys: {} (any key closes)", app.screen.title()),
+        th.title(),
+    ));
+    let inner = block.inner(r);
+    block.render(r, buf);
+    let parts = Layout::horizontal(vec![Constraint::Ratio(1, cols as u32); cols]).split(inner);
+    for (c, part) in parts.iter().enumerate() {
+        let lines: Vec<Line> = items
+            .iter()
+            .skip(c * per_col)
+            .take(per_col)
+            .map(|b| {
+                Line::from(vec![
+                    Span::styled(format!("{:>11}  ", b.label), th.key()),
+                    Span::raw(b.help),
+                ])
+            })
+            .collect();
+        Paragraph::new(lines).render(*part, buf);
+    }
 }
 
 fn render_preview(app: &App, area: Rect, buf: &mut Buffer) {
     // The image gets a bit over half the width; the sliders need about 40 columns.
-    let side = (area.width * 9 / 20).clamp(30.min(area.width), 72);
+    let side = (area.width * 9 / 20).clamp(38.min(area.width), 72);
     let [img, panel] =
         Layout::horizontal([Constraint::Min(10), Constraint::Length(side)]).areas(area);
     let [cap, pic] = Layout::vertical([Constraint::Length(1), Constraint::Min(1)]).areas(img);
@@ -178,25 +192,35 @@ fn render_console(app: &App, area: Rect, buf: &mut Buffer) {
     ));
     let inner = block.inner(out);
     block.render(out, buf);
+    // Wrap here, so the newest lines are the ones that show at the bottom.
     let h = inner.height as usize;
+    let w = inner.width.max(1) as usize;
     let end = c.output.len().saturating_sub(c.scroll);
-    let start = end.saturating_sub(h);
-    let lines: Vec<Line> = c.output[start..end]
-        .iter()
-        .map(|l| {
-            let st = if l.error {
-                th.error()
-            } else if l.input {
-                th.key()
-            } else {
-                th.text()
-            };
-            Line::styled(l.text.clone(), st)
-        })
-        .collect();
-    Paragraph::new(lines)
-        .wrap(Wrap { trim: false })
-        .render(inner, buf);
+    let mut rows: Vec<Line> = Vec::new();
+    for l in c.output[..end].iter().rev() {
+        let st = if l.error {
+            th.error()
+        } else if l.input {
+            th.key()
+        } else {
+            th.text()
+        };
+        let chars: Vec<char> = l.text.chars().collect();
+        let pieces: Vec<String> = if chars.is_empty() {
+            vec![String::new()]
+        } else {
+            chars.chunks(w).map(|p| p.iter().collect()).collect()
+        };
+        for p in pieces.into_iter().rev() {
+            rows.push(Line::styled(p, st));
+        }
+        if rows.len() >= h {
+            break;
+        }
+    }
+    rows.truncate(h);
+    rows.reverse();
+    Paragraph::new(rows).render(inner, buf);
     let mut ilines: Vec<Line> = c
         .pending
         .iter()

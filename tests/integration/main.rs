@@ -14,3 +14,5 @@ mod pca;
 mod regressor;
 mod render;
 mod samples;
+#[cfg(feature = "tui")]
+mod tui;

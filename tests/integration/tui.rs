@@ -1,0 +1,467 @@
+//! The workstation: every screen at 80x24 and 160x48 as insta snapshots of a deterministic
+//! session built on the samples (normalize, analyze, GA, slider moves, all run inline), the
+//! session's commands end to end with their files, and the real binary driven in tmux.
+
+use crate::common;
+use populace::command::Command;
+use populace::job::Job;
+use populace::render::cells::ColorMode;
+use populace::session::Session;
+use populace::session::task::Task;
+use populace::tui::app::{App, Screen};
+use populace::tui::console::Commands;
+use populace::tui::jobs::Jobs;
+use populace::tui::keys::Action;
+use populace::tui::theme::Theme;
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// A fresh copy of the samples (reference and examples, no outputs) under the target dir.
+fn project(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("tui")
+        .join(name)
+        .join("project");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let samples = common::root().join("samples");
+    for e in std::fs::read_dir(&samples).unwrap() {
+        let p = e.unwrap().path();
+        let n = p.file_name().unwrap().to_string_lossy().into_owned();
+        if n.starts_with("reference") || n.starts_with("example_") {
+            std::fs::copy(&p, dir.join(&n)).unwrap();
+        }
+    }
+    dir
+}
+
+fn app(session: Session) -> App {
+    App::with(session, Theme::plain(), Jobs::inline(), Box::new(Commands))
+}
+
+/// Runs what the last action started (inline jobs finish at once) and applies it.
+fn settle(app: &mut App) {
+    app.tick(Instant::now());
+    assert!(app.jobs.running().is_empty());
+}
+
+/// The samples normalized, analyzed, a GA run, and a body edited: built once per test run.
+fn built() -> &'static Session {
+    static S: OnceLock<Session> = OnceLock::new();
+    S.get_or_init(|| {
+        let dir = project("built");
+        let s = Session::open(&dir, None, &Job::silent()).unwrap();
+        assert_eq!(s.examples().len(), 12);
+        let mut a = app(s);
+        a.act(Action::NormalizeAll);
+        settle(&mut a);
+        assert_eq!(
+            a.session.normalized_models().len(),
+            12,
+            "{:?}",
+            a.session.log()
+        );
+        a.act(Action::Analyze);
+        settle(&mut a);
+        assert!(a.session.space().is_some(), "{:?}", a.session.log());
+        a.apply(Command::Run(Task::MapGa {
+            parameter: "stature".into(),
+            example: 0,
+            full: false,
+        }));
+        settle(&mut a);
+        for line in ["set stature 180", "pin waist", "set pc2 1", "send"] {
+            let c = Command::parse(line, &a.session).unwrap();
+            a.apply(c);
+        }
+        a.session
+    })
+}
+
+fn draw(app: &App, w: u16, h: u16) -> String {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| f.render_widget(app, f.area())).unwrap();
+    t.backend().to_string()
+}
+
+#[test]
+fn every_screen_at_80x24_and_160x48() {
+    let mut a = app(built().clone());
+    for (w, h) in [(80, 24), (160, 48)] {
+        for s in Screen::ALL {
+            a.screen = s;
+            if s == Screen::Console {
+                use ratatui::crossterm::event::{KeyCode, KeyEvent};
+                for line in ["help", "set pc1 0.5", "pin nose"] {
+                    for ch in line.chars() {
+                        a.key(&KeyEvent::from(KeyCode::Char(ch)));
+                    }
+                    a.key(&KeyEvent::from(KeyCode::Enter));
+                }
+            }
+            let name = format!("{}_{w}x{h}", s.title().to_lowercase());
+            insta::assert_snapshot!(name, draw(&a, w, h));
+        }
+    }
+    a.screen = Screen::Plots;
+    for p in 1..4 {
+        a.plot = p;
+        insta::assert_snapshot!(format!("plot{p}_80x24"), draw(&a, 80, 24));
+    }
+    a.screen = Screen::Preview;
+    a.act(Action::Help);
+    insta::assert_snapshot!("help_80x24", draw(&a, 80, 24));
+    a.key(&ratatui::crossterm::event::KeyEvent::from(
+        ratatui::crossterm::event::KeyCode::Esc,
+    ));
+    assert!(!a.help, "Esc closes the key list");
+    a.act(Action::CycleSource);
+    a.act(Action::CycleSource);
+    insta::assert_snapshot!("compare_80x24", draw(&a, 80, 24));
+}
+
+#[test]
+fn the_preview_draws_colour_cells_and_follows_the_camera() {
+    let mut a = App::with(
+        built().clone(),
+        Theme {
+            mode: ColorMode::Ansi256,
+        },
+        Jobs::inline(),
+        Box::new(Commands),
+    );
+    a.screen = Screen::Preview;
+    let mut t = Terminal::new(TestBackend::new(80, 24)).unwrap();
+    let grab = |a: &App, t: &mut Terminal<TestBackend>| {
+        t.draw(|f| f.render_widget(a, f.area())).unwrap();
+        let b = t.backend().buffer().clone();
+        (0..20u16)
+            .map(|y| {
+                (0..40u16)
+                    .map(|x| format!("{:?}", b[(x, y + 2)].fg))
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+    };
+    let front = grab(&a, &mut t);
+    assert!(
+        front.iter().any(|r| r.contains("Indexed")),
+        "256-colour cells"
+    );
+    a.act(Action::Orbit(3, 0));
+    let side = grab(&a, &mut t);
+    assert_ne!(front, side, "orbiting changes the frame");
+    a.act(Action::Wireframe);
+    a.act(Action::Landmarks);
+    a.act(Action::Play);
+    a.tick(Instant::now());
+    std::thread::sleep(Duration::from_millis(150));
+    a.tick(Instant::now());
+    assert!(a.play.unwrap() > 0.0, "the walk advances");
+    assert_ne!(grab(&a, &mut t), side);
+}
+
+#[test]
+fn sliders_pins_undo_batch_export_and_save_write_real_files() {
+    let s = built().clone();
+    let dir = s.dir().to_path_buf();
+    let mut a = app(s);
+    let st = a.session.body().measured("stature").unwrap();
+    assert!(
+        (st - 180.0).abs() < 0.5,
+        "the stature target is reached: {st}"
+    );
+    assert!(a.session.body().state.pins.contains("waist"));
+    // A component move drops the measurement targets; undo brings them back.
+    a.apply(Command::SetParameter {
+        name: "stature".into(),
+        value: 182.0,
+    });
+    let y = a.session.body().state.y.clone();
+    a.apply(Command::SetComponent {
+        index: 0,
+        sigma: 2.0,
+    });
+    assert!(a.session.body().state.targets.is_empty());
+    let moved = a.session.body().measured("stature").unwrap();
+    assert!((moved - 182.0).abs() > 0.5);
+    a.apply(Command::Undo);
+    assert_eq!(a.session.body().state.targets.get("stature"), Some(&182.0));
+    assert_eq!(a.session.body().state.y, y);
+    // A pinned waist holds while the stature moves again.
+    let waist = a.session.body().measured("waist").unwrap();
+    a.apply(Command::SetParameter {
+        name: "stature".into(),
+        value: 176.0,
+    });
+    let w2 = a.session.body().measured("waist").unwrap();
+    assert!((w2 - waist).abs() < 0.5, "pinned waist {waist} -> {w2}");
+    // Random draws are seeded.
+    a.apply(Command::Random { seed: 3 });
+    let y3 = a.session.body().state.y.clone();
+    a.apply(Command::Reset);
+    assert!(a.session.body().state.y.iter().all(|v| *v == 0.0));
+    a.apply(Command::Random { seed: 3 });
+    assert_eq!(a.session.body().state.y, y3);
+    // Batch, export, save.
+    a.act(Action::SendToBatch);
+    assert_eq!(a.session.batch().len(), 2);
+    a.act(Action::Batch);
+    settle(&mut a);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("batch/manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["members"].as_array().unwrap().len(), 2);
+    let b0 = populace::io::load(dir.join("batch/body_000.glb")).unwrap();
+    assert!(b0.rig.is_some() && b0.clip("walk").is_some());
+    a.act(Action::Export);
+    settle(&mut a);
+    let e = populace::io::load(dir.join("export/body_000.glb")).unwrap();
+    let body = &a.session.body().model.as_ref().unwrap().mesh.positions;
+    assert_eq!(e.mesh.positions.len(), body.len());
+    let far = e
+        .mesh
+        .positions
+        .iter()
+        .zip(body)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        far < 1e-5,
+        "the exported body is the body on the sliders ({far} m)"
+    );
+    assert!(e.rig.is_some());
+    a.act(Action::Save);
+    settle(&mut a);
+    assert!(a.session.database_file().1, "{:?}", a.session.log().last());
+    // Reopening finds the database and the normalized examples with their reports.
+    let back = Session::open(&dir, None, &Job::silent()).unwrap();
+    assert_eq!(back.normalized_models().len(), 12);
+    let db = back.database().unwrap();
+    assert_eq!(db.pca().kept(), a.session.database().unwrap().pca().kept());
+    assert!(back.space().unwrap().mappings.ga.contains_key("stature"));
+    let f = back.examples()[0].fit().unwrap();
+    assert!(f.report.to_example.mean_mm.is_finite());
+}
+
+#[test]
+fn the_threshold_moves_the_kept_count_and_analyze_applies_it() {
+    let mut a = app(built().clone());
+    let k = a.session.database().unwrap().pca().kept();
+    a.apply(Command::SetThreshold(0.9));
+    let k9 = a.session.kept_at_threshold().unwrap();
+    assert!(k9 < k, "{k9} < {k}");
+    assert_eq!(
+        a.session.database().unwrap().pca().kept(),
+        k,
+        "not applied yet"
+    );
+    a.act(Action::Analyze);
+    settle(&mut a);
+    assert_eq!(a.session.database().unwrap().pca().kept(), k9);
+    assert_eq!(a.session.body().state.y.len(), k9);
+    a.apply(Command::SetThreshold(0.999));
+    a.act(Action::Analyze);
+    settle(&mut a);
+    assert!(
+        a.session.database().unwrap().pca().kept() > k,
+        "raised again without a new PCA"
+    );
+}
+
+#[test]
+fn a_background_job_reports_progress_and_esc_cancels_it() {
+    let mut a = App::with(
+        built().clone(),
+        Theme::plain(),
+        Jobs::threaded(),
+        Box::new(Commands),
+    );
+    a.apply(Command::Run(Task::MapGa {
+        parameter: "stature".into(),
+        example: 1,
+        full: true,
+    }));
+    assert_eq!(a.jobs.running().len(), 1);
+    let t0 = Instant::now();
+    while a.session.ga().is_none_or(|g| g.best_fitness.is_empty())
+        && t0.elapsed() < Duration::from_secs(60)
+    {
+        std::thread::sleep(Duration::from_millis(20));
+        a.tick(Instant::now());
+    }
+    assert!(
+        !a.session.ga().unwrap().best_fitness.is_empty(),
+        "live GA fitness"
+    );
+    a.act(Action::Cancel);
+    for c in a.jobs.wait(Duration::from_secs(60)) {
+        a.apply(c);
+    }
+    assert!(a.jobs.running().is_empty());
+    let last = &a.session.log().last().unwrap().text;
+    assert!(last.contains("cancelled"), "{last}");
+}
+
+#[test]
+fn the_binary_refuses_without_a_terminal_and_benchmarks_frames() {
+    let dir = built().dir().to_path_buf();
+    let o = common::populace(&dir, &["open", "."]);
+    let (_, err) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("not a terminal") && err.contains("populace run"),
+        "{err}"
+    );
+    let empty = project("bench-empty");
+    let o = common::populace(&empty, &["open", ".", "--bench-frames", "4"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::text(&o).1.contains("no database"));
+    // The saved project of the test above may not exist yet; make one here.
+    let p = project("bench");
+    let mut a = app(Session::open(&p, None, &Job::silent()).unwrap());
+    a.act(Action::NormalizeAll);
+    settle(&mut a);
+    a.act(Action::Analyze);
+    settle(&mut a);
+    a.act(Action::Save);
+    settle(&mut a);
+    let o = common::populace(
+        &p,
+        &["open", ".", "--bench-frames", "8", "--size", "100x30"],
+    );
+    let (out, err) = common::text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.starts_with("frames at 100x30 cells, 2600 vertices"),
+        "{out}"
+    );
+    assert!(
+        out.contains("component") && out.contains("stature"),
+        "{out}"
+    );
+}
+
+fn tmux(sock: &str, args: &[&str]) -> std::process::Output {
+    std::process::Command::new("tmux")
+        .args(["-L", sock, "-f", "/dev/null"])
+        .args(args)
+        .output()
+        .expect("tmux runs")
+}
+
+fn wait_for(sock: &str, what: &str, secs: u64) -> String {
+    let t0 = Instant::now();
+    loop {
+        let o = tmux(sock, &["capture-pane", "-p", "-t", "w"]);
+        let screen = String::from_utf8_lossy(&o.stdout).into_owned();
+        if screen.contains(what) {
+            return screen;
+        }
+        if t0.elapsed() > Duration::from_secs(secs) {
+            tmux(sock, &["kill-server"]);
+            panic!("waited {secs} s for {what:?}; the screen:\n{screen}");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+fn have_tmux() -> bool {
+    let ok = std::process::Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
+            panic!("CI=true but tmux is missing: apt-get install -y tmux");
+        }
+        eprintln!("skipped: tmux is not installed (apt-get install -y tmux)");
+    }
+    ok
+}
+
+#[test]
+fn end_to_end_in_tmux_analyze_move_export_quit() {
+    if !have_tmux() {
+        return;
+    }
+    let dir = project("tmux");
+    let examples: Vec<String> = (0..12).map(|i| format!("example_{i:03}.obj")).collect();
+    let mut args = vec![
+        "normalize",
+        "--reference",
+        "reference.glb",
+        "--out",
+        "normalized",
+    ];
+    args.extend(examples.iter().map(String::as_str));
+    let o = common::populace(&dir, &args);
+    assert!(o.status.success(), "{}", common::text(&o).1);
+    let sock = format!("populace-test-{}", std::process::id());
+    let bin = env!("CARGO_BIN_EXE_populace");
+    let o = tmux(
+        &sock,
+        &[
+            "new-session",
+            "-d",
+            "-s",
+            "w",
+            "-x",
+            "100",
+            "-y",
+            "30",
+            "-c",
+            dir.to_str().unwrap(),
+            "sh",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = format!("{bin} open . ; echo EXIT=$? ; stty -a > stty.txt");
+    tmux(&sock, &["send-keys", "-t", "w", &line, "Enter"]);
+    wait_for(&sock, "12 normalized", 60);
+    tmux(&sock, &["send-keys", "-t", "w", "a"]);
+    wait_for(&sock, "components (energy", 300);
+    tmux(&sock, &["send-keys", "-t", "w", "2"]);
+    wait_for(&sock, "Sliders 1/", 30);
+    for _ in 0..3 {
+        tmux(&sock, &["send-keys", "-t", "w", "l"]);
+    }
+    wait_for(&sock, "+0.30 σ", 30);
+    tmux(&sock, &["send-keys", "-t", "w", "e"]);
+    wait_for(&sock, "exported export/body_000.glb", 60);
+    tmux(&sock, &["send-keys", "-t", "w", "q"]);
+    wait_for(&sock, "EXIT=0", 30);
+    let o = tmux(
+        &sock,
+        &[
+            "display-message",
+            "-p",
+            "-t",
+            "w",
+            "#{alternate_on} #{mouse_any_flag}",
+        ],
+    );
+    let flags = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    std::thread::sleep(Duration::from_millis(300));
+    tmux(&sock, &["kill-server"]);
+    assert_eq!(
+        flags, "0 0",
+        "alternate screen and mouse capture are off after quitting"
+    );
+    let stty = std::fs::read_to_string(dir.join("stty.txt")).unwrap();
+    assert!(
+        stty.contains(" icanon") && stty.contains(" echo "),
+        "cooked mode again:\n{stty}"
+    );
+    let m = populace::io::load(dir.join("export/body_000.glb")).unwrap();
+    assert_eq!(m.mesh.vertex_count(), 2600);
+    assert!(
+        m.rig.is_some() && m.clip("walk").is_some(),
+        "a rigged body with the walk clip"
+    );
+    assert!(m.mesh.validate().is_usable());
+    assert!(Path::new(&dir.join("export/body_000.landmarks.json")).exists());
+}
