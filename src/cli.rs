@@ -4,14 +4,20 @@
 //! internal error, 2 bad input (the message names the file and the place), 130 cancelled.
 
 mod analyze;
+mod batch;
 mod bench;
+mod demo;
 mod inspect;
+mod map;
 mod measure;
 mod models;
 mod normalize;
 mod open;
 mod render;
+mod repl;
+mod run;
 mod samples;
+mod synthesize;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -84,10 +90,22 @@ enum Command {
     },
     /// PCA over normalized models into a database file (components, reference, quality).
     Analyze(analyze::AnalyzeArgs),
+    /// Learn the intuitive-parameter mappings of a database (and run the thesis's GA).
+    Map(map::MapArgs),
+    /// Make one rigged body from parameters or coordinates, or export the shape space.
+    Synthesize(synthesize::SynthArgs),
+    /// Make many rigged bodies: random draws, grids over parameters, or a JSON spec; shardable.
+    Batch(batch::BatchArgs),
+    /// Run the whole pipeline on the built-in samples into populace-demo/.
+    Demo(demo::DemoArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
     /// The terminal workstation on a project folder or a database (also `populace` alone).
     Open(open::OpenArgs),
+    /// Run a Rhai script in the sandbox (`populace run SCRIPT.rhai -- ARGS`; see docs/scripting.md).
+    Run(run::RunArgs),
+    /// The interactive script console: persistent scope, history, multi-line input, help.
+    Repl(repl::ReplArgs),
 }
 
 /// What a subcommand returns: text for stdout, or an error with its exit code.
@@ -114,8 +132,14 @@ pub fn main() -> ExitCode {
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Demo(args) => demo::run(&args),
+        Command::Batch(args) => batch::run(&args),
+        Command::Map(args) => map::run(&args),
+        Command::Synthesize(args) => synthesize::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
+        Command::Run(args) => run::run(&args),
+        Command::Repl(args) => repl::run(&args),
     };
     finish(result)
 }
@@ -137,6 +161,26 @@ fn finish(result: Outcome) -> ExitCode {
             ExitCode::from(code as u8)
         }
     }
+}
+
+/// A progress bar on stderr (drawn only on a terminal) with an ETA, and a job feeding it.
+pub fn progress(total: u64, what: &str) -> (indicatif::ProgressBar, populace::job::Job) {
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:40} [{bar:30}] {pos}/{len} {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    let b = bar.clone();
+    let job = populace::job::Job::new(populace::job::Cancel::new(), move |p| {
+        b.set_length(p.total as u64);
+        b.set_position(p.done as u64);
+        b.set_message(p.message.clone());
+    });
+    (bar, job)
 }
 
 /// Writes text to stdout, reporting a closed pipe as an error the caller maps to success.

@@ -3,7 +3,8 @@
 //!
 //! Four screens: the pipeline (reference, examples and their fits, database, mappings, jobs),
 //! the preview with the sliders (components in sigma, intuitive parameters with pins), the
-//! plots (energy and threshold, GA fitness, fitting error, quality curves) and the console.
+//! plots (energy and threshold, GA fitness, fitting error, quality curves) and the console
+//! (the Rhai engine of `populace repl`, [`scripting`]; `:CMD` lines are workstation commands).
 //!
 //! Shape (after ratatui's own apps and gitui): [`App`] holds the [`Session`] (the document,
 //! changed only by [`crate::command::Command`]s) and the view state; events become commands
@@ -26,6 +27,7 @@ pub mod keys;
 pub mod pipeline;
 pub mod plots;
 pub mod preview;
+pub mod scripting;
 pub mod sliders;
 pub mod theme;
 mod view;
@@ -82,7 +84,14 @@ pub fn run(session: Session) -> Result<()> {
         hook(info);
     }));
     execute!(std::io::stdout(), EnableMouseCapture).map_err(io_err)?;
-    let mut app = App::new(session, Theme::from_env());
+    // The console runs the Rhai engine of `populace repl`, confined to the project folder.
+    let engine = scripting::ScriptEngine::new(&session)?;
+    let mut app = App::with(
+        session,
+        Theme::from_env(),
+        jobs::Jobs::threaded(),
+        Box::new(engine),
+    );
     loop {
         app.tick(Instant::now());
         terminal

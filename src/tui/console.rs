@@ -32,8 +32,18 @@ pub enum Reply {
 pub trait Console: Send {
     /// The prompt's name.
     fn name(&self) -> &str;
+    /// The first line of the output pane.
+    fn greeting(&self) -> String {
+        "populace console: type `help` for the commands; Enter runs, a line ending in \\ continues"
+            .into()
+    }
     /// False while `source` needs more lines (an open block, say).
     fn is_complete(&self, source: &str) -> bool;
+    /// True while the engine itself holds an unfinished multi-line input (it keeps the lines
+    /// and answers once the input closes).
+    fn is_open(&self) -> bool {
+        false
+    }
     /// Evaluates `source`; replies that are ready now.
     fn submit(&mut self, source: &str, session: &Session) -> Vec<Reply>;
     /// Replies that arrived since the last call (from a worker thread).
@@ -118,16 +128,14 @@ impl ConsoleState {
             output: Vec::new(),
             scroll: 0,
         };
-        c.push_output(
-            "populace console: type `help` for the commands; Enter runs, a line ending in \\ continues",
-            false,
-        );
+        let hello = c.engine.greeting();
+        c.push_output(&hello, false);
         c
     }
 
     /// The prompt.
     pub fn prompt(&self) -> String {
-        if self.pending.is_empty() {
+        if self.pending.is_empty() && !self.engine.is_open() {
             format!("{}> ", self.engine.name())
         } else {
             format!("{}. ", " ".repeat(self.engine.name().len()))

@@ -14,5 +14,7 @@ mod pca;
 mod regressor;
 mod render;
 mod samples;
+mod script;
+mod synth;
 #[cfg(feature = "tui")]
 mod tui;
