@@ -244,6 +244,37 @@ impl Session {
             .collect()
     }
 
+    /// A copy holding only what the sliders change (the database's space and the body, with
+    /// its undo steps), so body commands can run on a worker thread;
+    /// [`Session::adopt_body`] takes the result back.
+    ///
+    /// # Performance
+    /// Cheap: the database, synthesizer and mappings are shared, the body is small.
+    pub fn body_sandbox(&self) -> Session {
+        Session {
+            space: self.space.clone(),
+            body: self.body.clone(),
+            threshold: self.threshold,
+            ..Session::empty(self.dir.clone())
+        }
+    }
+
+    /// Takes the body of `sandbox` (from [`Session::body_sandbox`]) when the database is still
+    /// the one it was computed on; returns false and changes nothing when an analysis replaced
+    /// it meanwhile.
+    pub fn adopt_body(&mut self, sandbox: Session) -> bool {
+        let same = match (&self.space, &sandbox.space) {
+            (Some(a), Some(b)) => Arc::ptr_eq(&a.db, &b.db) && Arc::ptr_eq(&a.synth, &b.synth),
+            (None, None) => true,
+            _ => false,
+        };
+        if same {
+            self.body = sandbox.body;
+            self.touch();
+        }
+        same
+    }
+
     /// `path` as the log shows it: relative to the project folder when inside it.
     pub fn show(&self, path: &Path) -> String {
         shown(&self.dir, path)

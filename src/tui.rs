@@ -27,6 +27,7 @@ pub mod keys;
 pub mod pipeline;
 pub mod plots;
 pub mod preview;
+pub mod resynth;
 pub mod scripting;
 pub mod sliders;
 pub mod theme;

@@ -6,6 +6,7 @@ use super::console::{Console, ConsoleState, Reply};
 use super::jobs::Jobs;
 use super::keys::{self, Action};
 use super::preview::{Orbit, PreviewCache, Source};
+use super::resynth::Resynth;
 use super::theme::Theme;
 use crate::command::{Command, Effect};
 use crate::geom::Real;
@@ -102,6 +103,8 @@ pub struct App {
     pub console: ConsoleState,
     /// Background jobs.
     pub jobs: Jobs,
+    /// Slider moves being re-synthesized on a worker (threaded jobs only).
+    pub resynth: Resynth,
     /// The last message for the status line.
     pub status: Option<(bool, String)>,
     pub(crate) cache: RefCell<PreviewCache>,
@@ -143,6 +146,7 @@ impl App {
             play: None,
             console: ConsoleState::new(engine),
             jobs,
+            resynth: Resynth::default(),
             status: None,
             cache: RefCell::new(PreviewCache::default()),
             areas: Cell::new(Areas::default()),
@@ -159,7 +163,20 @@ impl App {
     }
 
     /// Applies a command to the session, starting its work and noting its result.
+    ///
+    /// With threaded jobs a slider move goes to the re-synthesis worker and lands on a later
+    /// tick; any other command (but progress) first waits for the moves before it, so it sees
+    /// the body they make.
     pub fn apply(&mut self, cmd: Command) {
+        if !self.jobs.is_inline() {
+            if cmd.moves_body() {
+                self.resynth.push(cmd, &self.session);
+                return;
+            }
+            if !matches!(cmd, Command::Progress(..)) {
+                self.settle_body(true);
+            }
+        }
         let text = cmd.to_string();
         let quiet = matches!(cmd, Command::Progress(..) | Command::Finish(..));
         match self.session.apply(cmd) {
@@ -177,8 +194,34 @@ impl App {
         }
     }
 
-    /// Time passes: job results and progress reach the session, console replies arrive, the
-    /// walk clip advances.
+    /// Adopts re-synthesized bodies: the one ready now, or with `block` every queued move
+    /// (waiting for the worker).
+    fn settle_body(&mut self, block: bool) {
+        let wait = if block {
+            Duration::from_secs(60)
+        } else {
+            Duration::ZERO
+        };
+        while let Some((sandbox, results)) = self.resynth.finished(wait) {
+            self.session.adopt_body(sandbox);
+            for (text, err) in results {
+                match err {
+                    Some(e) => {
+                        self.session.error(e.clone());
+                        self.status = Some((true, e));
+                    }
+                    None => self.status = Some((false, text)),
+                }
+            }
+            self.resynth.resume(&self.session);
+            if !block {
+                break;
+            }
+        }
+    }
+
+    /// Time passes: job results and progress reach the session, re-synthesized bodies land,
+    /// console replies arrive, the walk clip advances.
     pub fn tick(&mut self, now: Instant) {
         for c in self.jobs.drain() {
             if let Command::Finish(..) = &c {
@@ -191,6 +234,7 @@ impl App {
                 self.apply(c);
             }
         }
+        self.settle_body(false);
         let replies = self.console.poll();
         self.handle_replies(replies);
         let dt = self
@@ -204,7 +248,11 @@ impl App {
 
     /// How long the loop may wait for input before the next tick.
     pub fn wait(&self) -> Duration {
-        if self.play.is_some() || !self.jobs.running().is_empty() || self.console.busy() {
+        if self.play.is_some()
+            || !self.jobs.running().is_empty()
+            || self.console.busy()
+            || self.resynth.busy()
+        {
             Duration::from_millis(33)
         } else {
             Duration::from_millis(250)

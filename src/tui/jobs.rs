@@ -69,6 +69,11 @@ impl Jobs {
         }
     }
 
+    /// True when jobs run on the calling thread.
+    pub fn is_inline(&self) -> bool {
+        self.inline
+    }
+
     /// The running jobs, oldest first.
     pub fn running(&self) -> &[Running] {
         &self.running

@@ -54,6 +54,9 @@ fn render_tabs(app: &App, area: Rect, buf: &mut Buffer) {
             },
         ));
     }
+    if app.resynth.busy() {
+        spans.push(Span::styled("  re-synthesizing", th.warn()));
+    }
     let n = app.jobs.running().len();
     if n > 0 {
         spans.push(Span::styled(format!("  {n} job(s) running"), th.warn()));

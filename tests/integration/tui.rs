@@ -465,3 +465,131 @@ fn end_to_end_in_tmux_analyze_move_export_quit() {
     assert!(m.mesh.validate().is_usable());
     assert!(Path::new(&dir.join("export/body_000.landmarks.json")).exists());
 }
+
+fn type_line(a: &mut App, line: &str) {
+    use ratatui::crossterm::event::{KeyCode, KeyEvent};
+    for ch in line.chars() {
+        a.key(&KeyEvent::from(KeyCode::Char(ch)));
+    }
+    a.key(&KeyEvent::from(KeyCode::Enter));
+}
+
+/// Ticks until the console and the body worker are idle.
+fn idle(a: &mut App) {
+    let t0 = Instant::now();
+    a.tick(Instant::now());
+    while (a.console.busy() || a.resynth.busy()) && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(10));
+        a.tick(Instant::now());
+    }
+    assert!(!a.console.busy() && !a.resynth.busy(), "idle within 60 s");
+}
+
+#[test]
+fn slider_moves_resynthesize_on_a_worker_in_order() {
+    let mut a = App::with(
+        built().clone(),
+        Theme::plain(),
+        Jobs::threaded(),
+        Box::new(Commands),
+    );
+    let rev = a.session.revision();
+    for _ in 0..3 {
+        a.apply(Command::NudgeComponent { index: 0, by: 0.1 });
+    }
+    a.apply(Command::SetParameter {
+        name: "stature".into(),
+        value: 175.0,
+    });
+    assert!(a.resynth.busy(), "the moves run on the worker");
+    idle(&mut a);
+    assert!(a.session.revision() > rev);
+    let st = a.session.body().measured("stature").unwrap();
+    assert!((st - 175.0).abs() < 0.5, "the last move wins: {st}");
+    assert_eq!(a.session.body().state.targets.get("stature"), Some(&175.0));
+    // A command that reads the body waits for the moves before it.
+    a.apply(Command::SetComponent {
+        index: 1,
+        sigma: -1.5,
+    });
+    a.apply(Command::SendToBatch);
+    assert!(!a.resynth.busy());
+    let queued = &a.session.batch().last().unwrap().1;
+    assert_eq!(queued, &a.session.body().state.y);
+    let s1 = a.session.body().sigmas(a.session.space().unwrap())[1];
+    assert!((s1 + 1.5).abs() < 1e-9, "{s1}");
+    // A failing move reports like a synchronous one.
+    a.apply(Command::SetComponent {
+        index: 999,
+        sigma: 1.0,
+    });
+    idle(&mut a);
+    let (err, text) = a.status.clone().unwrap();
+    assert!(err && text.contains("component 1000"), "{text}");
+}
+
+#[test]
+fn the_console_runs_rhai_on_a_worker_and_workstation_commands_after_a_colon() {
+    use populace::tui::scripting::ScriptEngine;
+    let s = built().clone();
+    let engine = ScriptEngine::new(&s).unwrap();
+    let mut a = App::with(s, Theme::plain(), Jobs::threaded(), Box::new(engine));
+    a.screen = Screen::Console;
+    idle(&mut a);
+    assert!(
+        a.console.output[0].text.contains("Rhai console"),
+        "{:?}",
+        a.console.output[0]
+    );
+    let text = |a: &App| {
+        a.console
+            .output
+            .iter()
+            .map(|l| l.text.clone())
+            .collect::<Vec<_>>()
+    };
+    type_line(&mut a, "let x = 40 + 2;");
+    type_line(&mut a, "print(\"hi \" + x);");
+    type_line(&mut a, "fn twice(v) {");
+    idle(&mut a);
+    assert!(a.console.prompt().starts_with("    "), "continues");
+    type_line(&mut a, "  v * 2 }");
+    type_line(&mut a, "twice(x)");
+    type_line(&mut a, "reference.vertex_count");
+    idle(&mut a);
+    let out = text(&a);
+    assert!(out.iter().any(|l| l == "hi 42"), "{out:?}");
+    assert!(out.iter().any(|l| l == "84"), "{out:?}");
+    assert!(
+        out.iter().any(|l| l == "2600"),
+        "the preloaded reference: {out:?}"
+    );
+    type_line(&mut a, "undefined_thing(1)");
+    idle(&mut a);
+    assert!(a.console.output.last().unwrap().error);
+    // `:` lines are the workstation's commands and change the panels.
+    type_line(&mut a, ":set pc1 0.5");
+    idle(&mut a);
+    let s0 = a.session.body().sigmas(a.session.space().unwrap())[0];
+    assert!((s0 - 0.5).abs() < 1e-9, "{s0}");
+    // Esc stops a running script.
+    type_line(&mut a, "loop { }");
+    a.tick(Instant::now());
+    assert!(a.console.busy());
+    std::thread::sleep(Duration::from_millis(50));
+    a.act(Action::Cancel);
+    idle(&mut a);
+    let at = a
+        .console
+        .output
+        .iter()
+        .rposition(|l| l.input && l.text.contains("loop"))
+        .unwrap();
+    let after = &a.console.output[at + 1..];
+    assert!(
+        after
+            .iter()
+            .any(|l| l.error && l.text.contains("cancelled")),
+        "{after:?}"
+    );
+}
