@@ -13,6 +13,7 @@ mod map;
 mod measure;
 mod models;
 mod normalize;
+mod open;
 mod render;
 mod repl;
 mod run;
@@ -27,8 +28,9 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "populace", version, about, long_about = None)]
 pub struct Cli {
+    /// The subcommand; none opens the workstation on the current folder.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -101,6 +103,8 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
+    /// The terminal workstation on a project folder or a database (also `populace` alone).
+    Open(open::OpenArgs),
     /// Run a Rhai script in the sandbox (`populace run SCRIPT.rhai -- ARGS`; see docs/scripting.md).
     Run(run::RunArgs),
     /// The interactive script console: persistent scope, history, multi-line input, help.
@@ -113,7 +117,11 @@ pub type Outcome = anyhow::Result<()>;
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let Some(command) = cli.command else {
+        return finish(open::run(&open::OpenArgs::default()));
+    };
+    let result = match command {
+        Command::Open(args) => open::run(&args),
         Command::Inspect { file, json } => inspect::run(&file, json),
         Command::Convert { input, output } => models::convert(&input, &output),
         Command::Pose {

@@ -17,3 +17,5 @@ mod render;
 mod samples;
 mod script;
 mod synth;
+#[cfg(feature = "tui")]
+mod tui;
