@@ -77,12 +77,15 @@ pub fn model_name(path: &Path) -> String {
         .to_string()
 }
 
-/// Reads a whole file, refusing files larger than `limit` bytes and empty files.
+/// Opens `path` for a bounded read: refuses folders, and regular files larger than `limit`
+/// bytes before reading any of them.
 ///
 /// # Errors
-/// [`Error::Io`] if it cannot be read; [`Error::Limit`] if too large; [`Error::Format`] if empty.
-pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+/// [`Error::Io`] if it cannot be opened; [`Error::Format`] for a folder; [`Error::Limit`] if
+/// too large.
+pub fn open_bounded(path: &Path, limit: u64) -> Result<std::fs::File> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(Error::format(
             path,
@@ -92,14 +95,50 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
         ));
     }
     if meta.len() > limit {
-        return Err(Error::limit(
-            path.display().to_string(),
-            format!("file is {} bytes", meta.len()),
-            format!("{limit} bytes"),
-            "split or decimate the model; populace reads models up to 1 GiB",
+        return Err(too_large(
+            path,
+            &format!("file is {} bytes", meta.len()),
+            limit,
         ));
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    Ok(file)
+}
+
+/// The limit error of a file larger than `limit` bytes.
+pub(crate) fn too_large(path: &Path, what: &str, limit: u64) -> Error {
+    Error::limit(
+        path.display().to_string(),
+        what,
+        format!("{limit} bytes"),
+        format!(
+            "check that it is the right file; populace reads files of this kind up to {} MiB (decimate or split a model)",
+            limit >> 20
+        ),
+    )
+}
+
+/// Reads a whole file, refusing files larger than `limit` bytes and empty files.
+///
+/// Pipes, devices and files that grow while read have no size up front: reading stops one
+/// byte past `limit`, so `/dev/zero` or an endless stream fails instead of filling memory.
+///
+/// # Errors
+/// [`Error::Io`] if it cannot be read; [`Error::Limit`] if too large; [`Error::Format`] if empty.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let file = open_bounded(path, limit)?;
+    let hint = file.metadata().map_or(0, |m| m.len());
+    let mut bytes = Vec::with_capacity(usize::try_from(hint.saturating_add(1)).unwrap_or(0));
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(
+            path,
+            "the stream is longer than the limit",
+            limit,
+        ));
+    }
     if bytes.is_empty() {
         return Err(Error::format(
             path,

@@ -6,22 +6,30 @@
 //! keeps the file's vertex order exactly, keeps polygons, groups and corner normals, and names
 //! the line of every problem.
 
-use super::{MAX_FACES, MAX_MODEL_BYTES, MAX_VERTICES, model_name, read_bounded};
-use crate::error::{Error, Location, Result};
-use crate::geom::Vec3;
-use crate::mesh::{Group, Mesh, Normals, Polygons};
+mod read;
+
+use super::{MAX_MODEL_BYTES, model_name, open_bounded};
+use crate::error::Result;
+use crate::mesh::{Mesh, Normals};
 use crate::model::Model;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Reads an OBJ file into a model named after the file.
+/// Reads an OBJ file into a model named after the file, streaming it: a regular file over
+/// [`MAX_MODEL_BYTES`] is refused before reading, and a pipe or device is read only until a
+/// limit is hit, so neither is ever held in memory whole.
 ///
 /// # Errors
-/// [`Error::Io`], or [`Error::Format`] with the 1-based line for a malformed number, a
+/// [`crate::Error::Io`]; [`crate::Error::Limit`] past [`MAX_MODEL_BYTES`], [`super::MAX_VERTICES`] or
+/// [`super::MAX_FACES`]; [`crate::Error::Format`] with the 1-based line for a malformed number, a
 /// non-finite coordinate, a face with fewer than 3 vertices or an index out of range.
+///
+/// # Performance
+/// One pass; memory is the mesh being built plus one line.
 pub fn read(path: &Path) -> Result<Model> {
-    let bytes = read_bounded(path, MAX_MODEL_BYTES)?;
-    let mesh = parse(&bytes, path)?;
+    let file = open_bounded(path, MAX_MODEL_BYTES)?;
+    let mut r = std::io::BufReader::with_capacity(1 << 16, file);
+    let mesh = read::parse_stream(&mut r, path, MAX_MODEL_BYTES)?;
     Ok(Model::new(model_name(path), mesh))
 }
 
@@ -30,241 +38,8 @@ pub fn read(path: &Path) -> Result<Model> {
 /// # Errors
 /// As [`read`].
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
-    let err =
-        |line: usize, msg: String, hint: &str| Error::format(path, Location::Line(line), msg, hint);
-    let mut positions: Vec<Vec3> = Vec::new();
-    let mut normals: Vec<Vec3> = Vec::new();
-    let mut polys = Polygons::new();
-    let mut corner_normals: Vec<u32> = Vec::new();
-    let mut all_corners_have_normals = true;
-    let mut face_lines: Vec<u32> = Vec::new();
-    let mut groups: Vec<Group> = Vec::new();
-    let mut texcoords = 0usize;
-    let mut face = Vec::with_capacity(8);
-    let mut face_n = Vec::with_capacity(8);
-
-    for (ln0, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line_no = ln0 + 1;
-        let line = std::str::from_utf8(raw).map_err(|_| {
-            err(
-                line_no,
-                "the line is not valid UTF-8 text".into(),
-                "is this really an OBJ file?",
-            )
-        })?;
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let mut it = line.split_ascii_whitespace();
-        let tag = it.next().unwrap_or("");
-        match tag {
-            "v" | "vn" => {
-                let mut xyz = [0.0f64; 3];
-                for (k, c) in xyz.iter_mut().enumerate() {
-                    let tok = it.next().ok_or_else(|| {
-                        err(
-                            line_no,
-                            format!("`{tag}` needs 3 coordinates, found {k}"),
-                            "write `v x y z`",
-                        )
-                    })?;
-                    *c = tok.parse::<f64>().map_err(|_| {
-                        err(
-                            line_no,
-                            format!("coordinate {tok:?} is not a number"),
-                            "fix or re-export the model",
-                        )
-                    })?;
-                    if !c.is_finite() {
-                        return Err(err(
-                            line_no,
-                            format!("coordinate {tok:?} is not finite"),
-                            "the exporter wrote NaN or infinity; fix the model's geometry",
-                        ));
-                    }
-                }
-                let v = Vec3::new(xyz[0], xyz[1], xyz[2]);
-                if tag == "v" {
-                    positions.push(v);
-                    if positions.len() > MAX_VERTICES {
-                        return Err(Error::limit(
-                            path.display().to_string(),
-                            "too many vertices",
-                            MAX_VERTICES,
-                            "decimate the model; game characters need far fewer",
-                        ));
-                    }
-                } else {
-                    normals.push(v);
-                }
-            }
-            "vt" => texcoords += 1,
-            "f" => {
-                face.clear();
-                face_n.clear();
-                for tok in it {
-                    let mut parts = tok.split('/');
-                    let vi = parse_index(parts.next().unwrap_or(""), positions.len()).ok_or_else(
-                        || {
-                            err(
-                                line_no,
-                                format!("face corner {tok:?} is not a valid index"),
-                                "use `f a b c` with 1-based or negative indices",
-                            )
-                        },
-                    )?;
-                    let _vt = parts.next();
-                    let ni = match parts.next() {
-                        Some(s) if !s.is_empty() => {
-                            Some(parse_index(s, normals.len()).ok_or_else(|| {
-                                err(
-                                    line_no,
-                                    format!("normal index in {tok:?} is not valid"),
-                                    "fix the face's normal indices",
-                                )
-                            })?)
-                        }
-                        _ => None,
-                    };
-                    face.push(vi);
-                    match ni {
-                        Some(n) => face_n.push(n),
-                        None => all_corners_have_normals = false,
-                    }
-                }
-                if face.len() < 3 {
-                    return Err(err(
-                        line_no,
-                        format!("face has {} vertices; faces need at least 3", face.len()),
-                        "remove the face or fix its indices",
-                    ));
-                }
-                for (k, &i) in face.iter().enumerate() {
-                    if i < 0 {
-                        return Err(err(
-                            line_no,
-                            format!(
-                                "face index {} points before the first vertex",
-                                face_token(line, k)
-                            ),
-                            "fix the relative (negative) index",
-                        ));
-                    }
-                }
-                let idx: Vec<u32> = face.iter().map(|&i| i as u32).collect();
-                polys.push(&idx);
-                face_lines.push(line_no as u32);
-                if face_n.len() == face.len() {
-                    corner_normals.extend(face_n.iter().map(|&n| n.max(0) as u32));
-                }
-                if polys.face_count() > MAX_FACES {
-                    return Err(Error::limit(
-                        path.display().to_string(),
-                        "too many faces",
-                        MAX_FACES,
-                        "decimate the model; game characters need far fewer",
-                    ));
-                }
-            }
-            "g" | "o" => {
-                let name = line[tag.len()..].trim().to_string();
-                let first = polys.face_count();
-                if let Some(last) = groups.last_mut()
-                    && last.face_count == 0
-                    && last.first_face == first
-                {
-                    groups.pop();
-                }
-                if let Some(last) = groups.last_mut() {
-                    last.face_count = first - last.first_face;
-                }
-                groups.push(Group {
-                    name,
-                    first_face: first,
-                    face_count: 0,
-                });
-            }
-            // Materials, smoothing groups, lines and points carry nothing populace uses.
-            _ => {}
-        }
-    }
-    let _ = texcoords;
-    if let Some(last) = groups.last_mut() {
-        last.face_count = polys.face_count() - last.first_face;
-        if last.face_count == 0 {
-            groups.pop();
-        }
-    }
-    if positions.is_empty() {
-        return Err(Error::format(
-            path,
-            Location::File,
-            "no vertices (`v` lines) found",
-            "is this an OBJ file? export the model again",
-        ));
-    }
-    if polys.face_count() == 0 {
-        return Err(Error::format(
-            path,
-            Location::File,
-            "no faces (`f` lines) found",
-            "populace needs a surface, not a point cloud; export faces too",
-        ));
-    }
-    // Positive indices may refer to vertices defined later in the file, so range is checked
-    // once everything is read.
-    let n = positions.len() as u32;
-    for (f, &line) in polys.iter().zip(&face_lines) {
-        if let Some(&bad) = f.iter().find(|&&i| i >= n) {
-            return Err(err(
-                line as usize,
-                format!(
-                    "face index {} is out of range: the file has {n} vertices",
-                    bad + 1
-                ),
-                "the face refers to a vertex that does not exist; re-export the model",
-            ));
-        }
-    }
-    let nn = normals.len() as u32;
-    let normals = if all_corners_have_normals
-        && corner_normals.len() == polys.indices.len()
-        && corner_normals.iter().all(|&c| c < nn)
-    {
-        Some(Normals::PerCorner {
-            values: normals,
-            corners: corner_normals,
-        })
-    } else {
-        None
-    };
-    let all_tris = polys.iter().all(|f| f.len() == 3);
-    let mut mesh = Mesh::from_polygons(positions, polys);
-    if all_tris {
-        mesh.polygons = None;
-    }
-    mesh.normals = normals;
-    mesh.groups = groups;
-    Ok(mesh)
-}
-
-fn face_token(line: &str, k: usize) -> String {
-    line.split_ascii_whitespace()
-        .nth(k + 1)
-        .unwrap_or("?")
-        .to_string()
-}
-
-/// Parses a 1-based (or negative, relative) OBJ index into a 0-based one; `count` is the
-/// number of elements defined so far. Negative results mean "before the first element".
-fn parse_index(s: &str, count: usize) -> Option<i64> {
-    let i: i64 = s.parse().ok()?;
-    match i {
-        0 => None,
-        i if i > 0 => Some(i - 1),
-        i => Some(count as i64 + i),
-    }
+    let mut r = bytes;
+    read::parse_stream(&mut r, path, u64::MAX)
 }
 
 /// Writes a number with up to 8 decimals, trailing zeros trimmed (10 nm resolution).

@@ -154,7 +154,7 @@ pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
         standardized,
     )
     .map_err(|e| e.in_file(path))?;
-    let mut reference = glb::parse(&rd.u8s("reference.glb")?, path)?;
+    let mut reference = glb::parse_embedded(&rd.u8s("reference.glb")?, path)?;
     let v = meta.reference.vertices;
     let (_, pos) = rd.f64s("reference.positions", &s(&[v, 3]))?;
     rd.u32s("reference.triangles", &s(&[meta.reference.triangles, 3]))?;

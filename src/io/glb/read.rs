@@ -1,5 +1,7 @@
 //! Reading glTF / GLB.
 
+use super::checks::{self, Want};
+use super::{buffers, nodes};
 use crate::error::{Error, Location, Result};
 use crate::geom::{Mat4, Quat, Real, Vec3};
 use crate::io::{MAX_FACES, MAX_MODEL_BYTES, MAX_VERTICES, model_name, read_bounded};
@@ -80,13 +82,50 @@ fn check_glb_header(bytes: &[u8], path: &Path) -> Result<()> {
 /// # Errors
 /// As [`read`].
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
+    parse_from(bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
+}
+
+/// Parses a GLB stored inside another file (the database's reference): buffers must be in
+/// the GLB itself; `path` names errors.
+///
+/// # Errors
+/// As [`read`], and [`Error::Format`] for a buffer in an external file.
+pub(crate) fn parse_embedded(bytes: &[u8], path: &Path) -> Result<Model> {
+    parse_from(bytes, path, None)
+}
+
+/// Most morph-target deltas (targets x vertices) read: the shape-space GLBs populace writes
+/// hold tens of targets on thousands of vertices, far below it.
+const MAX_MORPH_DELTAS: usize = 16_000_000;
+/// Most keys in one animation accessor.
+const MAX_KEYS: usize = 1_000_000;
+/// Most key times and values read over all channels.
+const MAX_ANIMATION_VALUES: usize = 16_000_000;
+/// Most joints in a skin (JOINTS_n indices are 16-bit).
+const MAX_JOINTS: usize = 1 << 16;
+
+fn want(
+    what: &'static str,
+    types: &'static [gltf::accessor::DataType],
+    dims: &'static [gltf::accessor::Dimensions],
+    max_count: usize,
+) -> Want {
+    Want {
+        what,
+        types,
+        dims,
+        max_count,
+    }
+}
+
+fn parse_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Model> {
+    use gltf::accessor::Dimensions::{Mat4 as M4, Scalar, Vec3 as V3, Vec4 as V4};
     check_glb_header(bytes, path)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| gltf_error(e, path))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| gltf_error(e, path))?;
+    let buffers = buffers::load(&gltf.document, base, gltf.blob.clone(), path)?;
     let doc = &gltf.document;
-    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d[..]);
+    let check = |acc: &gltf::Accessor, w: &Want| checks::accessor(acc, w, &buffers, path);
 
     // The first skinned mesh node, else the first mesh node.
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
@@ -113,29 +152,8 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
     }
 
     // World matrices of all nodes (for unskinned meshes and nested skeletons).
-    let mut parent_of = vec![None; nodes.len()];
-    for n in &nodes {
-        for c in n.children() {
-            parent_of[c.index()] = Some(n.index());
-        }
-    }
-    let local: Vec<Mat4> = nodes.iter().map(|n| node_matrix(&n.transform())).collect();
-    let world: Vec<Mat4> = (0..nodes.len())
-        .map(|i| {
-            let mut m = local[i];
-            let mut p = parent_of[i];
-            let mut guard = 0;
-            while let Some(k) = p {
-                m = local[k] * m;
-                p = parent_of[k];
-                guard += 1;
-                if guard > nodes.len() {
-                    break;
-                }
-            }
-            m
-        })
-        .collect();
+    let tree = nodes::hierarchy(&nodes, path)?;
+    let (parent_of, local, world) = (&tree.parent, &tree.local, &tree.world);
 
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
@@ -170,14 +188,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                 "export vertex positions",
             )
         })?;
-        let pos: Vec<[f32; 3]> = reader
-            .read_positions()
-            .map(|it| it.collect())
-            .ok_or_else(|| outside(path, pos_acc.index()))?;
-        if pos.len() != pos_acc.count() {
-            return Err(outside(path, pos_acc.index()));
-        }
-        if positions.len() + pos.len() > MAX_VERTICES {
+        check(
+            &pos_acc,
+            &want("POSITION", checks::FLOAT, &[V3], MAX_VERTICES),
+        )?;
+        if positions.len() + pos_acc.count() > MAX_VERTICES {
             return Err(Error::limit(
                 path.display().to_string(),
                 "too many vertices",
@@ -185,7 +200,58 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
                 "decimate the model",
             ));
         }
+        let pos: Vec<[f32; 3]> = reader
+            .read_positions()
+            .map(|it| it.collect())
+            .ok_or_else(|| outside(path, pos_acc.index()))?;
+        if pos.len() != pos_acc.count() {
+            return Err(outside(path, pos_acc.index()));
+        }
         let n_new = pos.len();
+        if let Some(a) = prim.get(&gltf::Semantic::Normals) {
+            check(&a, &want("NORMAL", checks::FLOAT, &[V3], MAX_VERTICES))?;
+        }
+        if let Some(a) = prim.indices() {
+            check(
+                &a,
+                &want("indices", checks::INDEX, &[Scalar], 3 * MAX_FACES),
+            )?;
+        }
+        for set in 0..2 {
+            if let Some(a) = prim.get(&gltf::Semantic::Joints(set)) {
+                check(&a, &want("JOINTS", checks::JOINT, &[V4], MAX_VERTICES))?;
+            }
+            if let Some(a) = prim.get(&gltf::Semantic::Weights(set)) {
+                check(&a, &want("WEIGHTS", checks::WEIGHT, &[V4], MAX_VERTICES))?;
+            }
+        }
+        let targets = prim.morph_targets().count();
+        if targets
+            .max(morphs.len())
+            .saturating_mul(positions.len() + n_new)
+            > MAX_MORPH_DELTAS
+        {
+            return Err(Error::limit(
+                path.display().to_string(),
+                format!(
+                    "{targets} morph targets on {} vertices",
+                    positions.len() + n_new
+                ),
+                format!("{MAX_MORPH_DELTAS} target-vertex pairs"),
+                "export fewer morph targets (or none: populace makes its own shape space)",
+            ));
+        }
+        for t in prim.morph_targets() {
+            for a in [t.positions(), t.normals(), t.tangents()]
+                .into_iter()
+                .flatten()
+            {
+                check(
+                    &a,
+                    &want("a morph target", checks::FLOAT, &[V3], MAX_VERTICES),
+                )?;
+            }
+        }
         for (k, p) in pos.iter().enumerate() {
             let v = Vec3::new(p[0] as Real, p[1] as Real, p[2] as Real);
             if !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite()) {
@@ -326,19 +392,25 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
     if let Some(skin) = mesh_node.skin() {
         let sptr = format!("/skins/{}", skin.index());
         let joints: Vec<gltf::Node> = skin.joints().collect();
-        let joint_of = |node: usize| joints.iter().position(|j| j.index() == node);
+        if joints.len() > MAX_JOINTS {
+            return Err(Error::limit(
+                path.display().to_string(),
+                format!("the skin has {} joints", joints.len()),
+                MAX_JOINTS,
+                "JOINTS_n indices are 16-bit; export the rig again",
+            ));
+        }
+        // node -> joint (the first, if a node is listed twice)
+        let mut node_to_bone: Vec<Option<usize>> = vec![None; nodes.len()];
+        for (ji, j) in joints.iter().enumerate().rev() {
+            node_to_bone[j.index()] = Some(ji);
+        }
+        let joint_of = |node: usize| node_to_bone[node];
+        let ancestor = nodes::joint_ancestors(&tree, &node_to_bone);
         let mut frame: Option<Mat4> = None;
         let mut bones = Vec::with_capacity(joints.len());
         for (ji, j) in joints.iter().enumerate() {
-            // Nearest ancestor that is a joint.
-            let mut p = parent_of[j.index()];
-            while let Some(k) = p {
-                if joint_of(k).is_some() {
-                    break;
-                }
-                p = parent_of[k];
-            }
-            let parent = p.and_then(joint_of);
+            let parent = ancestor[j.index()].and_then(joint_of);
             let rest_m = match (parent, parent_of[j.index()]) {
                 (Some(pj), Some(direct)) if joints[pj].index() == direct => local[j.index()],
                 (Some(pj), _) => {
@@ -372,6 +444,10 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
         }
         let ibm: Option<Vec<Mat4>> = match skin.inverse_bind_matrices() {
             Some(acc) => {
+                check(
+                    &acc,
+                    &want("inverse bind matrices", checks::FLOAT, &[M4], MAX_JOINTS),
+                )?;
                 let r = skin.reader(get);
                 let m: Vec<Mat4> = r
                     .read_inverse_bind_matrices()
@@ -441,8 +517,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
             ));
         }
         let rig = Rig::new(skeleton, weights).map_err(|e| e.in_file(path))?;
-        let node_to_bone: Vec<Option<usize>> = (0..nodes.len()).map(joint_of).collect();
-        let (clips, anim_notes) = read_clips(doc, &get, &node_to_bone, path)?;
+        let (clips, anim_notes) = read_clips(doc, &get, &check, &node_to_bone, path)?;
         notes.extend(anim_notes);
         for c in &clips {
             c.validate(rig.skeleton.bone_count())
@@ -455,11 +530,6 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
     }
     model.notes = notes;
     Ok(model)
-}
-
-fn node_matrix(t: &gltf::scene::Transform) -> Mat4 {
-    let m = t.clone().matrix();
-    Mat4::from_fn(|r, c| m[c][r] as Real)
 }
 
 fn outside(path: &Path, accessor: usize) -> Error {
@@ -530,11 +600,16 @@ fn gltf_error(e: gltf::Error, path: &Path) -> Error {
 fn read_clips<'a>(
     doc: &gltf::Document,
     get: &(impl Fn(gltf::Buffer<'_>) -> Option<&'a [u8]> + Clone),
+    check: &impl Fn(&gltf::Accessor, &Want) -> Result<()>,
     node_to_bone: &[Option<usize>],
     path: &Path,
 ) -> Result<(Vec<Clip>, Vec<String>)> {
+    use gltf::accessor::Dimensions::{Scalar, Vec3 as V3, Vec4 as V4};
+    use gltf::animation::Property;
     let mut clips = Vec::new();
     let mut notes = Vec::new();
+    // Channels may share accessors, so the file's size does not bound what they expand to.
+    let mut values_read = 0usize;
     for (ai, anim) in doc.animations().enumerate() {
         let name = anim
             .name()
@@ -553,9 +628,33 @@ fn read_clips<'a>(
                 gltf::animation::Interpolation::Step => Interpolation::Step,
                 gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
             };
+            let property = ch.target().property();
+            if property == Property::MorphTargetWeights {
+                notes.push(format!("clip {name:?}: morph-weight channel ignored"));
+                continue;
+            }
+            let (input, output) = (ch.sampler().input(), ch.sampler().output());
+            check(
+                &input,
+                &want("key times", checks::FLOAT, &[Scalar], MAX_KEYS),
+            )?;
+            let (types, dims) = match property {
+                Property::Rotation => (checks::ROTATION, &[V4]),
+                _ => (checks::FLOAT, &[V3]),
+            };
+            check(&output, &want("key values", types, dims, 3 * MAX_KEYS))?;
+            values_read += input.count() + output.count();
+            if values_read > MAX_ANIMATION_VALUES {
+                return Err(Error::limit(
+                    path.display().to_string(),
+                    "too many animation keys in all",
+                    MAX_ANIMATION_VALUES,
+                    "export fewer or shorter clips",
+                ));
+            }
             let r = ch.reader(get.clone());
-            let in_acc = ch.sampler().input().index();
-            let out_acc = ch.sampler().output().index();
+            let in_acc = input.index();
+            let out_acc = output.index();
             let times: Vec<Real> = r
                 .read_inputs()
                 .ok_or_else(|| outside(path, in_acc))?
