@@ -184,16 +184,17 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model> {
 }
 
 /// Saves a model by extension (OBJ, GLB, X3D), atomically; with landmarks, also writes the
-/// sidecar beside it.
+/// sidecar beside it, first: the model file appears last, so a model file that exists has its
+/// sidecar even when the process was killed between the two writes.
 ///
 /// # Errors
 /// [`Error::Format`] for an unsupported extension; [`Error::Io`] when writing fails.
 pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
-    match format_of(path)? {
-        Format::Obj => write_atomic(path, obj::to_string(&model.mesh, &model.name).as_bytes())?,
-        Format::Glb => write_atomic(path, &glb::to_bytes(model)?)?,
-        Format::X3d => write_atomic(path, x3d::to_string(&model.mesh, &model.name).as_bytes())?,
+    let bytes = match format_of(path)? {
+        Format::Obj => obj::to_string(&model.mesh, &model.name).into_bytes(),
+        Format::Glb => glb::to_bytes(model)?,
+        Format::X3d => x3d::to_string(&model.mesh, &model.name).into_bytes(),
         Format::Gltf => {
             return Err(Error::format(
                 path,
@@ -202,11 +203,11 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
                 "write a .glb: one self-contained binary file that every tool reads",
             ));
         }
-    }
+    };
     if let Some(lm) = &model.landmarks {
         sidecar::write(&sidecar_path(path), lm)?;
     }
-    Ok(())
+    write_atomic(path, &bytes)
 }
 
 /// Writes `bytes` to `path` crash-safely: into a temporary file in the same folder, flushed and

@@ -76,6 +76,28 @@ fn complete(path: &Path) -> bool {
     true
 }
 
+/// Removes the temporary files (`.NAME.tmpPID`, see [`io::write_atomic`]) that a killed run
+/// left for the outputs named in `own`. Only this run's own members: shards sharing a folder
+/// never touch each other's files.
+fn remove_stale_temps(out: &Path, own: &std::collections::HashSet<String>) {
+    let Ok(dir) = std::fs::read_dir(out) else {
+        return;
+    };
+    for e in dir.flatten() {
+        let name = e.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix('.')) else {
+            continue;
+        };
+        let Some((file, pid)) = rest.rsplit_once(".tmp") else {
+            continue;
+        };
+        if !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) && own.contains(file) {
+            // A file that cannot be removed is only clutter; the outputs are unaffected.
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// Runs `populace batch`.
 pub fn run(args: &BatchArgs) -> Outcome {
     let spec = match (&args.spec, args.params.is_empty()) {
@@ -107,6 +129,18 @@ pub fn run(args: &BatchArgs) -> Outcome {
         .into_iter()
         .filter(|m| shard.is_none_or(|s| s.owns(m.index)))
         .collect();
+    let suffix = shard.map_or(String::new(), |s| format!("-{}-of-{}", s.index, s.count));
+    let mut own: std::collections::HashSet<String> = members
+        .iter()
+        .flat_map(|m| {
+            [
+                format!("{}.{}", m.name, args.format),
+                format!("{}.landmarks.json", m.name),
+            ]
+        })
+        .collect();
+    own.insert(format!("manifest{suffix}.json"));
+    remove_stale_temps(&args.out, &own);
     let method = if args.rbf {
         Method::Rbf
     } else {
@@ -145,7 +179,6 @@ pub fn run(args: &BatchArgs) -> Outcome {
         })
         .collect();
     bar.finish_and_clear();
-    let suffix = shard.map_or(String::new(), |s| format!("-{}-of-{}", s.index, s.count));
     let count = |s: &str| results.iter().filter(|r| r["status"] == s).count();
     let manifest = json!({
         "database": args.db.display().to_string(),

@@ -13,5 +13,6 @@ mod measure;
 mod pca;
 mod regressor;
 mod render;
+mod robust;
 mod samples;
 mod synth;

@@ -1,0 +1,107 @@
+//! Hostile files (`tests/fixtures/bad/hostile/`): inputs that made the gltf crate's readers
+//! panic, hang or allocate without bound, overflowing indices, and what the fuzzers found.
+//! Each fails with its asserted message, fast, and writes nothing.
+
+use crate::common::{fixture, populace, text};
+
+const HOSTILE: &[(&str, &str)] = &[
+    (
+        "count_zero.gltf",
+        "count_zero.gltf (accessor 0): POSITION has a count of 0",
+    ),
+    (
+        "node_cycle.gltf",
+        "node_cycle.gltf (at /nodes/1/children): the node hierarchy has a cycle (a node is its own ancestor)",
+    ),
+    (
+        "position_u16.gltf",
+        "position_u16.gltf (accessor 0): POSITION has elements of U16 Vec3; expected [Vec3] of [F32]",
+    ),
+    (
+        "sparse_billion.gltf",
+        "sparse_billion.gltf (accessor 0): POSITION claims 1000000000 elements (limit 4000000)",
+    ),
+    (
+        "stride_short.gltf",
+        "stride_short.gltf (accessor 0): the byte stride is shorter than one element",
+    ),
+    (
+        "uri_http.gltf",
+        "uri_http.gltf (at /buffers/0): unsupported buffer URI scheme in \"http://example.com/a.bin\"",
+    ),
+    (
+        "uri_not_utf8.gltf",
+        "uri_not_utf8.gltf (at /buffers/0): the buffer URI \"%ff%fe.bin\" is not valid percent-encoded UTF-8",
+    ),
+    (
+        "index_i64_min.obj",
+        "index_i64_min.obj:4: face index -9223372036854775808 points before the first vertex",
+    ),
+    (
+        "index_past_u32.obj",
+        "index_past_u32.obj:4: face index 4294967297 is beyond the 4000000-vertex limit",
+    ),
+    (
+        "negative_vertex.obj",
+        "negative_vertex.landmarks.json (at /landmarks/l_toe/vertex): -1 is not a vertex index",
+    ),
+];
+
+#[test]
+fn hostile_files_fail_with_their_message_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, want) in HOSTILE {
+        let input = fixture(&format!("bad/hostile/{file}"));
+        let output = dir.path().join("out.glb");
+        let o = populace(
+            dir.path(),
+            &["convert", input.to_str().unwrap(), output.to_str().unwrap()],
+        );
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+        assert!(err.contains("what to do:"), "{file}: no remedy in {err:?}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{file}: wrote"
+        );
+    }
+    // Every model in the folder is covered, but the control and the accepted ones below.
+    for e in std::fs::read_dir(fixture("bad/hostile")).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        let model = [".obj", ".glb", ".gltf"].iter().any(|x| name.ends_with(x));
+        if model && !ACCEPTED.contains(&name.as_str()) {
+            assert!(
+                HOSTILE.iter().any(|(f, _)| *f == name),
+                "fixture {name} has no asserted message"
+            );
+        }
+    }
+}
+
+/// Files that load: the control (the hostile glTFs are each one change away from it), and a
+/// buffer URI naming `/dev/zero`, of which only the declared 36 bytes are read (the gltf
+/// crate's own loader reads such a file until memory runs out).
+const ACCEPTED: &[&str] = &["control_triangle.gltf", "uri_dev_zero.gltf"];
+
+#[test]
+fn the_control_and_a_dev_zero_buffer_load() {
+    for file in ACCEPTED {
+        let m = populace::io::load(fixture(&format!("bad/hostile/{file}")))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(m.mesh.vertex_count(), 3, "{file}");
+    }
+}
+
+#[test]
+fn an_obj_without_line_breaks_is_refused_at_the_line_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("one_line.obj");
+    std::fs::write(&p, format!("v 0 0 0 {}", "1".repeat(3 << 20))).unwrap();
+    let e = populace::io::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("one_line.obj:1: line longer than 1048576 bytes"),
+        "{e}"
+    );
+}
