@@ -5,11 +5,18 @@ use super::measured;
 use std::io::Write;
 use std::path::Path;
 
-/// Refusing must not read the file into memory: every case stays under this (the largest
-/// case, 8 million faces kept before the face limit, needs about 300 MiB).
-const PEAK_MIB: f64 = 700.0;
+/// Refusing must not read the file into memory: a refusal before any geometry is kept stays
+/// under this (a bare `inspect` peaks at about 6 MiB).
+const PEAK_MIB: f64 = 48.0;
+/// The face-limit case keeps 8 million faces before refusing (about 160 MiB measured): at
+/// most this, against the 80 MB file read whole plus its faces.
+const FACES_PEAK_MIB: f64 = 400.0;
 
 fn refuses(dir: &Path, file: &Path, want: &str) -> f64 {
+    refuses_within(dir, file, want, PEAK_MIB)
+}
+
+fn refuses_within(dir: &Path, file: &Path, want: &str, max_mib: f64) -> f64 {
     let m = measured(dir, &["inspect", file.to_str().unwrap()]);
     assert_eq!(m.code, Some(2), "{}: {}", file.display(), m.stderr);
     assert!(
@@ -19,7 +26,7 @@ fn refuses(dir: &Path, file: &Path, want: &str) -> f64 {
     );
     assert!(m.stderr.contains("what to do:"), "{:?}", m.stderr);
     assert!(
-        m.peak_mib < PEAK_MIB,
+        m.peak_mib < max_mib,
         "{}: peak RSS {:.0} MiB",
         file.display(),
         m.peak_mib
@@ -93,7 +100,12 @@ fn ten_million_faces_hit_the_face_limit() {
         f.write_all(b"f 1 2 3\n").unwrap();
     }
     f.into_inner().unwrap().sync_all().unwrap();
-    refuses(dir.path(), &p, "faces.obj: too many faces (limit 8000000)");
+    refuses_within(
+        dir.path(),
+        &p,
+        "faces.obj: too many faces (limit 8000000)",
+        FACES_PEAK_MIB,
+    );
 }
 
 /// A GLB: 12-byte header, JSON chunk, optional BIN chunk.
