@@ -3,8 +3,10 @@
 //! Read: the first skinned mesh (or first mesh) with all its triangle primitives, the skin's
 //! joints as bones, inverse bind matrices, `JOINTS_0/1` + `WEIGHTS_0/1` (up to 8 influences),
 //! morph targets, and every animation channel that targets a joint. Geometry is loaded with
-//! `Gltf::from_slice` and populace's own bounded buffer loading (never `gltf::import`, which
-//! would decode textures), and every accessor is checked before the gltf crate reads it.
+//! `Gltf::from_slice_without_validation` + `Document::from_json` (after a check that the
+//! validation itself would panic on) and populace's own bounded buffer loading (never
+//! `gltf::import`, which would decode textures), and every accessor is checked before the
+//! gltf crate reads it.
 //!
 //! Write: one GLB with the mesh (positions, normals, indices), skin (4 influences), joint
 //! hierarchy, inverse bind matrices, all clips and morph targets; it passes the Khronos

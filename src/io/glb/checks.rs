@@ -129,3 +129,36 @@ fn span(
         _ => Err("the buffer view lies outside its buffer"),
     }
 }
+
+/// Checks that every primitive's `POSITION` names an existing accessor.
+///
+/// gltf-json 1.4.1's validation reads `accessors[POSITION]` before it checks the index
+/// (`mesh.rs`, `primitive_validate_hook`), so an index past the accessors panics inside
+/// `Gltf::from_slice`; found by the `glb` fuzz target.
+///
+/// # Errors
+/// [`Error::Format`] naming the attribute.
+pub(super) fn position_indices(root: &gltf::json::Root, path: &Path) -> Result<()> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let Some(i) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else {
+                continue;
+            };
+            if i.value() >= root.accessors.len() {
+                return Err(Error::format(
+                    path,
+                    Location::Pointer(format!("/meshes/{m}/primitives/{p}/attributes/POSITION")),
+                    format!(
+                        "accessor {} does not exist (the file has {})",
+                        i.value(),
+                        root.accessors.len()
+                    ),
+                    "the file is corrupt; export it again",
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -121,7 +121,15 @@ fn want(
 fn parse_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Model> {
     use gltf::accessor::Dimensions::{Mat4 as M4, Scalar, Vec3 as V3, Vec4 as V4};
     check_glb_header(bytes, path)?;
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| gltf_error(e, path))?;
+    // Validated in two steps: gltf-json's validation indexes the POSITION accessor before it
+    // checks the index, so that index is checked first.
+    let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_error(e, path))?;
+    checks::position_indices(raw.document.as_json(), path)?;
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(raw.document.into_json())
+            .map_err(|e| gltf_error(e, path))?,
+        blob: raw.blob,
+    };
     let buffers = buffers::load(&gltf.document, base, gltf.blob.clone(), path)?;
     let doc = &gltf.document;
     let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d[..]);

@@ -33,6 +33,12 @@ const HOSTILE: &[(&str, &str)] = &[
         "uri_not_utf8.gltf",
         "uri_not_utf8.gltf (at /buffers/0): the buffer URI \"%ff%fe.bin\" is not valid percent-encoded UTF-8",
     ),
+    // Found by the `glb` fuzz target after 8,090 runs: gltf-json's validation indexed the
+    // accessors with POSITION's index before checking it, and panicked.
+    (
+        "fuzz_glb_position_index.gltf",
+        "fuzz_glb_position_index.gltf (at /meshes/0/primitives/0/attributes/POSITION): accessor 1 does not exist (the file has 1)",
+    ),
     (
         "index_i64_min.obj",
         "index_i64_min.obj:4: face index -9223372036854775808 points before the first vertex",
