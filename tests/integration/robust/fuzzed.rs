@@ -111,3 +111,20 @@ fn an_obj_without_line_breaks_is_refused_at_the_line_limit() {
         "{e}"
     );
 }
+
+/// Found by the `db` fuzz target after 23,580 runs (the same gltf-json panic, reached through
+/// the database's embedded reference GLB); the fixture is the fuzzer's input re-sealed with
+/// its checksum, as the target does.
+#[test]
+fn a_database_whose_reference_names_a_missing_accessor_is_refused() {
+    let p = fixture("bad/hostile/fuzz_db_reference_position.safetensors");
+    let e = populace::io::db::Database::load(&p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(
+            "fuzz_db_reference_position.safetensors (at /meshes/0/primitives/0/attributes/POSITION): accessor 0 does not exist (the file has 0)"
+        ),
+        "{e}"
+    );
+}
