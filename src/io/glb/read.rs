@@ -614,6 +614,7 @@ fn read_clips<'a>(
 ) -> Result<(Vec<Clip>, Vec<String>)> {
     use gltf::accessor::Dimensions::{Scalar, Vec3 as V3, Vec4 as V4};
     use gltf::animation::Property;
+    use gltf::json::validation::Checked;
     let mut clips = Vec::new();
     let mut notes = Vec::new();
     // Channels may share accessors, so the file's size does not bound what they expand to.
@@ -623,7 +624,7 @@ fn read_clips<'a>(
             .name()
             .map_or_else(|| format!("clip_{ai}"), str::to_string);
         let mut channels = Vec::new();
-        for ch in anim.channels() {
+        for (ci, ch) in anim.channels().enumerate() {
             let node = ch.target().node().index();
             let Some(bone) = node_to_bone.get(node).copied().flatten() else {
                 notes.push(format!(
@@ -631,6 +632,23 @@ fn read_clips<'a>(
                 ));
                 continue;
             };
+            // The gltf crate unwraps these two enums; its validation lets an unknown
+            // target path through (found by the glb fuzz target), so both are checked here.
+            let json = doc.as_json().animations.get(ai).and_then(|a| {
+                let c = a.channels.get(ci)?;
+                Some((
+                    &c.target.path,
+                    &a.samplers.get(c.sampler.value())?.interpolation,
+                ))
+            });
+            if !matches!(json, Some((Checked::Valid(_), Checked::Valid(_)))) {
+                return Err(Error::format(
+                    path,
+                    Location::Pointer(format!("/animations/{ai}/channels/{ci}")),
+                    "the channel's target path or its sampler's interpolation is not one glTF defines",
+                    "the file is corrupt or its exporter is broken; export it again",
+                ));
+            }
             let interpolation = match ch.sampler().interpolation() {
                 gltf::animation::Interpolation::Linear => Interpolation::Linear,
                 gltf::animation::Interpolation::Step => Interpolation::Step,

@@ -39,6 +39,13 @@ const HOSTILE: &[(&str, &str)] = &[
         "fuzz_glb_position_index.gltf",
         "fuzz_glb_position_index.gltf (at /meshes/0/primitives/0/attributes/POSITION): accessor 1 does not exist (the file has 1)",
     ),
+    // Found by the `glb` fuzz target (second run, after 82,104 runs): an animation channel
+    // whose target path is not a glTF one passed the gltf crate's validation and its
+    // `property()` unwrapped it.
+    (
+        "fuzz_glb_channel_path.glb",
+        "fuzz_glb_channel_path.glb (at /animations/0/channels/5): the channel's target path or its sampler's interpolation is not one glTF defines",
+    ),
     (
         "index_i64_min.obj",
         "index_i64_min.obj:4: face index -9223372036854775808 points before the first vertex",
