@@ -8,11 +8,14 @@ mod batch;
 mod bench;
 mod demo;
 mod inspect;
+mod landmarks;
 mod map;
 mod measure;
 mod models;
 mod normalize;
 mod render;
+mod repl;
+mod run;
 mod samples;
 mod synthesize;
 
@@ -32,7 +35,7 @@ pub struct Cli {
 enum Command {
     /// Counts, bounds, validation, skeleton tree, clips and landmarks of a model file.
     Inspect {
-        /// An OBJ, GLB or glTF file.
+        /// An OBJ, GLB or glTF file, or a database (.db, .safetensors).
         file: PathBuf,
         /// Print JSON instead of text.
         #[arg(long)]
@@ -72,6 +75,8 @@ enum Command {
     },
     /// Fit the reference to every example and bring each back to the rest pose.
     Normalize(normalize::NormalizeArgs),
+    /// Place landmarks and contours on an example automatically and write its sidecar.
+    Landmarks(landmarks::LandmarksArgs),
     /// Write the built-in samples: a rigged reference humanoid and posed example bodies.
     Samples {
         /// Output folder (created if missing).
@@ -96,6 +101,10 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Time the hot paths (run with --release; figures go to BENCHMARKS.md).
     Bench(bench::BenchArgs),
+    /// Run a Rhai script in the sandbox (`populace run SCRIPT.rhai -- ARGS`; see docs/scripting.md).
+    Run(run::RunArgs),
+    /// The interactive script console: persistent scope, history, multi-line input, help.
+    Repl(repl::ReplArgs),
 }
 
 /// What a subcommand returns: text for stdout, or an error with its exit code.
@@ -123,7 +132,10 @@ pub fn main() -> ExitCode {
         Command::Map(args) => map::run(&args),
         Command::Synthesize(args) => synthesize::run(&args),
         Command::Normalize(args) => normalize::run(&args),
+        Command::Landmarks(args) => landmarks::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),
+        Command::Run(args) => run::run(&args),
+        Command::Repl(args) => repl::run(&args),
     };
     finish(result)
 }

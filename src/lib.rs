@@ -8,7 +8,7 @@
 //! - [`geom`]: nalgebra aliases, tolerances, the thesis's rotation and stretch matrices.
 //! - [`mesh`]: [`mesh::Mesh`] (positions, triangles, kept polygons), `validate()`, topology.
 //! - [`rig`]: skeleton, skin weights, poses (the thesis's bone operations), LBS, clips.
-//! - [`landmarks`]: landmarks, contours, annotations; contour planes.
+//! - [`landmarks`]: landmarks, contours, annotations; contour planes; automatic placement and hand editing (`landmarks::auto`).
 //! - [`mapping`]: intuitive parameters to components: the thesis's GA, the constrained mapping, artistic parameters.
 //! - [`measure`]: anthropometric measurements (stature, lengths, tape-measure girths, mass, BMI).
 //! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
@@ -21,6 +21,7 @@
 //! - [`job`]: progress reports and cancel tokens for long work.
 //! - [`render`]: the CPU rasterizer, contact sheets, plots, terminal half-block cells, PNG.
 //! - [`samples`]: the built-in procedural reference humanoid and example population.
+//! - [`script`]: Rhai scripting: the whole pipeline as script functions, the sandbox, the console.
 //! - [`pca`]: the analyzer: PCA (Gram route), selection, quality, expansion, thesis comparators.
 //!
 //! Seams: the core modules return values and never print; only `io` touches files; the
@@ -43,6 +44,7 @@ pub mod pipeline;
 pub mod render;
 pub mod rig;
 pub mod samples;
+pub mod script;
 pub mod synth;
 
 pub use error::{Error, Location, Result};

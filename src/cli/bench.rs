@@ -5,10 +5,13 @@
 
 mod closest_suite;
 mod io_suite;
+mod iso_suite;
+mod landmarks_suite;
 mod normalize_suite;
 mod pca_suite;
 mod render_suite;
 mod samples_suite;
+mod synth_suite;
 
 use super::{Outcome, out};
 use clap::{Args, ValueEnum};
@@ -33,6 +36,9 @@ pub struct BenchArgs {
     /// closest: the query points, `x y z` a line (default: the one `MESH-N.xyz` beside --mesh).
     #[arg(long)]
     queries: Option<PathBuf>,
+    /// synth, map: the database to use.
+    #[arg(long)]
+    db: Option<PathBuf>,
     /// One JSON object per case instead of a table.
     #[arg(long)]
     json: bool,
@@ -48,6 +54,8 @@ enum Suite {
     Normalize,
     /// Generating the built-in samples (reference + 12 examples).
     Samples,
+    /// Automatic landmarks on MakeHuman examples (detect, learn, transfer).
+    Landmarks,
     /// The analyzer: `pca-speed` then `pca-thesis`.
     Pca,
     /// PCA speed cases (N=100/500/1000) beside numpy and scikit-learn, peak memory.
@@ -56,6 +64,13 @@ enum Suite {
     PcaThesis,
     /// Closest-point queries: tree build, queries/s on all threads and one (--mesh, --queries).
     Closest,
+    /// Synthesis on a database (--db): one body, skinning, 1,000 GLBs written.
+    Synth,
+    /// Mappings on a database (--db): measuring, a constrained solve, a GA generation.
+    Map,
+    /// The ISO 20685-1 table (--db): stature +5, waist +8, arm -3 cm on every example body, by
+    /// the constrained mapping and by the GA (--repeats generations), with pins.
+    MapIso,
 }
 
 /// Timing statistics of one case, in seconds.
@@ -145,9 +160,26 @@ pub fn run(args: &BenchArgs) -> Outcome {
     }
     let stats = match args.suite {
         Suite::Io => io_suite::run(&args.data, args.repeats)?,
+        Suite::Synth | Suite::Map | Suite::MapIso => {
+            let db = args.db.as_ref().ok_or_else(|| {
+                populace::Error::invalid(
+                    "bench synth/map",
+                    "no database",
+                    "give --db DB (made with populace analyze and populace map)",
+                )
+            })?;
+            if matches!(args.suite, Suite::Synth) {
+                synth_suite::run_synth(db, args.repeats)?
+            } else if matches!(args.suite, Suite::MapIso) {
+                iso_suite::run(db, args.repeats)?
+            } else {
+                synth_suite::run_map(db, args.repeats)?
+            }
+        }
         Suite::Render => render_suite::run(&args.data, args.repeats)?,
         Suite::Normalize => normalize_suite::run(&args.data, args.repeats)?,
         Suite::Samples => samples_suite::run(args.repeats)?,
+        Suite::Landmarks => landmarks_suite::run(&args.data, args.repeats)?,
         Suite::Pca => {
             let mut s = pca_suite::run_speed(&args.data, args.repeats)?;
             s.extend(pca_suite::run_thesis(args.repeats)?);

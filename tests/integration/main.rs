@@ -4,6 +4,7 @@
 //! Tests that need `../shared` call [`common::shared`]: with `CI=true` a missing folder fails
 //! the test; elsewhere the test prints why it skipped and passes.
 
+mod autolm;
 mod bvh;
 mod common;
 mod fit;
@@ -15,4 +16,5 @@ mod regressor;
 mod render;
 mod robust;
 mod samples;
+mod script;
 mod synth;

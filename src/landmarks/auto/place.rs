@@ -1,0 +1,174 @@
+//! Applying a convention to an analyzed body: probes to surface points, cuts to contour rings,
+//! each with a confidence in [0, 1].
+
+use super::body::{Body, Feature, Frame, Part};
+use super::convention::{Cut, Probe};
+use super::section::around;
+use crate::geom::{Real, Vec3};
+use crate::landmarks::Plane;
+
+/// How far (log ratio) a ray's hit distance may differ from the learned one before the
+/// confidence halves: bodies differ in girth by up to about 1.6x.
+const RADIUS_TOLERANCE: Real = 0.45;
+
+impl Body {
+    /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
+    /// heading (from the toe tip towards the ankle, horizontal), up, and across; for an arm
+    /// the hand's direction (from the tip towards the wrist) and the body's front across it;
+    /// for the head its direction (from the neck towards the centre of the head).
+    pub fn probe_frame(&self, part: Part) -> Frame {
+        let s = &self.surface;
+        let tip = s.positions[self.extremity(part).source as usize];
+        let along = |a: Feature| self.frame(part, a, 0.0).origin;
+        match part {
+            Part::LeftLeg | Part::RightLeg => {
+                let d = along(Feature::Ankle) - tip;
+                let t = Vec3::new(d.x, 0.0, d.z)
+                    .try_normalize(1e-9)
+                    .unwrap_or(-Vec3::z());
+                let v = Vec3::y();
+                Frame {
+                    origin: tip,
+                    t,
+                    v,
+                    w: t.cross(&v),
+                }
+            }
+            Part::LeftArm | Part::RightArm => Frame::along(tip, along(Feature::Wrist) - tip),
+            Part::Torso => {
+                let neck = along(Feature::Neck);
+                Frame::along(tip, self.torso.head_center - neck)
+            }
+        }
+    }
+
+    /// The field of the extremity that ends `part`.
+    pub fn extremity(&self, part: Part) -> &super::geodesic::Field {
+        let e = &self.extremities;
+        match part {
+            Part::Torso => &e.head,
+            Part::LeftArm => &e.hands[0],
+            Part::RightArm => &e.hands[1],
+            Part::LeftLeg => &e.feet[0],
+            Part::RightLeg => &e.feet[1],
+        }
+    }
+
+    /// The feature at `part`'s extremity end.
+    pub fn extremity_anchor(&self, part: Part) -> Feature {
+        match part {
+            Part::Torso => Feature::Top,
+            _ => Feature::Tip,
+        }
+    }
+
+    /// Vertices whose surface distance from `part`'s extremity lies in `window` (fractions of
+    /// height).
+    pub fn window(&self, part: Part, window: [Real; 2]) -> Vec<usize> {
+        let h = self.surface.height();
+        let f = self.extremity(part);
+        (0..self.surface.positions.len())
+            .filter(|&v| f.dist[v] >= window[0] * h && f.dist[v] <= window[1] * h)
+            .collect()
+    }
+
+    /// The surface point of `probe` (detector frame) and its confidence.
+    pub fn place(&self, probe: &Probe) -> (Vec3, Real) {
+        let s = &self.surface;
+        let h = s.height();
+        match *probe {
+            Probe::Crotch { front } => {
+                let z = self.torso.crotch_depth + front * h;
+                match self.crotch_at(z) {
+                    // Passing other surfaces first means the thighs touch below the crotch.
+                    Some((p, 0)) => (p, self.torso.crotch_confidence),
+                    Some((p, _)) => (p, 0.45 * self.torso.crotch_confidence),
+                    None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),
+                }
+            }
+            Probe::Extreme { part, dir, window } => {
+                let f = self.probe_frame(part);
+                let d = f.world(&dir);
+                let field = self.extremity(part);
+                let region = self.window(part, window);
+                let best = region
+                    .iter()
+                    .copied()
+                    .max_by(|&a, &b| s.positions[a].dot(&d).total_cmp(&s.positions[b].dot(&d)));
+                match best {
+                    // At the edge of the window the true extreme may lie beyond it.
+                    Some(v) => {
+                        let x = field.dist[v] / h;
+                        let inner = if window[0] > 0.0 { x - window[0] } else { 1.0 };
+                        let margin = (window[1] - x).min(inner) / 0.02;
+                        (
+                            s.positions[v],
+                            margin.clamp(0.3, 1.0) * self.part_confidence(part),
+                        )
+                    }
+                    None => (s.positions[field.source as usize], 0.1),
+                }
+            }
+            Probe::Ray {
+                part,
+                anchor,
+                offset,
+                dir,
+                radius,
+            } => {
+                let f = self.frame(part, anchor, offset);
+                let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
+                let expect = (radius * h).max(1e-3 * h);
+                match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
+                    Some(hit) => {
+                        let r = (hit.t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
+                        let c = (-0.5 * r * r).exp() * std::f64::consts::SQRT_2;
+                        (
+                            f.origin + d * hit.t,
+                            c.min(1.0) * self.part_confidence(part),
+                        )
+                    }
+                    None => {
+                        let hit = s.bvh.closest(&(f.origin + d * expect));
+                        (hit.point, 0.2 * self.feature_confidence(part, anchor))
+                    }
+                }
+            }
+        }
+    }
+
+    /// The first downward-facing surface above the gap between the legs at depth `z`, and
+    /// how many other surfaces the ray passed first.
+    pub fn crotch_at(&self, z: Real) -> Option<(Vec3, usize)> {
+        let g = self.torso.gap;
+        super::torso::first_down_facing(
+            &self.surface,
+            Vec3::new(g.x, g.y, z),
+            Vec3::y(),
+            self.surface.height(),
+        )
+    }
+
+    /// The ring of `cut` resampled to `n` points (detector frame) and its confidence; `None`
+    /// when the plane misses the body.
+    pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
+        let h = self.surface.height();
+        let f = self.frame(cut.part, cut.anchor, cut.offset);
+        let point = f.origin + f.world(&cut.shift) * h;
+        let normal = f.world(&cut.normal).try_normalize(1e-12)?;
+        let plane = Plane { point, normal };
+        let reach = if cut.part == Part::Torso {
+            0.3 * h
+        } else {
+            0.15 * h
+        };
+        let pieces = self.slicer.pieces(&self.surface, &plane, &point, reach);
+        let k = around(&pieces, &plane.project(&f.origin))?;
+        let piece = &pieces[k];
+        let c = if piece.closed { 1.0 } else { 0.4 };
+        Some((
+            piece.resample(n),
+            c * self.feature_confidence(cut.part, cut.anchor),
+        ))
+    }
+}
