@@ -14,6 +14,7 @@ mod measure;
 mod pca;
 mod regressor;
 mod render;
+mod robust;
 mod samples;
 mod script;
 mod synth;
