@@ -126,3 +126,26 @@ pub fn database_low() -> Option<populace::io::db::Database> {
         .insert("annotations".into(), serde_json::Value::Object(anns));
     Some(db)
 }
+
+/// `populace convert`s each `(file under tests/fixtures/FOLDER, expected message)`: exit code 2,
+/// the message and a "what to do" on stderr, and nothing written.
+pub fn assert_conversions_refused(folder: &str, table: &[(&str, &str)]) {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, want) in table {
+        let input = fixture(&format!("{folder}/{file}"));
+        let output = dir.path().join("out.glb");
+        let o = populace(
+            dir.path(),
+            &["convert", input.to_str().unwrap(), output.to_str().unwrap()],
+        );
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+        assert!(err.contains("what to do:"), "{file}: no remedy in {err:?}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{file}: wrote something"
+        );
+    }
+}

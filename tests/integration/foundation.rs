@@ -174,25 +174,8 @@ const BAD: &[(&str, &str)] = &[
 
 #[test]
 fn bad_inputs_fail_clearly_and_write_nothing() {
+    crate::common::assert_conversions_refused("bad", BAD);
     let dir = tempfile::tempdir().unwrap();
-    for (file, want) in BAD {
-        let input = fixture(&format!("bad/{file}"));
-        let output = dir.path().join("out.glb");
-        let o = populace(
-            dir.path(),
-            &["convert", input.to_str().unwrap(), output.to_str().unwrap()],
-        );
-        let (_, err) = text(&o);
-        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
-        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
-        assert!(err.contains("what to do:"), "{file}: no remedy in {err:?}");
-        assert!(!output.exists(), "{file}: an output was written");
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            0,
-            "{file}: stray files"
-        );
-    }
     let o = populace(dir.path(), &["inspect", "no/such/model.obj"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

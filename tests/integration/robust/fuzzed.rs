@@ -2,7 +2,7 @@
 //! panic, hang or allocate without bound, overflowing indices, and what the fuzzers found.
 //! Each fails with its asserted message, fast, and writes nothing.
 
-use crate::common::{fixture, populace, text};
+use crate::common::fixture;
 
 const HOSTILE: &[(&str, &str)] = &[
     (
@@ -66,24 +66,7 @@ const HOSTILE: &[(&str, &str)] = &[
 
 #[test]
 fn hostile_files_fail_with_their_message_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    for (file, want) in HOSTILE {
-        let input = fixture(&format!("bad/hostile/{file}"));
-        let output = dir.path().join("out.glb");
-        let o = populace(
-            dir.path(),
-            &["convert", input.to_str().unwrap(), output.to_str().unwrap()],
-        );
-        let (_, err) = text(&o);
-        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
-        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
-        assert!(err.contains("what to do:"), "{file}: no remedy in {err:?}");
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            0,
-            "{file}: wrote"
-        );
-    }
+    crate::common::assert_conversions_refused("bad/hostile", HOSTILE);
     // Every model in the folder is covered, but the control and the accepted ones below.
     for e in std::fs::read_dir(fixture("bad/hostile")).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().to_string();
