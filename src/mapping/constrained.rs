@@ -216,7 +216,17 @@ impl ConstrainedMapping {
             space.measure_selected(&y, &which).values
         };
         let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
-        let mut m = measure_z(&z);
+        // The start body is `y0` itself unless a coordinate was clamped: reuse its measurements.
+        let unclamped = y0.len() <= k
+            && y0
+                .iter()
+                .zip(sigma)
+                .all(|(y, s)| (y / s).abs() <= cfg.bound);
+        let mut m = if unclamped {
+            before.clone()
+        } else {
+            measure_z(&z)
+        };
         let mut r = resid(&m);
         // The regression's step first (Allen et al.'s linear model of the examples).
         let reg = DMatrix::from_fn(rows.len(), k, |a, b| self.regression.gradient(rows[a].0)[b]);
