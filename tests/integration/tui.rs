@@ -573,10 +573,26 @@ fn the_console_runs_rhai_on_a_worker_and_workstation_commands_after_a_colon() {
     let s0 = a.session.body().sigmas(a.session.space().unwrap())[0];
     assert!((s0 - 0.5).abs() < 1e-9, "{s0}");
     // Esc stops a running script.
-    type_line(&mut a, "loop { }");
+    type_line(&mut a, "print(\"started\"); loop { }");
     a.tick(Instant::now());
     assert!(a.console.busy());
-    std::thread::sleep(Duration::from_millis(50));
+    // Cancel as soon as the script runs (its print shows): earlier, the worker's eval would
+    // clear the token; much later, on a quiet machine, the loop ends by the operation limit
+    // (20M operations in tens of milliseconds) instead of the cancel.
+    let t = Instant::now();
+    while !a
+        .console
+        .output
+        .iter()
+        .any(|l| !l.input && l.text == "started")
+    {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the script never started"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+        a.tick(Instant::now());
+    }
     a.act(Action::Cancel);
     idle(&mut a);
     let at = a
