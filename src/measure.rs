@@ -401,15 +401,7 @@ impl Measurer {
     pub fn new(mesh: &Mesh, landmarks: &Landmarks, defs: Vec<Definition>) -> Result<Measurer> {
         landmarks.check(mesh.vertex_count())?;
         let nearest = |p: &Vec3| -> u32 {
-            mesh.positions
-                .iter()
-                .enumerate()
-                .min_by(|a, b| {
-                    (a.1 - p)
-                        .norm_squared()
-                        .total_cmp(&(b.1 - p).norm_squared())
-                })
-                .map_or(0, |(i, _)| i as u32)
+            crate::landmarks::auto::edit::nearest_vertex(mesh, p).unwrap_or(0)
         };
         let lms: BTreeMap<String, u32> = landmarks
             .landmarks

@@ -154,15 +154,7 @@ pub fn analyze(
     let positions: Vec<&[crate::geom::Vec3]> =
         models.iter().map(|m| m.mesh.positions.as_slice()).collect();
     let data = DataMatrix::from_models(&positions)?;
-    let annotations = models
-        .iter()
-        .filter_map(|m| {
-            m.landmarks
-                .as_ref()
-                .filter(|l| !l.annotations.is_empty())
-                .map(|l| (m.name.clone(), serde_json::json!(l.annotations)))
-        })
-        .collect();
+    let annotations = annotations(models);
     analyze_matrix(
         models.iter().map(|m| m.name.clone()).collect(),
         &data,
@@ -171,6 +163,20 @@ pub fn analyze(
         cfg,
         job,
     )
+}
+
+/// The examples' annotations (`weight`, `muscle`, ...) by model name, as the database stores
+/// them; models without annotations are left out.
+pub fn annotations(models: &[Model]) -> serde_json::Map<String, serde_json::Value> {
+    models
+        .iter()
+        .filter_map(|m| {
+            m.landmarks
+                .as_ref()
+                .filter(|l| !l.annotations.is_empty())
+                .map(|l| (m.name.clone(), serde_json::json!(l.annotations)))
+        })
+        .collect()
 }
 
 /// The synthesizer of a database: its kept components, measured with the standard set, on its

@@ -215,17 +215,7 @@ pub fn place_all(body: &Body, cfg: &AutoConfig) -> Detection {
         );
         contour_confidence.insert(name.clone(), c.clamp(0.0, 1.0));
     }
-    let mut low: Vec<String> = confidence
-        .iter()
-        .filter(|(_, c)| **c < cfg.low_confidence)
-        .map(|(n, _)| n.clone())
-        .collect();
-    low.extend(
-        contour_confidence
-            .iter()
-            .filter(|(_, c)| **c < cfg.low_confidence)
-            .map(|(n, _)| format!("contour:{n}")),
-    );
+    let mut low = low_confidence(&confidence, &contour_confidence, cfg.low_confidence);
     // A contour the convention has but no plane cut found is flagged, never silently gone.
     low.extend(
         cfg.convention
@@ -245,4 +235,21 @@ pub fn place_all(body: &Body, cfg: &AutoConfig) -> Detection {
     };
     d.annotate(&cfg.convention.source);
     d
+}
+
+/// Names whose confidence is under `threshold`: landmarks, then contours as `contour:NAME`.
+fn low_confidence(
+    landmarks: &BTreeMap<String, Real>,
+    contours: &BTreeMap<String, Real>,
+    threshold: Real,
+) -> Vec<String> {
+    let under = |m: &BTreeMap<String, Real>| {
+        m.iter()
+            .filter(|(_, c)| **c < threshold)
+            .map(|(n, _)| n.clone())
+            .collect::<Vec<_>>()
+    };
+    let mut low = under(landmarks);
+    low.extend(under(contours).into_iter().map(|n| format!("contour:{n}")));
+    low
 }

@@ -318,15 +318,7 @@ impl Session {
             let q = quality::evaluate(&data, &full, &qc, job)?;
             let names = models.iter().map(|m| m.name.clone()).collect();
             let mut db = Database::new(model, names, (*reference).clone(), Some(q))?;
-            let anns: serde_json::Map<String, serde_json::Value> = models
-                .iter()
-                .filter_map(|m| {
-                    m.landmarks
-                        .as_ref()
-                        .filter(|l| !l.annotations.is_empty())
-                        .map(|l| (m.name.clone(), serde_json::json!(l.annotations)))
-                })
-                .collect();
+            let anns = crate::pipeline::annotations(&models);
             if !anns.is_empty() {
                 db.extensions
                     .insert("annotations".into(), serde_json::Value::Object(anns));

@@ -117,17 +117,7 @@ pub fn transfer(reference: &Model, mesh: &Mesh, cfg: &AutoConfig, job: &Job) -> 
             .unwrap_or(0.5);
         contour_confidence.insert(name.clone(), if piece.closed { base } else { 0.4 * base });
     }
-    let mut low: Vec<String> = confidence
-        .iter()
-        .filter(|(_, c)| **c < cfg.low_confidence)
-        .map(|(n, _)| n.clone())
-        .collect();
-    low.extend(
-        contour_confidence
-            .iter()
-            .filter(|(_, c)| **c < cfg.low_confidence)
-            .map(|(n, _)| format!("contour:{n}")),
-    );
+    let low = super::low_confidence(&confidence, &contour_confidence, cfg.low_confidence);
     let mut d = Detection {
         landmarks: lm,
         confidence,
