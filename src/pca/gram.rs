@@ -4,10 +4,15 @@ use super::select::{self, Selection};
 use super::{PcaConfig, PcaModel};
 use crate::error::{Error, Result};
 use crate::job::Job;
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, EvdError};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Auto, Mat, MatMut, MatRef, Par, Side};
+use rayon::prelude::*;
 
 /// Rows of B processed per block by the in-place back-projection and the standardized Gram
 /// matrix (a block of 4096 rows x k columns is at most a few tens of MB).
@@ -18,28 +23,89 @@ pub(crate) fn par() -> Par {
     faer::get_global_parallelism()
 }
 
+/// Rows per parallel task of the Gram matrix and the back-projection: whole row blocks, but
+/// at least one task per thread, so that a small B (M = 2000) keeps both cores busy too.
+///
+/// Why not faer's own parallelism: at M = 2000, N = 100 it ran these products on one thread
+/// (0.65 ms for the Gram matrix with one thread or two) or scaled poorly (the back-projection,
+/// 2.1 -> 1.65 ms), while splitting B's rows between the threads, each product sequential,
+/// uses both cores at every size.
+fn row_chunk(m: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    ROW_BLOCK.min(m.div_ceil(threads)).max(1)
+}
+
+/// Most row ranges the Gram matrix is split into (each holds an N x N accumulator).
+const GRAM_PARTS: usize = 8;
+/// Fewest rows per range of the Gram matrix.
+const GRAM_PART_MIN_ROWS: usize = 1000;
+
 /// G = B^T B for B (M x N column-major), both triangles filled.
 pub(crate) fn gram(b: &[f64], m: usize, n: usize) -> Mat<f64> {
     let bm = MatRef::from_column_major_slice(b, m, n);
-    let mut g = Mat::<f64>::zeros(n, n);
-    // Only the lower triangle is computed (half the flops), then mirrored.
-    triangular::matmul(
-        g.as_mut(),
-        BlockStructure::TriangularLower,
-        Accum::Replace,
-        bm.transpose(),
-        BlockStructure::Rectangular,
-        bm,
-        BlockStructure::Rectangular,
-        1.0,
-        par(),
-    );
+    // G = sum over row ranges of B_r^T B_r: a fixed number of contiguous ranges (set by M
+    // alone, never by the thread count or work stealing), each summing its row blocks in
+    // order into its own N x N accumulator, the accumulators then added in order, so every
+    // machine computes the same sums. Only the lower triangle is computed (half the flops),
+    // then mirrored.
+    let parts = m.div_ceil(GRAM_PART_MIN_ROWS).clamp(1, GRAM_PARTS);
+    let per = m.div_ceil(parts);
+    let partial = |p: usize| {
+        let mut g = Mat::<f64>::zeros(n, n);
+        let end = m.min((p + 1) * per);
+        for r0 in (p * per..end).step_by(ROW_BLOCK) {
+            let blk = bm.subrows(r0, ROW_BLOCK.min(end - r0));
+            triangular::matmul(
+                g.as_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                blk.transpose(),
+                BlockStructure::Rectangular,
+                blk,
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            );
+        }
+        g
+    };
+    let acc: Vec<Mat<f64>> = (0..parts).into_par_iter().map(partial).collect();
+    let mut g = acc
+        .into_iter()
+        .reduce(|a, b| a + b)
+        .unwrap_or_else(|| Mat::zeros(n, n));
     for j in 0..n {
         for i in 0..j {
             g[(i, j)] = g[(j, i)];
         }
     }
     g
+}
+
+/// Below this order the eigendecomposition runs on one thread: at N = 100 faer's parallel
+/// tridiagonalization cost more in synchronization than it saved (1.05-1.3 ms against
+/// 0.97 ms sequential, same sitting).
+const PAR_EVD_MIN: usize = 256;
+
+/// Eigenvalues (ascending) and eigenvectors of the symmetric `g` (its lower triangle).
+fn self_adjoint_evd(g: MatRef<'_, f64>) -> std::result::Result<(Vec<f64>, Mat<f64>), EvdError> {
+    let n = g.nrows();
+    let par = if n < PAR_EVD_MIN { Par::Seq } else { par() };
+    let params: evd::SelfAdjointEvdParams = Auto::<f64>::auto();
+    let mut u = Mat::<f64>::zeros(n, n);
+    let mut s = Diag::<f64>::zeros(n);
+    let scratch =
+        evd::self_adjoint_evd_scratch::<f64>(n, evd::ComputeEigenvectors::Yes, par, params.into());
+    evd::self_adjoint_evd(
+        g,
+        s.as_mut(),
+        Some(u.as_mut()),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        params.into(),
+    )?;
+    let sv = s.column_vector();
+    Ok(((0..n).map(|i| sv[i]).collect(), u))
 }
 
 /// Eigenvalues (descending) and eigenvectors of a symmetric matrix, keeping only the
@@ -49,15 +115,14 @@ pub(crate) fn gram(b: &[f64], m: usize, n: usize) -> Mat<f64> {
 /// [`Error::Invalid`] when the eigensolver does not converge or every eigenvalue is zero.
 pub(crate) fn eigen_desc(g: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = g.nrows();
-    let evd = g.self_adjoint_eigen(Side::Lower).map_err(|e| {
+    let (s, u) = self_adjoint_evd(g).map_err(|e| {
         Error::invalid(
             "PCA eigendecomposition",
             format!("the eigensolver failed: {e:?}"),
             "check the input for extreme values",
         )
     })?;
-    let s = evd.S().column_vector();
-    let u = evd.U();
+    let u = u.as_ref();
     let max = (0..n).map(|i| s[i]).fold(0.0f64, f64::max);
     // Rounding leaves the exact zeros (centring removes one dimension; duplicates more) at
     // about eps * max in magnitude, with either sign.
@@ -227,25 +292,21 @@ fn reorthonormalize(u: &mut [f64], m: usize, k: usize, y: MatMut<'_, f64>) -> Re
     Ok(())
 }
 
-/// Overwrites B's first k columns with B Vk, row block by row block (each block reads its
-/// rows of all N columns before writing the first k, so no row is overwritten early).
+/// Overwrites B's first k columns with B Vk, row block by row block, the blocks in parallel
+/// (each block reads its rows of all N columns before writing the first k of the same rows,
+/// so no row is overwritten early and the blocks touch disjoint rows).
 pub(crate) fn back_project_in_place(b: &mut [f64], m: usize, n: usize, vk: MatRef<'_, f64>) {
     let k = vk.ncols();
-    let mut tmp = Mat::<f64>::zeros(ROW_BLOCK.min(m), k);
-    for r0 in (0..m).step_by(ROW_BLOCK) {
-        let r = ROW_BLOCK.min(m - r0);
-        {
-            let src = MatRef::from_column_major_slice_with_stride(&b[r0..], r, n, m);
-            matmul(
-                tmp.as_mut().subrows_mut(0, r),
-                Accum::Replace,
-                src,
-                vk,
-                1.0,
-                par(),
-            );
-        }
-        let mut dst = MatMut::from_column_major_slice_with_stride_mut(&mut b[r0..], r, k, m);
-        dst.copy_from(tmp.as_ref().subrows(0, r));
-    }
+    let chunk = row_chunk(m);
+    MatMut::from_column_major_slice_mut(b, m, n)
+        .par_row_chunks_mut(chunk)
+        .for_each_init(
+            || Mat::<f64>::zeros(chunk, k),
+            |tmp, blk| {
+                let r = blk.nrows();
+                let mut t = tmp.as_mut().subrows_mut(0, r);
+                matmul(t.rb_mut(), Accum::Replace, blk.rb(), vk, 1.0, Par::Seq);
+                blk.subcols_mut(0, k).copy_from(t.rb());
+            },
+        );
 }

@@ -223,3 +223,20 @@ fn expansion_flags_models_outside_the_space() {
     assert!(e.reason.contains("add it"));
     assert!(Regions::new(vec![], &[Some(0)]).is_err());
 }
+
+#[test]
+fn the_fit_is_the_same_whatever_the_thread_count() {
+    // The Gram matrix is summed over row ranges fixed by M alone; a split by thread count (or
+    // by work stealing) would change the rounding, and with it the snapshots and databases.
+    let x = random_data(4500, 12, Construction::Elementwise, 5);
+    let fit = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| Pca::fit_matrix(&x, &all(), &Job::silent()).unwrap())
+    };
+    let one = fit(1);
+    assert_eq!(one, fit(2));
+    assert_eq!(one, fit(3));
+}

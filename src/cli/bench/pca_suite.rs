@@ -106,8 +106,31 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     let threads = rayon::current_num_threads();
     let mut out = Vec::new();
     let job = Job::silent();
+    // `POPULACE_BENCH_PCA_CASES=100,500` runs only the cases of those N (all by default).
+    let only = std::env::var("POPULACE_BENCH_PCA_CASES").ok();
+    let wanted = |n: usize| {
+        only.as_deref()
+            .is_none_or(|s| s.split(',').any(|c| c.trim() == n.to_string()))
+    };
 
     // N = 100, M = 2000 (target < 3 ms).
+    if wanted(100) {
+        small_case(&mut out, repeats, threads, &job, &peer);
+    }
+    if wanted(500) {
+        medium_case(&mut out, repeats, threads, &job, &peer);
+    }
+    if wanted(1000) {
+        large_case(&mut out, threads, &job, &peer)?;
+    }
+    Ok(out)
+}
+
+/// Runs one peer case into `out` (a no-op without peers).
+type PeerFn<'a> = dyn Fn(&mut Vec<Stats>, usize, usize, &str, usize, usize) + 'a;
+
+/// N = 100, M = 2000.
+fn small_case(out: &mut Vec<Stats>, repeats: usize, threads: usize, job: &Job, peer: &PeerFn<'_>) {
     let x = random_data(2000, 100, Construction::Elementwise, 1);
     let mut k = 0;
     let s = measure(
@@ -115,7 +138,7 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         repeats,
         60.0,
         || {
-            k = Pca::fit_matrix(&x, &cfg(), &job).expect("fit").kept();
+            k = Pca::fit_matrix(&x, &cfg(), job).expect("fit").kept();
         },
     );
     out.push(with_extra(s, json!({ "k": k, "threads": threads })));
@@ -128,14 +151,17 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         },
     ));
     for method in ["gram", "svd", "sk_full", "sk_rand"] {
-        peer(&mut out, 2000, 100, method, repeats, 1);
+        peer(out, 2000, 100, method, repeats, 1);
     }
+}
 
-    // N = 500, M = 60000 (a 20k-vertex mesh): no slower than numpy's fastest route.
+/// N = 500, M = 60000 (a 20k-vertex mesh): no slower than numpy's fastest route.
+fn medium_case(out: &mut Vec<Stats>, repeats: usize, threads: usize, job: &Job, peer: &PeerFn<'_>) {
     let r = repeats.clamp(1, 5);
     let x = random_data(60000, 500, Construction::Elementwise, 2);
+    let mut k = 0;
     let s = measure("PCA N=500 M=60000: populace Gram (faer)", r, 300.0, || {
-        k = Pca::fit_matrix(&x, &cfg(), &job).expect("fit").kept();
+        k = Pca::fit_matrix(&x, &cfg(), job).expect("fit").kept();
     });
     out.push(with_extra(s, json!({ "k": k, "threads": threads })));
     out.push(measure("  populace route in nalgebra", 1, 300.0, || {
@@ -153,10 +179,17 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     ));
     drop(x);
     for method in ["gram", "svd", "sk_full", "sk_rand"] {
-        peer(&mut out, 60000, 500, method, r, 1);
+        peer(out, 60000, 500, method, r, 1);
     }
+}
 
-    // N = 1000, M = 150000: in place, peak memory under 2x the data matrix.
+/// N = 1000, M = 150000: in place, peak memory under 2x the data matrix.
+fn large_case(
+    out: &mut Vec<Stats>,
+    threads: usize,
+    job: &Job,
+    peer: &PeerFn<'_>,
+) -> anyhow::Result<()> {
     let (m, n) = (150_000, 1000);
     let bytes = (m * n * 8) as u64;
     let t0 = Instant::now();
@@ -165,7 +198,7 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
     let before = memory();
     let reset = reset_peak();
     let t0 = Instant::now();
-    let model = Pca::fit_owned(x, &cfg(), &job)?;
+    let model = Pca::fit_owned(x, &cfg(), job)?;
     let fit_s = t0.elapsed().as_secs_f64();
     let peak = memory();
     let extra = json!({
@@ -187,6 +220,6 @@ pub fn run_speed(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         runs: 1,
         extra,
     });
-    peer(&mut out, m, n, "gram", 1, 0);
-    Ok(out)
+    peer(out, m, n, "gram", 1, 0);
+    Ok(())
 }
