@@ -23,13 +23,12 @@ pub(crate) fn par() -> Par {
     faer::get_global_parallelism()
 }
 
-/// Rows per parallel task of the Gram matrix and the back-projection: whole row blocks, but
-/// at least one task per thread, so that a small B (M = 2000) keeps both cores busy too.
+/// Rows per parallel task of the back-projection: whole row blocks, but at least one task per
+/// thread, so that a small B (M = 2000) keeps both cores busy too.
 ///
-/// Why not faer's own parallelism: at M = 2000, N = 100 it ran these products on one thread
-/// (0.65 ms for the Gram matrix with one thread or two) or scaled poorly (the back-projection,
-/// 2.1 -> 1.65 ms), while splitting B's rows between the threads, each product sequential,
-/// uses both cores at every size.
+/// Why the products split B's rows themselves (each product sequential) rather than use
+/// faer's parallelism: at M = 2000, N = 100 faer ran the Gram matrix on one thread (0.65 ms
+/// with one thread or two) and the back-projection scaled poorly (2.1 -> 1.65 ms).
 fn row_chunk(m: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
     ROW_BLOCK.min(m.div_ceil(threads)).max(1)
