@@ -41,6 +41,12 @@ const GRAM_PART_MIN_ROWS: usize = 1000;
 
 /// G = B^T B for B (M x N column-major), both triangles filled.
 pub(crate) fn gram(b: &[f64], m: usize, n: usize) -> Mat<f64> {
+    gram_weighted(b, m, n, None)
+}
+
+/// G = (W B)^T (W B) with W = diag(`w`) (one weight per row; none: W = I), both triangles
+/// filled.
+fn gram_weighted(b: &[f64], m: usize, n: usize, w: Option<&[f64]>) -> Mat<f64> {
     let bm = MatRef::from_column_major_slice(b, m, n);
     // G = sum over row ranges of B_r^T B_r: a fixed number of contiguous ranges (set by M
     // alone, never by the thread count or work stealing), each summing its row blocks in
@@ -52,8 +58,22 @@ pub(crate) fn gram(b: &[f64], m: usize, n: usize) -> Mat<f64> {
     let partial = |p: usize| {
         let mut g = Mat::<f64>::zeros(n, n);
         let end = m.min((p + 1) * per);
+        // The weighted rows of one block (allocated only when there are weights).
+        let mut scaled = Mat::<f64>::zeros(if w.is_some() { ROW_BLOCK.min(per) } else { 0 }, n);
         for r0 in (p * per..end).step_by(ROW_BLOCK) {
-            let blk = bm.subrows(r0, ROW_BLOCK.min(end - r0));
+            let r = ROW_BLOCK.min(end - r0);
+            let blk = match w {
+                None => bm.subrows(r0, r),
+                Some(w) => {
+                    for j in 0..n {
+                        let col = &b[j * m + r0..j * m + r0 + r];
+                        for (i, (x, wi)) in col.iter().zip(&w[r0..r0 + r]).enumerate() {
+                            scaled[(i, j)] = x * wi;
+                        }
+                    }
+                    scaled.as_ref().subrows(0, r)
+                }
+            };
             triangular::matmul(
                 g.as_mut(),
                 BlockStructure::TriangularLower,
@@ -158,29 +178,7 @@ fn standardized_eigenvalues(b: &[f64], m: usize, n: usize) -> Result<Vec<f64>> {
             }
         })
         .collect();
-    let mut g = Mat::<f64>::zeros(n, n);
-    let mut tmp = Mat::<f64>::zeros(ROW_BLOCK.min(m), n);
-    for r0 in (0..m).step_by(ROW_BLOCK) {
-        let r = ROW_BLOCK.min(m - r0);
-        for j in 0..n {
-            let col = &b[j * m + r0..j * m + r0 + r];
-            for (i, x) in col.iter().enumerate() {
-                tmp[(i, j)] = x * w[r0 + i];
-            }
-        }
-        let t = tmp.as_ref().subrows(0, r);
-        triangular::matmul(
-            g.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Add,
-            t.transpose(),
-            BlockStructure::Rectangular,
-            t,
-            BlockStructure::Rectangular,
-            1.0,
-            par(),
-        );
-    }
+    let g = gram_weighted(b, m, n, Some(&w));
     let (values, _) = eigen_desc(g.as_ref())?;
     Ok(values)
 }

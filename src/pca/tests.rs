@@ -240,3 +240,34 @@ fn the_fit_is_the_same_whatever_the_thread_count() {
     assert_eq!(one, fit(2));
     assert_eq!(one, fit(3));
 }
+
+#[test]
+fn standardized_eigenvalues_match_the_scaled_data_by_brute_force() {
+    // M large enough that a row range of the Gram matrix spans several row blocks.
+    let (m, n) = (33_000, 6);
+    let data = random_data(m, n, Construction::Elementwise, 9);
+    let cfg = PcaConfig {
+        alternatives: true,
+        ..all()
+    };
+    let model = Pca::fit_matrix(&data, &cfg, &Job::silent()).unwrap();
+    let got = model.standardized_eigenvalues().unwrap();
+    // Brute force: every coordinate centred and divided by its norm over the examples.
+    let (_, b) = data.centered();
+    let mut wb = nalgebra::DMatrix::from_column_slice(m, n, &b);
+    for mut row in wb.row_iter_mut() {
+        let s = row.norm();
+        row /= s;
+    }
+    let mut want: Vec<f64> = nalgebra::SymmetricEigen::new(wb.tr_mul(&wb))
+        .eigenvalues
+        .iter()
+        .copied()
+        .filter(|l| *l > 1e-9)
+        .collect();
+    want.sort_by(|a, b| b.total_cmp(a));
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= 1e-9 * w.abs().max(1.0), "{g} vs {w}");
+    }
+}
