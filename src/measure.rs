@@ -165,7 +165,7 @@ impl fmt::Display for Measurements {
 
 /// Where a measurement's inputs come from: landmark and contour positions, and the triangles
 /// to cut for a contour's girth.
-trait Source {
+trait Source: Sync {
     fn landmark(&self, name: &str) -> Option<Vec3>;
     fn contour(&self, name: &str) -> Option<Vec<Vec3>>;
     fn pieces(&self, contour: &str, plane: &Plane) -> Vec<Vec<Vec3>>;
@@ -210,41 +210,51 @@ fn evaluate(
         Real::NAN
     };
     let mass = volume_m3 * BODY_DENSITY;
-    defs.iter()
-        .enumerate()
-        .map(|(i, d)| {
-            if !wanted(i) {
-                Real::NAN
-            } else {
-                match &d.kind {
-                    Kind::Stature => stature_m * 100.0,
-                    Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
-                    Kind::Path(paths) => mean(paths.iter().map(|path| {
-                        let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
-                        pts.map_or(Real::NAN, |p| {
-                            p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
-                        })
-                    })),
-                    Kind::Girth(names) => mean(names.iter().map(|n| {
-                        let Some(pts) = src.contour(n) else {
-                            return Real::NAN;
-                        };
-                        let Some(plane) = girth_plane(n, &pts, src) else {
-                            return Real::NAN;
-                        };
-                        let pieces = src.pieces(n, &plane);
-                        let inside = axis_point(n, &plane, src);
-                        section::tape(&pieces, &pts, &plane, inside.as_ref())
-                            .map_or(Real::NAN, |g| g * 100.0)
-                    })),
-                    Kind::Volume => volume_m3 * 1000.0,
-                    Kind::Mass => mass,
-                    Kind::Bmi => mass / (stature_m * stature_m),
-                }
+    let one = |(i, d): (usize, &Definition)| {
+        if !wanted(i) {
+            Real::NAN
+        } else {
+            match &d.kind {
+                Kind::Stature => stature_m * 100.0,
+                Kind::Height(l) => src.landmark(l).map_or(Real::NAN, |p| (p.y - floor) * 100.0),
+                Kind::Path(paths) => mean(paths.iter().map(|path| {
+                    let pts: Option<Vec<Vec3>> = path.iter().map(|n| src.landmark(n)).collect();
+                    pts.map_or(Real::NAN, |p| {
+                        p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<Real>() * 100.0
+                    })
+                })),
+                Kind::Girth(names) => mean(names.iter().map(|n| {
+                    let Some(pts) = src.contour(n) else {
+                        return Real::NAN;
+                    };
+                    let Some(plane) = girth_plane(n, &pts, src) else {
+                        return Real::NAN;
+                    };
+                    let pieces = src.pieces(n, &plane);
+                    let inside = axis_point(n, &plane, src);
+                    section::tape(&pieces, &pts, &plane, inside.as_ref())
+                        .map_or(Real::NAN, |g| g * 100.0)
+                })),
+                Kind::Volume => volume_m3 * 1000.0,
+                Kind::Mass => mass,
+                Kind::Bmi => mass / (stature_m * stature_m),
             }
-        })
-        .collect()
+        }
+    };
+    // The girths cut separate bands: on a large mesh they are measured side by side (the
+    // constrained solve measures one body at a time, a dozen girths each).
+    if positions.len() >= PAR_MEASURE_MIN {
+        use rayon::prelude::*;
+        defs.par_iter().enumerate().map(one).collect()
+    } else {
+        defs.iter().enumerate().map(one).collect()
+    }
 }
+
+/// From this many vertices, [`evaluate`] measures the definitions in parallel (a girth is
+/// about 0.1 ms on the 13k-vertex reference; the whole set is 0.25 ms on the 1.2k one, where
+/// a hand-off to the pool would not pay).
+const PAR_MEASURE_MIN: usize = 5_000;
 
 /// The body axis a contour's tape runs across, as two sets of landmarks (from the mean of the
 /// first to the mean of the second), for the standard contour names.

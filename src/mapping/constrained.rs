@@ -19,6 +19,10 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
+mod step;
+pub use step::Warm;
+use step::{add_clamped, damped_step, finite, stalled};
+
 /// Settings of a solve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolveConfig {
@@ -180,6 +184,23 @@ impl ConstrainedMapping {
         request: &Request,
         cfg: &SolveConfig,
     ) -> Result<Solution> {
+        self.solve_warm(space, y0, request, cfg, &mut Warm::default())
+    }
+
+    /// [`ConstrainedMapping::solve`], starting from the Jacobian `warm` kept by the previous
+    /// solve when it was for the same measurements at a nearby body (a slider dragged a step
+    /// further), and leaving this solve's Jacobian there for the next one.
+    ///
+    /// # Errors
+    /// As [`ConstrainedMapping::solve`].
+    pub fn solve_warm(
+        &self,
+        space: &ShapeSpace,
+        y0: &[Real],
+        request: &Request,
+        cfg: &SolveConfig,
+        warm: &mut Warm,
+    ) -> Result<Solution> {
         let k = space.dim();
         let sigma = space.sigma();
         let defs = space.measurer().definitions();
@@ -228,7 +249,10 @@ impl ConstrainedMapping {
             measure_z(&z)
         };
         let mut r = resid(&m);
-        // The regression's step first (Allen et al.'s linear model of the examples).
+        let row_ids: Vec<usize> = rows.iter().map(|r| r.0).collect();
+        let warm_jac = warm.take(&row_ids, &z);
+        // The regression's step first (Allen et al.'s linear model of the examples): it also
+        // helps after a warm start, the examples' correlations being a good first guess.
         let reg = DMatrix::from_fn(rows.len(), k, |a, b| self.regression.gradient(rows[a].0)[b]);
         if let Some(dz) = damped_step(&reg, &r, &z, cfg, 1e-6) {
             let z_new = add_clamped(&z, &dz, cfg.bound);
@@ -264,21 +288,29 @@ impl ConstrainedMapping {
                 (cols[b][rows[a].0] - m[rows[a].0]) / FD_STEP
             })
         };
-        let mut jac = fd_jacobian(&z, &m);
-        let mut fresh = true;
+        let (mut jac, mut fresh) = match warm_jac {
+            Some(j) => (j, false),
+            None => (fd_jacobian(&z, &m), true),
+        };
         let initial_mu = |jac: &DMatrix<Real>| {
             1e-4 * (jac * jac.transpose()).trace().max(1e-12) / rows.len().max(1) as Real
         };
         let mut mu = initial_mu(&jac);
         let mut steps = 0;
         let mut converged = r.iter().all(|v| v.abs() <= cfg.tolerance_cm);
+        // Residual norms after the last steps, to stop when they no longer fall. A step cut to
+        // the trust region starts the window again: the residual then falls slowly because
+        // the target is far, not because the constraints conflict.
+        let mut history = vec![r.norm()];
         while !converged && steps < cfg.max_steps {
             steps += 1;
             let mut accepted = false;
+            let mut limited = false;
             for _ in 0..8 {
                 let Some(dz) = damped_step(&jac, &r, &z, cfg, mu) else {
                     break;
                 };
+                limited = dz.norm() >= step::MAX_STEP * (1.0 - 1e-9);
                 let z_new = add_clamped(&z, &dz, cfg.bound);
                 let m_new = measure_z(&z_new);
                 let r_new = resid(&m_new);
@@ -307,8 +339,21 @@ impl ConstrainedMapping {
                 jac = fd_jacobian(&z, &m);
                 mu = initial_mu(&jac);
                 fresh = true;
+                continue;
+            }
+            if limited {
+                history.clear();
+            }
+            history.push(r.norm());
+            if stalled(&history) {
+                break;
             }
         }
+        *warm = Warm {
+            z: z.clone(),
+            rows: row_ids,
+            jac: Some(jac),
+        };
         let clamped: Vec<usize> = (0..k)
             .filter(|&i| z[i].abs() >= cfg.bound - 1e-12)
             .collect();
@@ -333,62 +378,4 @@ impl ConstrainedMapping {
             converged,
         })
     }
-}
-
-/// Largest whitened step of one iteration (a trust region: the measurements are only locally
-/// linear in the coordinates).
-const MAX_STEP: Real = 1.0;
-
-/// The damped minimum-norm step `dz = J^T (J J^T + mu I)^-1 r` over the components that are not
-/// held at the bound by it, scaled into the trust region.
-fn damped_step(
-    jac: &DMatrix<Real>,
-    r: &DVector<Real>,
-    z: &[Real],
-    cfg: &SolveConfig,
-    mu: Real,
-) -> Option<DVector<Real>> {
-    let k = z.len();
-    let mut free = vec![true; k];
-    for _ in 0..3 {
-        let jf = DMatrix::from_fn(
-            jac.nrows(),
-            k,
-            |a, b| if free[b] { jac[(a, b)] } else { 0.0 },
-        );
-        let gram = &jf * jf.transpose() + DMatrix::identity(jac.nrows(), jac.nrows()) * mu;
-        let dz = jf.transpose() * gram.cholesky()?.solve(r);
-        // Components at the bound that the step pushes further out are held.
-        let mut changed = false;
-        for i in 0..k {
-            if free[i] && z[i].abs() >= cfg.bound - 1e-12 && dz[i] * z[i] > 0.0 {
-                free[i] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            let n = dz.norm();
-            return Some(if n > MAX_STEP {
-                dz * (MAX_STEP / n)
-            } else {
-                dz
-            });
-        }
-    }
-    None
-}
-
-fn add_clamped(z: &[Real], dz: &DVector<Real>, bound: Real) -> Vec<Real> {
-    z.iter()
-        .zip(dz.iter())
-        .map(|(a, d)| (a + d).clamp(-bound, bound))
-        .collect()
-}
-
-/// NaN (a measurement missing its landmarks) becomes 0 so regressions stay defined; such a
-/// measurement is then constant and never a useful constraint.
-fn finite(v: Vec<Real>) -> Vec<Real> {
-    v.into_iter()
-        .map(|x| if x.is_finite() { x } else { 0.0 })
-        .collect()
 }

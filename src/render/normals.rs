@@ -42,7 +42,8 @@ pub(crate) fn shading_normals(
     triangles: &[[u32; 3]],
     crease: Real,
 ) -> Arc<ShadingNormals> {
-    let key = content_hash(positions, triangles, crease);
+    let tri_hash = triangle_hash(positions.len(), triangles);
+    let key = content_hash(tri_hash, positions, crease);
     let hit = CACHE.with(|c| {
         let mut c = c.borrow_mut();
         let i = c.iter().position(|(k, _)| *k == key)?;
@@ -54,7 +55,8 @@ pub(crate) fn shading_normals(
     if let Some(n) = hit {
         return n;
     }
-    let n = Arc::new(ShadingNormals::new(positions, triangles, crease));
+    let inc = incidence(positions.len(), triangles, tri_hash);
+    let n = Arc::new(ShadingNormals::with(positions, triangles, crease, &inc));
     let bytes = n.bytes();
     if bytes <= CACHE_BYTES {
         CACHE.with(|c| {
@@ -75,16 +77,15 @@ pub(crate) fn shading_normals(
     n
 }
 
-/// A 64-bit hash of the mesh content (FxHash-style mixing of the bit patterns); about
-/// 0.1 ms for a 13k-vertex body, against 1-2 ms for the normals.
-fn content_hash(positions: &[Vec3], triangles: &[[u32; 3]], crease: Real) -> u64 {
+/// FxHash-style mixing of 64-bit words.
+fn mix(h: u64, w: u64) -> u64 {
     const K: u64 = 0x517c_c1b7_2722_0a95;
-    let mix = |h: u64, w: u64| (h.rotate_left(5) ^ w).wrapping_mul(K);
-    let mut h = mix(mix(0, positions.len() as u64), triangles.len() as u64);
-    h = mix(h, crease.to_bits());
-    for p in positions {
-        h = mix(mix(mix(h, p.x.to_bits()), p.y.to_bits()), p.z.to_bits());
-    }
+    (h.rotate_left(5) ^ w).wrapping_mul(K)
+}
+
+/// A 64-bit hash of a topology: the vertex count and the triangles.
+fn triangle_hash(vertices: usize, triangles: &[[u32; 3]]) -> u64 {
+    let mut h = mix(mix(0, vertices as u64), triangles.len() as u64);
     for t in triangles {
         h = mix(h, (t[0] as u64) | ((t[1] as u64) << 32));
         h = mix(h, t[2] as u64);
@@ -92,33 +93,119 @@ fn content_hash(positions: &[Vec3], triangles: &[[u32; 3]], crease: Real) -> u64
     h
 }
 
-/// Face and vertex normals of a mesh, and what is needed for per-corner normals.
+/// A 64-bit hash of the mesh content: its topology's hash, the crease and the bit patterns
+/// of the positions; about 0.1 ms for a 13k-vertex body, against 1-2 ms for the normals.
+fn content_hash(tri_hash: u64, positions: &[Vec3], crease: Real) -> u64 {
+    let mut h = mix(tri_hash, crease.to_bits());
+    for p in positions {
+        h = mix(mix(mix(h, p.x.to_bits()), p.y.to_bits()), p.z.to_bits());
+    }
+    h
+}
+
+/// The triangles around each vertex and each one's corner there. It depends on the topology
+/// only, so a body whose shape changes every frame (a slider move) builds it once.
+pub(crate) struct Incidence {
+    /// Vertex count it was built for.
+    vertices: usize,
+    /// Triangles around vertex `v`: `incident[offsets[v]..offsets[v + 1]]`.
+    offsets: Vec<u32>,
+    incident: Vec<u32>,
+    /// Per slot of `incident`, which corner (0..3) of that triangle the vertex is.
+    corner: Vec<u8>,
+}
+
+impl Incidence {
+    pub fn new(vertices: usize, triangles: &[[u32; 3]]) -> Self {
+        let n = vertices;
+        let valid = |t: &[u32; 3]| t.iter().all(|&i| (i as usize) < n);
+        let mut offsets = vec![0u32; n + 1];
+        for t in triangles.iter().filter(|t| valid(t)) {
+            for &i in t {
+                offsets[i as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut next = offsets.clone();
+        let mut incident = vec![0u32; offsets[n] as usize];
+        let mut corner = vec![0u8; offsets[n] as usize];
+        for (k, t) in triangles.iter().enumerate() {
+            if valid(t) {
+                for (j, &i) in t.iter().enumerate() {
+                    let slot = &mut next[i as usize];
+                    incident[*slot as usize] = k as u32;
+                    corner[*slot as usize] = j as u8;
+                    *slot += 1;
+                }
+            }
+        }
+        Incidence {
+            vertices,
+            offsets,
+            incident,
+            corner,
+        }
+    }
+
+    fn slots(&self, v: usize) -> std::ops::Range<usize> {
+        self.offsets[v] as usize..self.offsets[v + 1] as usize
+    }
+}
+
+/// From this many vertices the per-vertex passes run on all threads: each is about a
+/// millisecond for a 13k-vertex body, worth one hand-off to the pool.
+const VERTEX_PAR_MIN: usize = 8_000;
+
+thread_local! {
+    static TOPOLOGY: RefCell<Option<(u64, Arc<Incidence>)>> = const { RefCell::new(None) };
+}
+
+/// The incidence of `triangles` over `vertices` vertices, from this thread's last one when
+/// the topology is the same (`tri_hash` from [`triangle_hash`]).
+fn incidence(vertices: usize, triangles: &[[u32; 3]], tri_hash: u64) -> Arc<Incidence> {
+    let hit = TOPOLOGY.with(|c| {
+        c.borrow()
+            .as_ref()
+            .filter(|(k, i)| *k == tri_hash && i.vertices == vertices)
+            .map(|(_, i)| i.clone())
+    });
+    hit.unwrap_or_else(|| {
+        let i = Arc::new(Incidence::new(vertices, triangles));
+        TOPOLOGY.with(|c| *c.borrow_mut() = Some((tri_hash, i.clone())));
+        i
+    })
+}
+
+/// Face and vertex normals of a mesh, and its per-corner shading normals.
 pub(crate) struct ShadingNormals {
     /// Unit normal per triangle (zero when degenerate or out of range).
     face: Vec<Vec3>,
-    /// Area-weighted (unnormalized) normal per triangle.
-    weighted: Vec<Vec3>,
-    /// Area-weighted unit normal per vertex.
-    vertex: Vec<Vec3>,
-    /// Vertices no two of whose faces bend more than the crease angle: every corner there
-    /// averages all the faces, which is `vertex`.
-    smooth: Vec<bool>,
-    /// Triangles around each vertex (compressed rows), for the vertices that are not smooth.
-    offsets: Vec<u32>,
-    incident: Vec<u32>,
-    cos_crease: Real,
-    /// Every distinct shading normal: the vertex normals, then one per corner at a vertex
-    /// that is not smooth.
+    /// Every distinct shading normal: the vertex normals (area-weighted), then, for each
+    /// vertex two of whose faces bend more than the crease angle, one per triangle around it.
     pool: Vec<Vec3>,
     /// Per triangle, the index into `pool` of each corner's normal.
     corners: Vec<[u32; 3]>,
 }
 
 impl ShadingNormals {
+    /// The normals of a mesh whose incidence is not cached (tests).
+    #[cfg(test)]
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], crease: Real) -> Self {
+        Self::with(
+            positions,
+            triangles,
+            crease,
+            &Incidence::new(positions.len(), triangles),
+        )
+    }
+
+    /// The normals with the triangles' incidence `inc` (built for `positions.len()`).
+    fn with(positions: &[Vec3], triangles: &[[u32; 3]], crease: Real, inc: &Incidence) -> Self {
         let n = positions.len();
         let valid = |t: &[u32; 3]| t.iter().all(|&i| (i as usize) < n);
-        let par = triangles.len() >= PAR_MIN;
+        let par = n >= VERTEX_PAR_MIN || triangles.len() >= PAR_MIN;
         let weighted: Vec<Vec3> = map_range(triangles.len(), par, |k| {
             let t = &triangles[k];
             if !valid(t) {
@@ -135,104 +222,80 @@ impl ShadingNormals {
         let face: Vec<Vec3> = map_range(weighted.len(), par, |k| {
             weighted[k].try_normalize(0.0).unwrap_or_else(Vec3::zeros)
         });
-        let mut vertex = vec![Vec3::zeros(); n];
-        let mut offsets = vec![0u32; n + 1];
-        for (t, w) in triangles.iter().zip(&weighted) {
-            if valid(t) {
-                for &i in t {
-                    vertex[i as usize] += w;
-                    offsets[i as usize + 1] += 1;
-                }
-            }
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut next = offsets.clone();
-        let mut incident = vec![0u32; offsets[n] as usize];
-        for (k, t) in triangles.iter().enumerate() {
-            if valid(t) {
-                for &i in t {
-                    let slot = &mut next[i as usize];
-                    incident[*slot as usize] = k as u32;
-                    *slot += 1;
-                }
-            }
-        }
-        for v in &mut vertex {
-            *v = v.try_normalize(0.0).unwrap_or_else(Vec3::zeros);
-        }
+        let vertex: Vec<Vec3> = map_range(n, par, |v| {
+            inc.slots(v)
+                .map(|s| weighted[inc.incident[s] as usize])
+                .sum::<Vec3>()
+                .try_normalize(0.0)
+                .unwrap_or_else(Vec3::zeros)
+        });
         let cos_crease = crease.cos();
         let cos_half = (crease * 0.5).cos();
         let smooth: Vec<bool> = map_range(n, par, |v| {
-            let faces = incident[offsets[v] as usize..offsets[v + 1] as usize]
-                .iter()
-                .map(|&t| face[t as usize])
+            let faces = inc
+                .slots(v)
+                .map(|s| face[inc.incident[s] as usize])
                 .filter(|f| *f != Vec3::zeros());
             // Within half the crease of the vertex normal: any two faces are within the
             // crease. Otherwise test the pairs: smooth when no two faces bend more.
             if faces.clone().all(|f| vertex[v].dot(&f) >= cos_half) {
                 return true;
             }
-            let all: Vec<Vec3>;
-            let mut few = [Vec3::zeros(); 12];
-            let fs: &[Vec3] = if offsets[v + 1] - offsets[v] <= 12 {
-                let mut k = 0;
-                for f in faces {
-                    few[k] = f;
-                    k += 1;
-                }
-                &few[..k]
-            } else {
-                all = faces.collect();
-                &all
-            };
-            fs.iter()
-                .enumerate()
-                .all(|(i, a)| fs[i + 1..].iter().all(|b| a.dot(b) >= cos_crease))
+            let slots = inc.slots(v);
+            let f = |s: usize| face[inc.incident[s] as usize];
+            slots.clone().all(|a| {
+                (a + 1..slots.end).all(|b| {
+                    let (fa, fb) = (f(a), f(b));
+                    fa == Vec3::zeros() || fb == Vec3::zeros() || fa.dot(&fb) >= cos_crease
+                })
+            })
         });
-        let mut sn = ShadingNormals {
-            face,
-            weighted,
-            vertex,
-            smooth,
-            offsets,
-            incident,
-            cos_crease,
-            pool: Vec::new(),
-            corners: Vec::new(),
-        };
-        // Corner normals at creased vertices, computed once here so a frame only looks
-        // them up.
-        let creased_of = |t: usize| {
-            let sn = &sn;
-            let tri = triangles[t];
-            (0..3u8).filter_map(move |j| {
-                let v = tri[j as usize] as usize;
-                (v < n && !sn.smooth[v]).then(|| (t as u32, j, sn.corner(t, v)))
+        // At a creased vertex, each triangle's corner averages the faces around the vertex
+        // that bend less than the crease from its own.
+        let creased: Vec<usize> = (0..n).filter(|&v| !smooth[v]).collect();
+        let (face_r, weighted_r) = (&face, &weighted);
+        let corner_normals = |v: usize| {
+            let (face, weighted) = (face_r, weighted_r);
+            inc.slots(v).map(move |s| {
+                let f = face[inc.incident[s] as usize];
+                inc.slots(v)
+                    .map(|o| inc.incident[o] as usize)
+                    .filter(|&o| face[o].dot(&f) >= cos_crease)
+                    .map(|o| weighted[o])
+                    .sum::<Vec3>()
+                    .try_normalize(0.0)
+                    .unwrap_or(f)
             })
         };
-        let creased: Vec<(u32, u8, Vec3)> = if par {
-            (0..triangles.len())
-                .into_par_iter()
-                .with_min_len(2048)
-                .flat_map_iter(creased_of)
-                .collect()
+        let mut pool = vertex;
+        if par {
+            let extra: Vec<Vec3> = creased
+                .par_iter()
+                .with_min_len(256)
+                .flat_map_iter(|&v| corner_normals(v))
+                .collect();
+            pool.extend(extra);
         } else {
-            (0..triangles.len()).flat_map(creased_of).collect()
-        };
+            for &v in &creased {
+                pool.extend(corner_normals(v));
+            }
+        }
         let mut corners: Vec<[u32; 3]> = triangles
             .iter()
             .map(|t| t.map(|v| if (v as usize) < n { v } else { 0 }))
             .collect();
-        let mut pool = sn.vertex.clone();
-        for (t, j, nrm) in creased {
-            corners[t as usize][j as usize] = pool.len() as u32;
-            pool.push(nrm);
+        let mut next = n as u32;
+        for &v in &creased {
+            for s in inc.slots(v) {
+                corners[inc.incident[s] as usize][inc.corner[s] as usize] = next;
+                next += 1;
+            }
         }
-        sn.pool = pool;
-        sn.corners = corners;
-        sn
+        ShadingNormals {
+            face,
+            pool,
+            corners,
+        }
     }
 
     /// Every shading normal (index with [`ShadingNormals::corners`]).
@@ -248,31 +311,12 @@ impl ShadingNormals {
 
     /// Heap size in bytes.
     fn bytes(&self) -> usize {
-        (self.face.len() + self.weighted.len() + self.vertex.len()) * std::mem::size_of::<Vec3>()
-            + self.smooth.len()
-            + (self.offsets.len() + self.incident.len()) * 4
-            + self.pool.len() * std::mem::size_of::<Vec3>()
-            + self.corners.len() * 12
+        (self.face.len() + self.pool.len()) * std::mem::size_of::<Vec3>() + self.corners.len() * 12
     }
 
     /// The unit normal of triangle `t`.
     pub fn face(&self, t: usize) -> Vec3 {
         self.face[t]
-    }
-
-    /// The shading normal of vertex `v` in triangle `t`.
-    fn corner(&self, t: usize, v: usize) -> Vec3 {
-        let f = self.face[t];
-        if self.smooth[v] {
-            return self.vertex[v];
-        }
-        let mut acc = Vec3::zeros();
-        for &o in &self.incident[self.offsets[v] as usize..self.offsets[v + 1] as usize] {
-            if self.face[o as usize].dot(&f) >= self.cos_crease {
-                acc += self.weighted[o as usize];
-            }
-        }
-        acc.try_normalize(0.0).unwrap_or(f)
     }
 }
 

@@ -84,6 +84,9 @@ pub struct Body {
     pub measured: Option<Measurements>,
     /// The last constrained solve.
     pub solve: Option<SolveSummary>,
+    /// The last solve's measurement Jacobian, which starts the next one (a measurement
+    /// slider's moves are small, so the next solve need not measure it again).
+    pub(crate) warm: constrained::Warm,
     pub(crate) undo: Vec<BodyState>,
 }
 
@@ -268,6 +271,7 @@ impl Session {
 
     /// Runs the constrained solve for the current targets and pins from the current body.
     fn reach_targets(&mut self) -> Result<()> {
+        let mut warm = std::mem::take(&mut self.body.warm);
         let sp = self.need_space()?;
         let space = sp.synth.space();
         let st = &self.body.state;
@@ -290,10 +294,14 @@ impl Session {
             targets: st.targets.clone(),
             pinned,
         };
-        let sol = sp
-            .mappings
-            .constrained
-            .solve(space, &y0, &req, &SolveConfig::default())?;
+        let sol = sp.mappings.constrained.solve_warm(
+            space,
+            &y0,
+            &req,
+            &SolveConfig::default(),
+            &mut warm,
+        )?;
+        self.body.warm = warm;
         self.body.solve = Some(SolveSummary {
             converged: sol.converged,
             target_error: sol.target_error(),

@@ -51,6 +51,39 @@ fn requests() -> Option<Vec<RequestRow>> {
 }
 
 #[test]
+fn a_dragged_slider_carries_its_jacobian_and_still_lands_on_each_target() {
+    let Some(db) = database_low() else { return };
+    let maps = Mappings::learn(&db).unwrap();
+    let space = store::space(&db, maps.measurements.clone()).unwrap();
+    let ys = store::example_coords(&db);
+    for y0 in [&ys[0], &ys[7]] {
+        let mut warm = constrained::Warm::default();
+        let mut y = y0.clone();
+        let start = space.measure(&y).get("stature").unwrap();
+        // Eight 1 cm moves up, as a held key does in the workstation.
+        for i in 1..=8 {
+            let targets = BTreeMap::from([("stature".to_string(), start + i as f64)]);
+            let req = Request {
+                pinned: constrained::default_pins(&space, &targets),
+                targets,
+            };
+            let s = maps
+                .constrained
+                .solve_warm(&space, &y, &req, &SolveConfig::default(), &mut warm)
+                .unwrap();
+            assert!(
+                s.target_error() <= 0.4 && s.pinned_drift() <= 0.2,
+                "move {i}: miss {} cm, drift {} cm",
+                s.target_error(),
+                s.pinned_drift()
+            );
+            y = s.y;
+        }
+        assert!(warm.is_set(), "the last solve left its Jacobian");
+    }
+}
+
+#[test]
 fn constrained_requests_reach_targets_and_hold_pins() {
     let Some(rows) = requests() else { return };
     for (name, _, ok, _, _) in rows {
