@@ -183,7 +183,7 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
         )?;
         io::write_atomic(&cp, csv(q).as_bytes())?;
         let (ep, qp) = plot_paths(&args.out);
-        write_plots(&db, q, args, &ep, &qp)?;
+        write_plots(&db, q, &ep, &qp)?;
         text.push_str(&curve_table(q));
         let _ = writeln!(
             text,
@@ -212,28 +212,14 @@ fn plot_paths(db: &Path) -> (PathBuf, PathBuf) {
 
 /// The eigenvalue bars with the cumulative energy and the threshold, and the compactness,
 /// generalization and specificity curves.
-fn write_plots(
-    db: &Database,
-    q: &Quality,
-    args: &AnalyzeArgs,
-    energy: &Path,
-    curves: &Path,
-) -> anyhow::Result<()> {
+fn write_plots(db: &Database, q: &Quality, energy: &Path, curves: &Path) -> anyhow::Result<()> {
     use populace::render::{self, plot};
     let spec = plot::PlotSpec::new(
         "Eigenvalues and cumulative energy",
         "component",
         "share of variance",
     );
-    let thr = if args.min_std_mm.is_some() || args.standardized {
-        0.99
-    } else {
-        args.energy
-    };
-    render::save_png(
-        &plot::plot_energy(db.pca().eigenvalues(), thr, &spec)?,
-        energy,
-    )?;
+    render::save_png(&plot::plot_selection(db.pca(), &spec)?, energy)?;
     let xs: Vec<f64> = q.k.iter().map(|&k| k as f64).collect();
     let spec = plot::PlotSpec::new("Model quality", "components k", "mm");
     let img = plot::plot_curves(

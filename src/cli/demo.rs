@@ -117,10 +117,7 @@ pub fn run(args: &DemoArgs) -> Outcome {
         "component",
         "share of variance",
     );
-    render::save_png(
-        &plot::plot_energy(p.eigenvalues(), 0.999, &spec)?,
-        out_dir.join("energy.png"),
-    )?;
+    render::save_png(&plot::plot_selection(p, &spec)?, out_dir.join("energy.png"))?;
     if let Some(q) = db.quality() {
         let xs: Vec<f64> = q.k.iter().map(|&k| k as f64).collect();
         let spec = plot::PlotSpec::new("Model quality", "components k", "mm");

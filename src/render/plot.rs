@@ -9,7 +9,7 @@ mod energy;
 mod scatter;
 mod series;
 
-pub use energy::{kept_components, plot_energy};
+pub use energy::{kept_components, plot_energy, plot_selection};
 pub use scatter::plot_scatter;
 pub use series::{plot_curves, plot_series, series_color};
 

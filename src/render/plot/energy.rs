@@ -4,6 +4,7 @@
 use super::axes::{self, Axes, INK};
 use super::{PlotSpec, check_spec, check_values};
 use crate::error::{Error, Result};
+use crate::pca::{PcaModel, Rule};
 use crate::render::text::{self, Align};
 use crate::render::{Image, Rgb};
 
@@ -77,14 +78,74 @@ pub fn plot_energy(eigenvalues: &[f64], threshold: f64, spec: &PlotSpec) -> Resu
 }
 
 pub(crate) fn draw(eigenvalues: &[f64], threshold: f64, spec: &PlotSpec) -> Result<(Image, Axes)> {
+    let kept = shares(eigenvalues, threshold)?.2;
+    draw_cut(eigenvalues, kept, Some(threshold), "", spec)
+}
+
+/// The energy plot of what a fitted model kept, by the rule it was fitted with: the
+/// m-method's eigenvalues and threshold; for the standardized rule, the standardized
+/// eigenvalues and its threshold; for a per-component minimum or a fixed count, the raw
+/// eigenvalues with no threshold line. The kept count is the model's (after any cap).
+///
+/// # Errors
+/// As [`plot_energy`].
+pub fn plot_selection(model: &PcaModel, spec: &PlotSpec) -> Result<Image> {
+    let (values, kept, threshold, note) = cut_of(model);
+    Ok(draw_cut(values, kept, threshold, &note, spec)?.0)
+}
+
+/// What [`plot_selection`] draws: the eigenvalues, the kept count, the threshold line and
+/// the subtitle's note.
+fn cut_of(model: &PcaModel) -> (&[f64], usize, Option<f64>, String) {
+    let sel = model.selection();
+    let cap = sel
+        .cap
+        .filter(|c| *c < sel.by_rule)
+        .map_or(String::new(), |c| format!(", capped at {c}"));
+    let (values, threshold, note) = match sel.rule {
+        Rule::Energy { threshold } => (model.eigenvalues(), Some(threshold), cap),
+        Rule::Standardized { threshold } => match model.standardized_eigenvalues() {
+            Some(s) => (s, Some(threshold), format!(", standardized data{cap}")),
+            None => (
+                model.eigenvalues(),
+                None,
+                format!(", standardized rule{cap}"),
+            ),
+        },
+        Rule::MinStd { mm } => (
+            model.eigenvalues(),
+            None,
+            format!(", each with sigma >= {mm} mm per vertex{cap}"),
+        ),
+        Rule::Count { count } => (model.eigenvalues(), None, format!(", {count} asked{cap}")),
+    };
+    (values, model.kept(), threshold, note)
+}
+
+/// The plot with `kept` components highlighted, `threshold` drawn when given, and `note`
+/// after the subtitle's count.
+fn draw_cut(
+    eigenvalues: &[f64],
+    kept: usize,
+    threshold: Option<f64>,
+    note: &str,
+    spec: &PlotSpec,
+) -> Result<(Image, Axes)> {
     check_spec("energy plot", spec)?;
-    let (share, cumulative, kept) = shares(eigenvalues, threshold)?;
+    let (share, cumulative, _) = shares(eigenvalues, threshold.unwrap_or(1.0))?;
     let n = share.len();
-    let subtitle = format!(
-        "{kept} of {n} components keep {:.1}% of the energy (threshold {:.1}%)",
-        cumulative[kept - 1] * 100.0,
-        threshold * 100.0
-    );
+    let kept = kept.clamp(1, n);
+    let subtitle = match threshold {
+        Some(t) => format!(
+            "{kept} of {n} components keep {:.1}% of the energy (threshold {:.1}%{note})",
+            cumulative[kept - 1] * 100.0,
+            t * 100.0
+        ),
+        None => format!(
+            "{kept} of {n} components keep {:.1}% of the energy{note}",
+            cumulative[kept - 1] * 100.0
+        ),
+    };
     let spec = PlotSpec {
         log_y: false,
         ..spec.clone()
@@ -106,13 +167,15 @@ pub(crate) fn draw(eigenvalues: &[f64], threshold: f64, spec: &PlotSpec) -> Resu
             1.0,
         );
     }
-    let ty = ax.map_y(threshold * 100.0);
-    axes::dashed(
-        &mut img,
-        &[(ax.rect[0], ty), (ax.rect[2], ty)],
-        THRESHOLD,
-        1.6,
-    );
+    if let Some(t) = threshold {
+        let ty = ax.map_y(t * 100.0);
+        axes::dashed(
+            &mut img,
+            &[(ax.rect[0], ty), (ax.rect[2], ty)],
+            THRESHOLD,
+            1.6,
+        );
+    }
     // The cut between kept and dropped components.
     let kx = ax.map_x(kept as f64 + 0.5);
     axes::dashed(&mut img, &[(kx, ax.rect[1]), (kx, ax.rect[3])], INK, 1.0);
@@ -121,7 +184,9 @@ pub(crate) fn draw(eigenvalues: &[f64], threshold: f64, spec: &PlotSpec) -> Resu
     let px = ax.px;
     let label = format!("k = {kept}");
     let tallest_dropped = share[kept..].iter().copied().fold(0.0, f64::max) * 100.0;
-    let ly = ax.map_y((tallest_dropped + threshold * 100.0) * 0.5) - text::line_height(px) * 0.5;
+    // Without a threshold line, the label sits halfway up to the curve's plateau.
+    let over = threshold.unwrap_or(cumulative[kept - 1]) * 100.0;
+    let ly = ax.map_y((tallest_dropped + over) * 0.5) - text::line_height(px) * 0.5;
     let fits_right = kept < n && kx + text::text_width(&label, px) + px < ax.rect[2];
     let (lx, al) = if fits_right {
         (kx + px * 0.4, Align::Left)
@@ -151,16 +216,14 @@ pub(crate) fn draw(eigenvalues: &[f64], threshold: f64, spec: &PlotSpec) -> Resu
             &mut drawn,
         );
     }
-    axes::legend(
-        &mut img,
-        &ax,
-        &[
-            ("energy per component (%)".into(), KEPT),
-            ("cumulative energy (%)".into(), CURVE),
-            (format!("threshold {:.1}%", threshold * 100.0), THRESHOLD),
-        ],
-        &drawn,
-    );
+    let mut entries = vec![
+        ("energy per component (%)".to_string(), KEPT),
+        ("cumulative energy (%)".to_string(), CURVE),
+    ];
+    if let Some(t) = threshold {
+        entries.push((format!("threshold {:.1}%", t * 100.0), THRESHOLD));
+    }
+    axes::legend(&mut img, &ax, &entries, &drawn);
     Ok((img, ax))
 }
 
@@ -181,6 +244,54 @@ mod tests {
         assert!(kept_components(&e, 0.0).is_err());
         assert!(kept_components(&[0.0, 0.0], 0.9).is_err());
         assert!(kept_components(&[1.0, f64::NAN], 0.9).is_err());
+    }
+
+    #[test]
+    fn a_model_is_plotted_by_the_rule_it_was_fitted_with() {
+        use crate::job::Job;
+        use crate::pca::{DataMatrix, Pca, PcaConfig};
+        // Six examples of 8 pseudo-random values: five eigenvalues of similar size, so every
+        // bar is tall enough to sample.
+        let mut s = 7u64;
+        let x: Vec<f64> = (0..6 * 8)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect();
+        let data = DataMatrix::from_column_major(8, 6, x).unwrap();
+        let fit = |rule| {
+            let cfg = PcaConfig {
+                rule,
+                max_components: None,
+                alternatives: true,
+            };
+            Pca::fit_matrix(&data, &cfg, &Job::silent()).unwrap()
+        };
+        let m = fit(Rule::Count { count: 3 });
+        let (values, kept, threshold, note) = cut_of(&m);
+        assert_eq!((values, kept, threshold), (m.eigenvalues(), 3, None));
+        assert!(note.contains("3 asked"), "{note}");
+        let spec = PlotSpec::new("PCA energy", "component", "energy (%)");
+        let (img, ax) = draw_cut(values, kept, threshold, &note, &spec).unwrap();
+        let total: f64 = values.iter().sum();
+        let at = |k: usize| {
+            let y = values[k - 1] / total * 50.0;
+            pixel(&img, ax.map_x(k as f64) as u32, ax.map_y(y) as u32).unwrap()
+        };
+        assert_eq!((at(3), at(4)), (KEPT, DROPPED));
+        let s = fit(Rule::Standardized { threshold: 0.9 });
+        let (values, kept, threshold, _) = cut_of(&s);
+        assert_eq!(values, s.standardized_eigenvalues().unwrap());
+        assert_eq!((kept, threshold), (s.kept(), Some(0.9)));
+        assert_eq!(kept, kept_components(values, 0.9).unwrap());
+        let e = fit(Rule::Energy { threshold: 0.99 });
+        assert_eq!(
+            cut_of(&e).1,
+            kept_components(e.eigenvalues(), 0.99).unwrap()
+        );
     }
 
     #[test]
