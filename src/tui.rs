@@ -14,14 +14,17 @@
 //! capture to that hook and restores on every exit path. Only this module uses ratatui and
 //! crossterm (through ratatui's re-export, so their versions cannot drift).
 //!
-//! Not here yet: Kitty / Sixel images (the preview uses half blocks everywhere; ratatui-image
-//! would add them), and the landmark editor of issue 12, whose place is the preview's
+//! The preview draws Kitty, Sixel or iTerm2 pictures where the terminal has them ([`graphics`],
+//! `POPULACE_GRAPHICS`), half-block cells elsewhere.
+//!
+//! Not here yet: the landmark editor of issue 12, whose place is the preview's
 //! [`preview::Source::Example`] view (select a landmark there, move it to the vertex under the
 //! mouse, save the sidecar) once `landmarks::auto` lands.
 
 pub mod app;
 pub mod bench;
 pub mod console;
+pub mod graphics;
 pub mod jobs;
 pub mod keys;
 pub mod pipeline;
@@ -85,6 +88,12 @@ pub fn run(session: Session) -> Result<()> {
         hook(info);
     }));
     execute!(std::io::stdout(), EnableMouseCapture).map_err(io_err)?;
+    // Ask the terminal for an image protocol now: its answer must be read before any event.
+    let choice = graphics::Choice::from_env();
+    let pictures = choice
+        .as_ref()
+        .ok()
+        .and_then(|c| graphics::Graphics::detect(*c));
     // The console runs the Rhai engine of `populace repl`, confined to the project folder.
     let engine = scripting::ScriptEngine::new(&session)?;
     let mut app = App::with(
@@ -93,6 +102,10 @@ pub fn run(session: Session) -> Result<()> {
         jobs::Jobs::threaded(),
         Box::new(engine),
     );
+    app.graphics = pictures;
+    if let Err(e) = choice {
+        app.status = Some((true, format!("{e}; the preview uses half blocks")));
+    }
     loop {
         app.tick(Instant::now());
         terminal

@@ -20,6 +20,10 @@ pub struct OpenArgs {
     /// Terminal size of --bench-frames, COLSxROWS.
     #[arg(long, default_value = "160x48", value_parser = parse_size)]
     size: (u16, u16),
+    /// Image protocol of --bench-frames (kitty, sixel or iterm2, with 10x20-pixel cells);
+    /// default half-block cells. The workstation itself asks the terminal (POPULACE_GRAPHICS).
+    #[arg(long, requires = "bench_frames", value_parser = ["kitty", "sixel", "iterm2"])]
+    graphics: Option<String>,
 }
 
 fn parse_size(s: &str) -> Result<(u16, u16), String> {
@@ -44,7 +48,13 @@ pub fn run(args: &OpenArgs) -> Outcome {
     let path = args.path.clone().unwrap_or_else(|| PathBuf::from("."));
     if let Some(n) = args.bench_frames {
         let s = Session::open(&path, args.reference.as_deref(), &Job::silent())?;
-        let report = tui::bench::bench_frames(s, n, args.size, tui::Theme::from_env())?;
+        let graphics = match args.graphics.as_deref().map(tui::graphics::Choice::parse) {
+            Some(Ok(tui::graphics::Choice::Force(p))) => {
+                Some(tui::graphics::Graphics::assumed(p, (10, 20)))
+            }
+            _ => None,
+        };
+        let report = tui::bench::bench_frames(s, n, args.size, tui::Theme::from_env(), graphics)?;
         return out(&report.to_string());
     }
     // Refuse before loading anything: a redirected stdout gets the pointer at once.

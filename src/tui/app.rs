@@ -107,6 +107,8 @@ pub struct App {
     pub resynth: Resynth,
     /// The last message for the status line.
     pub status: Option<(bool, String)>,
+    /// The terminal's image protocol for the preview; `None` draws half-block cells.
+    pub graphics: Option<super::graphics::Graphics>,
     pub(crate) cache: RefCell<PreviewCache>,
     pub(crate) areas: Cell<Areas>,
     drag: Option<(u16, u16)>,
@@ -148,6 +150,7 @@ impl App {
             jobs,
             resynth: Resynth::default(),
             status: None,
+            graphics: None,
             cache: RefCell::new(PreviewCache::default()),
             areas: Cell::new(Areas::default()),
             drag: None,

@@ -86,6 +86,8 @@ pub struct FrameReport {
     pub vertices: usize,
     /// Kept components.
     pub components: usize,
+    /// How the preview reached the terminal: `cells`, `kitty`, `sixel` or `iterm2`.
+    pub protocol: &'static str,
     /// One entry per kind of move.
     pub timings: Vec<Timings>,
 }
@@ -94,8 +96,8 @@ impl fmt::Display for FrameReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "frames at {}x{} cells, {} vertices, {} components (ms: median / p95 / max)",
-            self.size.0, self.size.1, self.vertices, self.components
+            "frames at {}x{} cells ({}), {} vertices, {} components (ms: median / p95 / max)",
+            self.size.0, self.size.1, self.protocol, self.vertices, self.components
         )?;
         for t in &self.timings {
             let (a, b, c) = quantiles(&t.frame_ms());
@@ -127,6 +129,7 @@ pub fn bench_frames(
     frames: usize,
     size: (u16, u16),
     theme: Theme,
+    graphics: Option<super::graphics::Graphics>,
 ) -> Result<FrameReport> {
     let sp = session.space().ok_or_else(|| {
         Error::invalid(
@@ -145,6 +148,8 @@ pub fn bench_frames(
     let vertices = sp.db.pca().vertex_count();
     let mut app = App::with(session, theme, Jobs::inline(), Box::new(Commands));
     app.screen = Screen::Preview;
+    let protocol = graphics.as_ref().map_or("cells", |g| g.name());
+    app.graphics = graphics;
     let area = Rect::new(0, 0, size.0, size.1);
     let counter = Counter::default();
     let mut term = Terminal::with_options(
@@ -198,6 +203,7 @@ pub fn bench_frames(
         size,
         vertices,
         components: k,
+        protocol,
         timings: [comp, meas]
             .into_iter()
             .filter(|t| !t.apply_ms.is_empty())

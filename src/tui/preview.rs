@@ -112,11 +112,28 @@ struct Key {
 }
 
 /// The last frame and what it was made of.
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub struct PreviewCache {
     key: Option<Key>,
-    frame: Option<Result<Cells, String>>,
+    frame: Option<Result<Drawn, String>>,
     caption: String,
+}
+
+/// A frame as the terminal gets it.
+enum Drawn {
+    /// Half-block cells.
+    Cells(Cells),
+    /// A Kitty / Sixel / iTerm2 picture.
+    Picture(ratatui_image::protocol::Protocol),
+}
+
+impl std::fmt::Debug for PreviewCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreviewCache")
+            .field("key", &self.key)
+            .field("caption", &self.caption)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The meshes of a source, with colours and offsets, and a caption.
@@ -217,13 +234,21 @@ fn scene(app: &App) -> Result<Scene, String> {
     }
 }
 
-fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Cells, String>, String) {
+fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Drawn, String>, String) {
     let sc = match scene(app) {
         Ok(s) => s,
         Err(e) => return (Err(e), String::new()),
     };
-    let (w, h) = (cols as u32, rows as u32 * 2);
+    let graphics = app
+        .graphics
+        .as_ref()
+        .filter(|_| app.theme.mode != ColorMode::None);
+    let (w, h) = graphics.map_or((cols as u32, rows as u32 * 2), |g| g.pixels(cols, rows));
     let mut opts = app.theme.render_options(w, h);
+    if graphics.is_some() {
+        // Terminal pixels are fine enough without supersampling.
+        opts.supersample = 1;
+    }
     opts.wireframe = app.toggles.wireframe;
     opts.landmarks = app.toggles.landmarks;
     opts.contours = app.toggles.contours;
@@ -244,16 +269,24 @@ fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Cells, String>, String
         Ok(i) => i,
         Err(e) => return (Err(e.to_string()), sc.caption),
     };
+    if let Some(g) = graphics {
+        let caption = format!("{} · {}", sc.caption, g.name());
+        return (
+            g.picture(&img, Rect::new(0, 0, cols, rows))
+                .map(Drawn::Picture),
+            caption,
+        );
+    }
     if app.theme.mode == ColorMode::None {
         silhouette(&mut img);
     }
     (
-        Ok(halfblocks(
+        Ok(Drawn::Cells(halfblocks(
             &img,
             cols as usize,
             rows as usize,
             app.theme.mode,
-        )),
+        ))),
         sc.caption,
     )
 }
@@ -294,7 +327,8 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) -> String {
         cache.key = Some(key);
     }
     match &cache.frame {
-        Some(Ok(cells)) => blit(cells, area, buf),
+        Some(Ok(Drawn::Cells(cells))) => blit(cells, area, buf),
+        Some(Ok(Drawn::Picture(p))) => ratatui_image::Image::new(p).render(area, buf),
         Some(Err(msg)) => {
             Paragraph::new(Line::styled(msg.clone(), app.theme.dim()))
                 .wrap(Wrap { trim: true })

@@ -336,13 +336,67 @@ fn the_binary_refuses_without_a_terminal_and_benchmarks_frames() {
     let (out, err) = common::text(&o);
     assert!(o.status.success(), "{err}");
     assert!(
-        out.starts_with("frames at 100x30 cells, 2600 vertices"),
+        out.starts_with("frames at 100x30 cells (cells), 2600 vertices"),
         "{out}"
     );
     assert!(
         out.contains("component") && out.contains("stature"),
         "{out}"
     );
+    let o = common::populace(
+        &p,
+        &["open", ".", "--bench-frames", "4", "--graphics", "sixel"],
+    );
+    let (out, err) = common::text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.starts_with("frames at 160x48 cells (sixel)"), "{out}");
+}
+
+#[test]
+fn the_preview_sends_a_picture_where_the_terminal_has_an_image_protocol() {
+    use populace::tui::graphics::Graphics;
+    use ratatui_image::picker::ProtocolType;
+    let colour = Theme::detect("", "truecolor");
+    for (proto, marker) in [
+        (ProtocolType::Kitty, "\x1b_G"),
+        (ProtocolType::Sixel, "\x1bP"),
+    ] {
+        let mut a = App::with(built().clone(), colour, Jobs::inline(), Box::new(Commands));
+        a.screen = Screen::Preview;
+        a.graphics = Some(Graphics::assumed(proto, (10, 20)));
+        let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
+        t.draw(|f| f.render_widget(&a, f.area())).unwrap();
+        let cells: String = t
+            .backend()
+            .buffer()
+            .content
+            .iter()
+            .map(|c| c.symbol())
+            .collect();
+        assert!(
+            cells.contains(marker),
+            "{proto:?}: no picture in the preview"
+        );
+        assert!(
+            cells.contains("stature"),
+            "the sliders still draw beside it"
+        );
+        assert!(
+            !cells.contains('▀') && !cells.contains('▄'),
+            "no half blocks"
+        );
+    }
+    // NO_COLOR keeps the cells (a picture would be in colour).
+    let mut a = App::with(
+        built().clone(),
+        Theme::plain(),
+        Jobs::inline(),
+        Box::new(Commands),
+    );
+    a.screen = Screen::Preview;
+    a.graphics = Some(Graphics::assumed(ProtocolType::Kitty, (10, 20)));
+    let text = draw(&a, 160, 48);
+    assert!(!text.contains("\x1b_G") && text.contains('▄'), "{text}");
 }
 
 fn tmux(sock: &str, args: &[&str]) -> std::process::Output {
