@@ -9,7 +9,9 @@
 //! (Allen et al. 2003); the following are Gauss-Newton steps with the measurements' own
 //! Jacobian (finite differences at the mean, learned once), updated by Broyden's rule as the
 //! body moves. Components that would leave `|z_i| <= bound` are clamped at the bound and
-//! dropped from the next steps; the solution says which.
+//! dropped from the next steps; the solution says which. A solve that stalls short of its
+//! targets with nothing clamped is retried in stages (a third of the way, two thirds, all),
+//! and a solve can start from the Jacobian the previous one left ([`Warm`]).
 
 use super::ShapeSpace;
 use super::regression::LinearMap;
@@ -19,6 +21,7 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
+mod staged;
 mod step;
 pub use step::Warm;
 use step::{add_clamped, damped_step, finite, stalled};
@@ -187,16 +190,15 @@ impl ConstrainedMapping {
         self.solve_warm(space, y0, request, cfg, &mut Warm::default())
     }
 
-    /// [`ConstrainedMapping::solve`], starting from the Jacobian `warm` kept by the previous
-    /// solve when it was for the same measurements at a nearby body (a slider dragged a step
-    /// further), and leaving this solve's Jacobian there for the next one.
-    ///
-    /// # Errors
-    /// As [`ConstrainedMapping::solve`].
-    pub fn solve_warm(
+    /// One solve from `y0` (measured: `start`), pins held at `before` (the measurements of
+    /// the body the request started from: `start` itself unless staged).
+    #[allow(clippy::too_many_arguments)] // The two measurement sets differ only when staged.
+    fn solve_from(
         &self,
         space: &ShapeSpace,
         y0: &[Real],
+        start: &[Real],
+        before: &[Real],
         request: &Request,
         cfg: &SolveConfig,
         warm: &mut Warm,
@@ -204,12 +206,11 @@ impl ConstrainedMapping {
         let k = space.dim();
         let sigma = space.sigma();
         let defs = space.measurer().definitions();
-        let before = space.measure(y0).values;
         // Constraint rows: targets, then pins.
         let mut rows: Vec<(usize, Real)> = Vec::new();
         for (name, &t) in &request.targets {
             let i = space.measurement_index(name)?;
-            if !before[i].is_finite() {
+            if !start[i].is_finite() {
                 return Err(Error::invalid(
                     format!("target {name}"),
                     "cannot be measured on this body",
@@ -244,7 +245,7 @@ impl ConstrainedMapping {
                 .zip(sigma)
                 .all(|(y, s)| (y / s).abs() <= cfg.bound);
         let mut m = if unclamped {
-            before.clone()
+            start.to_vec()
         } else {
             measure_z(&z)
         };

@@ -87,9 +87,9 @@ fn a_dragged_slider_carries_its_jacobian_and_still_lands_on_each_target() {
 fn constrained_requests_reach_targets_and_hold_pins() {
     let Some(rows) = requests() else { return };
     for (name, _, ok, _, _) in rows {
-        // Arm length: 21 of 24 reach it; on the other three the pinned girths and the arm
-        // are too coupled in this 24-body space (reported in BENCHMARKS.md).
-        let need = if name == "arm_length" { 21 } else { 24 };
+        // Arm length: 22 of 24 reach it (21 before the staged retry of a stalled solve); the
+        // other two stall on the girths' kinks (BENCHMARKS.md, `## Mapping`).
+        let need = if name == "arm_length" { 22 } else { 24 };
         assert!(ok >= need, "{name}: only {ok}/24");
     }
 }
