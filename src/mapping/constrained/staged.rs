@@ -22,10 +22,11 @@ impl ConstrainedMapping {
     ) -> Result<Solution> {
         let before = space.measure(y0).values;
         let sol = self.solve_from(space, y0, &before, &before, request, cfg, warm)?;
-        if sol.converged || !sol.clamped.is_empty() || sol.targets.is_empty() {
+        let material = sol.target_error() > RETRY_MISS || sol.pinned_drift() > RETRY_MISS;
+        if sol.converged || !material || !sol.clamped.is_empty() || sol.targets.is_empty() {
             return Ok(sol);
         }
-        // A solve that stalled short of its targets with no component at the bound met a
+        // A solve that stalled well short of its targets with no component at the bound met a
         // kink of the girths (a tape changing section pieces) on the way: go in stages, each
         // from the last, holding the pins at the start body's values throughout.
         let mut y = y0.to_vec();
@@ -61,6 +62,11 @@ impl ConstrainedMapping {
 
 /// Stages of the retry of a stalled solve.
 const HOMOTOPY_STAGES: usize = 3;
+
+/// A stalled solve is retried only when it misses a target, or lets a pin drift, by more than
+/// this (cm): half the ISO 20685-1 allowance for lengths. Smaller stalls (a slider's 1 cm step
+/// ending 0.1 mm off) are as good as a user can see, and a retry would triple their time.
+const RETRY_MISS: Real = 0.2;
 
 /// Root-sum-square of what a solution misses: targets and pin drifts.
 fn residual(s: &Solution) -> Real {
