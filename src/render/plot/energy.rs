@@ -207,6 +207,13 @@ fn draw_cut(
     }
     let mut drawn = Vec::new();
     axes::sample_polyline(&pts, 4.0, &mut drawn);
+    // The count's label is covered area too, so the legend does not hide it.
+    let (w, h) = (text::text_width(&label, px), text::line_height(px));
+    let x0 = if fits_right { lx } else { lx - w };
+    for f in [0.0, 0.5, 1.0] {
+        let y = ly + h * f;
+        axes::sample_polyline(&[(x0, y), (x0 + w, y)], 4.0, &mut drawn);
+    }
     for (i, s) in share.iter().enumerate() {
         // Bars count as covered area too.
         let x = ax.map_x(i as f64 + 1.0);
