@@ -9,9 +9,10 @@
 //! (Allen et al. 2003); the following are Gauss-Newton steps with the measurements' own
 //! Jacobian (finite differences at the mean, learned once), updated by Broyden's rule as the
 //! body moves. Components that would leave `|z_i| <= bound` are clamped at the bound and
-//! dropped from the next steps; the solution says which. A solve that stalls short of its
-//! targets with nothing clamped is retried in stages (a third of the way, two thirds, all),
-//! and a solve can start from the Jacobian the previous one left ([`Warm`]).
+//! dropped from the next steps; the solution says which. A solve that stalls more than 2 mm
+//! short of its targets (or lets a pin drift that far) with nothing clamped is retried in
+//! stages (a third of the way, two thirds, all), and a solve can start from the Jacobian the
+//! previous one left ([`Warm`]).
 
 use super::ShapeSpace;
 use super::regression::LinearMap;
