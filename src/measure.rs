@@ -12,14 +12,16 @@
 //! (an example as given, with point landmarks and contours).
 
 pub mod section;
+mod tape;
 
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
-use crate::landmarks::{Anchor, Contour, Landmarks, Plane};
+use crate::landmarks::{Anchor, CONTOUR_NAMES, Contour, Landmarks, Plane};
 use crate::mesh::Mesh;
 use crate::model::Model;
 use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::OnceLock;
 
 /// Density of the human body used for mass (kg/m^3).
 pub const BODY_DENSITY: Real = 980.0;
@@ -210,6 +212,15 @@ fn evaluate(
         Real::NAN
     };
     let mass = volume_m3 * BODY_DENSITY;
+    let needs_girth = defs
+        .iter()
+        .enumerate()
+        .any(|(i, d)| wanted(i) && matches!(d.kind, Kind::Girth(_)));
+    let centres = if needs_girth {
+        contour_centres(src)
+    } else {
+        Vec::new()
+    };
     let one = |(i, d): (usize, &Definition)| {
         if !wanted(i) {
             Real::NAN
@@ -230,9 +241,13 @@ fn evaluate(
                     let Some(plane) = girth_plane(n, &pts, src) else {
                         return Real::NAN;
                     };
-                    let pieces = src.pieces(n, &plane);
-                    let inside = axis_point(n, &plane, src);
-                    section::tape(&pieces, &pts, &plane, inside.as_ref())
+                    let tape = tape::Tape {
+                        points: &pts,
+                        plane,
+                        axis: axis_line(n, src),
+                        others: other_centres(n, &centres),
+                    };
+                    tape.girth(|p| src.pieces(n, p))
                         .map_or(Real::NAN, |g| g * 100.0)
                 })),
                 Kind::Volume => volume_m3 * 1000.0,
@@ -291,15 +306,51 @@ fn axis_line(name: &str, src: &dyn Source) -> Option<(Vec3, Vec3)> {
     Some((m(&from)?, m(&to)?))
 }
 
-/// Where a contour's body axis crosses its girth plane: a point inside the limb or torso the
-/// tape goes around.
-fn axis_point(name: &str, plane: &Plane, src: &dyn Source) -> Option<Vec3> {
-    let (a, b) = axis_line(name, src)?;
-    let d = (b - a).dot(&plane.normal);
-    if d.abs() < 1e-9 {
-        return None;
-    }
-    Some(a + (b - a) * ((plane.point - a).dot(&plane.normal) / d))
+/// The centre of each standard contour ([`CONTOUR_NAMES`] order) the body has.
+fn contour_centres(src: &dyn Source) -> Vec<Option<Vec3>> {
+    CONTOUR_NAMES
+        .iter()
+        .map(|n| {
+            src.contour(n)
+                .map(|p| p.iter().sum::<Vec3>() / p.len().max(1) as Real)
+        })
+        .collect()
+}
+
+/// For a limb's contour, the centres (from [`contour_centres`]) of the contours of body parts
+/// not joined to it: those whose body axis shares no landmark with its own (a thigh's tape is
+/// checked against the other leg and the torso, not its own knee). A torso's tape goes around
+/// the tops of the legs by right, so it is not checked.
+fn other_centres(name: &str, centres: &[Option<Vec3>]) -> Vec<Vec3> {
+    static UNJOINED: OnceLock<Vec<Vec<bool>>> = OnceLock::new();
+    let unjoined = UNJOINED.get_or_init(|| {
+        let axes: Vec<_> = CONTOUR_NAMES.iter().map(|n| contour_axis(n)).collect();
+        axes.iter()
+            .map(|a| {
+                axes.iter()
+                    .map(|b| match (a, b) {
+                        (Some((f, t)), Some((g, u))) => {
+                            !g.iter().chain(u).any(|n| f.contains(n) || t.contains(n))
+                        }
+                        _ => false,
+                    })
+                    .collect()
+            })
+            .collect()
+    });
+    let limb = name.starts_with("l_") || name.starts_with("r_");
+    let Some(i) = CONTOUR_NAMES
+        .iter()
+        .position(|n| *n == name)
+        .filter(|_| limb)
+    else {
+        return Vec::new();
+    };
+    centres
+        .iter()
+        .zip(&unjoined[i])
+        .filter_map(|(c, &far)| c.filter(|_| far))
+        .collect()
 }
 
 /// True when contour members outline a plane well: enough of them, spread in two directions.

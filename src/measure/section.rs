@@ -73,73 +73,9 @@ pub fn section_pieces(
     out
 }
 
-/// How much farther (m) than the nearest piece another piece may pass from a contour and
-/// still be the one the tape goes around.
-const PIECE_SLACK: Real = 0.015;
-
-/// The tape-measure girth of the section `pieces` that a contour's `points` go around.
-///
-/// With `inside` (a point on the body's axis in the plane), the tape goes around the smallest
-/// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
-/// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
-/// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
-pub fn tape(
-    pieces: &[Vec<Vec3>],
-    points: &[Vec3],
-    plane: &Plane,
-    inside: Option<&Vec3>,
-) -> Option<Real> {
-    if let Some(c) = inside {
-        let (u, v) = plane_axes(plane);
-        let to2 = |p: &Vec3| {
-            let d = p - plane.point;
-            [d.dot(&u), d.dot(&v)]
-        };
-        let c2 = to2(c);
-        let around = pieces
-            .iter()
-            .filter(|p| hull_contains(&p.iter().map(to2).collect::<Vec<_>>(), c2))
-            .map(|p| girth(p, plane))
-            .fold(None, |acc: Option<Real>, g| {
-                Some(acc.map_or(g, |a| a.min(g)))
-            });
-        if around.is_some() {
-            return around;
-        }
-    }
-    let dist: Vec<Real> = pieces
-        .iter()
-        .map(|piece| {
-            points
-                .iter()
-                .map(|c| {
-                    piece
-                        .iter()
-                        .map(|q| (q - c).norm_squared())
-                        .fold(Real::INFINITY, Real::min)
-                        .sqrt()
-                })
-                .sum::<Real>()
-                / points.len().max(1) as Real
-        })
-        .collect();
-    let best = dist.iter().copied().fold(Real::INFINITY, Real::min);
-    pieces
-        .iter()
-        .zip(&dist)
-        .filter(|(_, d)| **d <= best + PIECE_SLACK)
-        .map(|(p, _)| girth(p, plane))
-        .fold(None, |acc: Option<Real>, g| {
-            Some(acc.map_or(g, |a| a.max(g)))
-        })
-}
-
 /// Perimeter of the 2D convex hull of `points`.
 pub fn hull_perimeter(points: &[[Real; 2]]) -> Real {
-    convex_hull(points)
-        .windows(2)
-        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
-        .sum()
+    closed_length(&convex_hull(points))
 }
 
 fn cross(o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]) -> Real {
@@ -148,7 +84,7 @@ fn cross(o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]) -> Real {
 
 /// The 2D convex hull of `points`, counter-clockwise and closed (the first point repeated
 /// last), by the monotone chain.
-fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
+pub(super) fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
     let mut p: Vec<[Real; 2]> = points.to_vec();
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
@@ -173,14 +109,20 @@ fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
     hull
 }
 
-/// True when `c` lies inside the convex hull of `pts`.
-fn hull_contains(pts: &[[Real; 2]], c: [Real; 2]) -> bool {
-    let hull = convex_hull(pts);
+/// True when `c` lies inside the closed counter-clockwise hull `hull` (from [`convex_hull`]).
+pub(super) fn inside_hull(hull: &[[Real; 2]], c: [Real; 2]) -> bool {
     hull.len() >= 4 && hull.windows(2).all(|w| cross(&w[0], &w[1], &c) >= 0.0)
 }
 
+/// Perimeter of a closed polygon (a hull from [`convex_hull`]).
+pub(super) fn closed_length(hull: &[[Real; 2]]) -> Real {
+    hull.windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum()
+}
+
 /// Two unit vectors spanning `plane`.
-fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
+pub(super) fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
     let n = plane.normal;
     let u = if n.x.abs() < 0.9 {
         Vec3::x()
@@ -193,15 +135,19 @@ fn plane_axes(plane: &Plane) -> (Vec3, Vec3) {
 
 /// The tape-measure girth of a section piece: the perimeter of its convex hull in `plane`.
 pub fn girth(piece: &[Vec3], plane: &Plane) -> Real {
+    hull_perimeter(&in_plane(piece, plane))
+}
+
+/// `points` in 2D coordinates of `plane` (along [`plane_axes`], from its point).
+pub(super) fn in_plane(points: &[Vec3], plane: &Plane) -> Vec<[Real; 2]> {
     let (u, v) = plane_axes(plane);
-    let pts: Vec<[Real; 2]> = piece
+    points
         .iter()
         .map(|p| {
             let d = p - plane.point;
             [d.dot(&u), d.dot(&v)]
         })
-        .collect();
-    hull_perimeter(&pts)
+        .collect()
 }
 
 #[cfg(test)]

@@ -87,10 +87,9 @@ fn a_dragged_slider_carries_its_jacobian_and_still_lands_on_each_target() {
 fn constrained_requests_reach_targets_and_hold_pins() {
     let Some(rows) = requests() else { return };
     for (name, _, ok, _, _) in rows {
-        // Arm length: 22 of 24 reach it (21 before the staged retry of a stalled solve); the
-        // other two stall on the girths' kinks (BENCHMARKS.md, `## Mapping`).
-        let need = if name == "arm_length" { 22 } else { 24 };
-        assert!(ok >= need, "{name}: only {ok}/24");
+        // Arm length reached 22 of 24 while a thigh's tape could jump to both legs when its
+        // plane passed the crotch (+43 cm): the solves stalled at that step.
+        assert_eq!(ok, 24, "{name}: only {ok}/24");
     }
 }
 
