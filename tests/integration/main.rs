@@ -13,6 +13,7 @@ mod mapping;
 mod measure;
 mod pca;
 mod regressor;
+mod regtmp;
 mod render;
 mod robust;
 mod samples;
