@@ -13,7 +13,6 @@ mod mapping;
 mod measure;
 mod pca;
 mod regressor;
-mod regtmp;
 mod render;
 mod robust;
 mod samples;
