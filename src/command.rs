@@ -10,6 +10,9 @@
 //! undo                 threshold 0.95       normalize all        analyze
 //! map                  ga stature body_003  save                 export out/a.glb
 //! batch                clear-batch          help
+//! lm body_003 set l_elbow 4127                  lm body_003 set l_elbow 0.31 1.12 -0.05
+//! lm body_003 rename l_elbow r_elbow            lm body_003 delete l_elbow
+//! lm body_003 detect                            lm body_003 save
 //! ```
 
 mod parse;
@@ -18,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::geom::Real;
 use crate::job::Progress;
 use crate::session::Session;
+pub use crate::session::landmarks::{LandmarkEdit, Spot};
 use crate::session::task::{Outcome, Task, Work};
 use std::fmt;
 
@@ -84,6 +88,13 @@ pub enum Command {
     Progress(Task, Progress),
     /// Finished work.
     Finish(Task, Result<Outcome>),
+    /// Correct an example's landmarks by hand (see [`LandmarkEdit`]).
+    Landmark {
+        /// The example's name.
+        example: String,
+        /// The edit.
+        edit: LandmarkEdit,
+    },
     /// The command list, as text.
     Help,
 }
@@ -145,6 +156,23 @@ impl fmt::Display for Command {
                 write!(f, "# {}: {}/{} {}", t.title(), p.done, p.total, p.message)
             }
             Command::Finish(t, _) => write!(f, "# {} finished", t.title()),
+            Command::Landmark { example, edit } => {
+                write!(f, "lm {example} ")?;
+                match edit {
+                    LandmarkEdit::Set {
+                        name,
+                        to: Spot::Vertex(v),
+                    } => write!(f, "set {name} {v}"),
+                    LandmarkEdit::Set {
+                        name,
+                        to: Spot::Near(p),
+                    } => write!(f, "set {name} {:.4} {:.4} {:.4}", p.x, p.y, p.z),
+                    LandmarkEdit::Rename { from, to } => write!(f, "rename {from} {to}"),
+                    LandmarkEdit::Delete { name } => write!(f, "delete {name}"),
+                    LandmarkEdit::Detect => f.write_str("detect"),
+                    LandmarkEdit::Save => f.write_str("save"),
+                }
+            }
             Command::Help => f.write_str("help"),
         }
     }
@@ -225,6 +253,7 @@ impl Session {
             }
             Command::Progress(task, p) => self.progress(&task, &p),
             Command::Finish(task, r) => self.finish(&task, r),
+            Command::Landmark { example, edit } => self.edit_landmarks(&example, &edit)?,
             Command::Help => return Ok(Effect::Text(HELP.to_string())),
         }
         Ok(Effect::Done)

@@ -27,6 +27,7 @@ pub mod console;
 pub mod graphics;
 pub mod jobs;
 pub mod keys;
+mod marks;
 pub mod pipeline;
 pub mod plots;
 pub mod preview;

@@ -1,6 +1,6 @@
 //! The text form of commands.
 
-use super::Command;
+use super::{Command, LandmarkEdit, Spot};
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use crate::session::Session;
@@ -25,6 +25,10 @@ commands (the keys build the same ones):
   save               write the database and the normalized models
   export [PATH]      write the body as a rigged GLB (default export/body_NNN.glb)
   batch              write the queued bodies to batch/
+  lm EX set NAME V   landmark NAME of example EX to vertex V (or X Y Z: nearest)
+  lm EX rename A B / lm EX delete NAME   a landmark or contour of EX
+  lm EX detect       place EX's landmarks and contours automatically
+  lm EX save         write EX's sidecar; then `normalize EX` fits with it
   help               this list";
 
 fn bad(line: &str, msg: impl Into<String>, hint: &str) -> Error {
@@ -155,6 +159,7 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
         "save" => Command::Run(Task::Save),
         "export" => Command::Run(Task::Export(w.next().map(PathBuf::from))),
         "batch" => Command::Run(Task::Batch),
+        "lm" => landmark(line, &mut w, s)?,
         "help" | "?" => Command::Help,
         other => {
             return Err(bad(
@@ -172,6 +177,62 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
         ));
     }
     Ok(cmd)
+}
+
+/// `lm EXAMPLE set|rename|delete|detect|save ...`.
+fn landmark<'a>(line: &str, w: &mut impl Iterator<Item = &'a str>, s: &Session) -> Result<Command> {
+    let form = "e.g. `lm body_003 set l_elbow 4127` (see `help`)";
+    let example = w
+        .next()
+        .ok_or_else(|| bad(line, "the example is missing", form))?;
+    if !s.examples().iter().any(|e| e.name == example) {
+        return Err(bad(
+            line,
+            format!("no example named {example:?}"),
+            "give a name from the pipeline panel",
+        ));
+    }
+    let mut word = |what: &str| {
+        w.next()
+            .map(str::to_string)
+            .ok_or_else(|| bad(line, format!("{what} is missing"), form))
+    };
+    let edit = match word("what to do (set, rename, delete, detect, save)")?.as_str() {
+        "set" => {
+            let name = word("the landmark name")?;
+            let first = word("the vertex (or X Y Z)")?;
+            let to = match first.parse::<u32>() {
+                Ok(v) => Spot::Vertex(v),
+                Err(_) => {
+                    let x = number(line, Some(&first), "X")?;
+                    let y = number(line, w.next(), "Y")?;
+                    let z = number(line, w.next(), "Z")?;
+                    Spot::Near(crate::geom::Vec3::new(x, y, z))
+                }
+            };
+            LandmarkEdit::Set { name, to }
+        }
+        "rename" => LandmarkEdit::Rename {
+            from: word("the old name")?,
+            to: word("the new name")?,
+        },
+        "delete" => LandmarkEdit::Delete {
+            name: word("the name")?,
+        },
+        "detect" => LandmarkEdit::Detect,
+        "save" => LandmarkEdit::Save,
+        other => {
+            return Err(bad(
+                line,
+                format!("unknown landmark edit {other:?}"),
+                "use set, rename, delete, detect or save",
+            ));
+        }
+    };
+    Ok(Command::Landmark {
+        example: example.to_string(),
+        edit,
+    })
 }
 
 /// The text form of a task (for the log).

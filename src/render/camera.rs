@@ -233,6 +233,36 @@ impl Camera {
         }
     }
 
+    /// The ray through pixel (`x`, `y`) of a `width` x `height` image (pixels from the top
+    /// left; `x + 0.5` is a pixel's centre): its origin and unit direction. It is the inverse
+    /// of the renderer's projection, so a point drawn at a pixel lies on that pixel's ray
+    /// (picking a vertex under the mouse).
+    pub fn ray(&self, x: Real, y: Real, width: u32, height: u32) -> (Vec3, Vec3) {
+        let b = self.basis();
+        let (half_w, half_h) = (width as Real * 0.5, height as Real * 0.5);
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                let scale = half_h / (fov_y * 0.5).tan();
+                let d =
+                    b.right * ((x - half_w) / scale) + b.up * ((half_h - y) / scale) + b.forward;
+                (b.eye, d.normalize())
+            }
+            Projection::Orthographic { height: h } => {
+                let scale = height as Real / h.max(1e-12);
+                let o = b.eye + b.right * ((x - half_w) / scale) + b.up * ((half_h - y) / scale);
+                (o, b.forward)
+            }
+        }
+    }
+
+    /// Where the renderer draws world point `p` in a `width` x `height` image (pixels from the
+    /// top left), or `None` behind the near plane.
+    pub fn project(&self, p: &Vec3, width: u32, height: u32) -> Option<(Real, Real)> {
+        super::setup::Projector::new(self, width, height)
+            .project(p)
+            .map(|s| (s[0] as Real, s[1] as Real))
+    }
+
     /// The cameras of a turntable: `frames` yaws evenly around, starting at this camera's.
     pub fn turntable(&self, frames: usize) -> Vec<Camera> {
         (0..frames)
@@ -292,6 +322,22 @@ mod tests {
     use super::*;
     use crate::render::setup::Projector;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn the_ray_through_a_drawn_point_passes_through_it() {
+        let p = Vec3::new(0.1, 1.2, 0.05);
+        for ortho in [false, true] {
+            let mut c = Camera::fit(&body_box(), View::ThreeQuarter, 1.5);
+            if ortho {
+                c = Camera::fit_orthographic(&body_box(), View::ThreeQuarter, 1.5);
+            }
+            let s = c.project(&p, 300, 200).unwrap();
+            let (o, d) = c.ray(s.0, s.1, 300, 200);
+            let off = (p - o) - d * (p - o).dot(&d);
+            assert!(off.norm() < 1e-5, "ortho {ortho}: {}", off.norm());
+            assert_relative_eq!(d.norm(), 1.0, epsilon = 1e-12);
+        }
+    }
 
     fn body_box() -> Aabb {
         Aabb {

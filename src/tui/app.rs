@@ -91,6 +91,8 @@ pub struct App {
     pub slider: usize,
     /// Selected plot when only one fits.
     pub plot: usize,
+    /// Selected landmark of the example on the preview (index in name order).
+    pub mark: usize,
     /// Camera orbit.
     pub orbit: Orbit,
     /// Preview toggles.
@@ -142,6 +144,7 @@ impl App {
             example: 0,
             slider: 0,
             plot: 0,
+            mark: 0,
             orbit: Orbit::default(),
             toggles: Toggles::default(),
             source: Source::Body,
@@ -336,6 +339,9 @@ impl App {
                 }
                 self.drag = Some((x, y));
             }
+            MouseEventKind::Down(MouseButton::Right) if self.screen == Screen::Preview => {
+                self.place_mark(x, y);
+            }
             MouseEventKind::Up(_) => self.drag = None,
             MouseEventKind::ScrollUp | MouseEventKind::ScrollDown => {
                 let up = kind == MouseEventKind::ScrollUp;
@@ -410,6 +416,7 @@ impl App {
                     self.example = (self.example as i64 + d as i64).clamp(0, n as i64 - 1) as usize;
                 }
             }
+            Action::SelectMark(d) => self.select_mark(d),
             Action::ResetBody => self.apply(Command::Reset),
             Action::Random => {
                 let seed = self.session.revision();

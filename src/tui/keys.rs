@@ -47,6 +47,8 @@ pub enum Action {
     CycleSource,
     /// Select another example.
     SelectExample(i32),
+    /// Select another landmark of the example shown (the landmark editor).
+    SelectMark(i32),
     /// The mean body.
     ResetBody,
     /// A random body.
@@ -457,6 +459,22 @@ pub const BINDINGS: &[Binding] = &[
         A::SelectExample(1),
         "[ ]",
         "example",
+        false,
+    ),
+    b(
+        K::Char(','),
+        PREV,
+        A::SelectMark(-1),
+        ", .",
+        "landmark (right-click moves it)",
+        false,
+    ),
+    b(
+        K::Char('.'),
+        PREV,
+        A::SelectMark(1),
+        ", .",
+        "landmark (right-click moves it)",
         false,
     ),
     b(K::Char('r'), PREV, A::ResetBody, "r", "reset", true),

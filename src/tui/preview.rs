@@ -117,6 +117,8 @@ pub struct PreviewCache {
     key: Option<Key>,
     frame: Option<Result<Drawn, String>>,
     caption: String,
+    /// The camera of the last frame and its image size in pixels (for the mouse).
+    pub(super) camera: Option<(Camera, u32, u32)>,
 }
 
 /// A frame as the terminal gets it.
@@ -234,7 +236,12 @@ fn scene(app: &App) -> Result<Scene, String> {
     }
 }
 
-fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Drawn, String>, String) {
+fn draw_frame(
+    app: &App,
+    cols: u16,
+    rows: u16,
+    camera: &mut Option<(Camera, u32, u32)>,
+) -> (Result<Drawn, String>, String) {
     let sc = match scene(app) {
         Ok(s) => s,
         Err(e) => return (Err(e), String::new()),
@@ -253,6 +260,7 @@ fn draw_frame(app: &App, cols: u16, rows: u16) -> (Result<Drawn, String>, String
     opts.landmarks = app.toggles.landmarks;
     opts.contours = app.toggles.contours;
     let cam = app.orbit.camera(&sc.bounds, opts.aspect());
+    *camera = Some((cam, w, h));
     let layers: Vec<Layer> = sc
         .meshes
         .iter()
@@ -321,13 +329,20 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) -> String {
     };
     let mut cache = app.cache.borrow_mut();
     if cache.key.as_ref() != Some(&key) {
-        let (frame, caption) = draw_frame(app, area.width, area.height);
+        let mut camera = None;
+        let (frame, caption) = draw_frame(app, area.width, area.height, &mut camera);
+        cache.camera = camera;
         cache.frame = Some(frame);
         cache.caption = caption;
         cache.key = Some(key);
     }
     match &cache.frame {
-        Some(Ok(Drawn::Cells(cells))) => blit(cells, area, buf),
+        Some(Ok(Drawn::Cells(cells))) => {
+            blit(cells, area, buf);
+            if let Some(c) = &cache.camera {
+                super::marks::overlay(app, c, area, buf);
+            }
+        }
         Some(Ok(Drawn::Picture(p))) => ratatui_image::Image::new(p).render(area, buf),
         Some(Err(msg)) => {
             Paragraph::new(Line::styled(msg.clone(), app.theme.dim()))
@@ -336,7 +351,12 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) -> String {
         }
         None => {}
     }
-    cache.caption.clone()
+    match app.mark() {
+        Some((name, i, n)) if app.toggles.landmarks => {
+            format!("{} · ◆ {name} {}/{n}", cache.caption, i + 1)
+        }
+        _ => cache.caption.clone(),
+    }
 }
 
 /// Copies cells into the buffer.

@@ -9,6 +9,7 @@ mod bvh;
 mod common;
 mod fit;
 mod foundation;
+mod landmark_editor;
 mod mapping;
 mod measure;
 mod pca;

@@ -20,7 +20,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// A fresh copy of the samples (reference and examples, no outputs) under the target dir.
-fn project(name: &str) -> PathBuf {
+pub(crate) fn project(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .join("tui")
         .join(name)
@@ -38,7 +38,7 @@ fn project(name: &str) -> PathBuf {
     dir
 }
 
-fn app(session: Session) -> App {
+pub(crate) fn app(session: Session) -> App {
     App::with(session, Theme::plain(), Jobs::inline(), Box::new(Commands))
 }
 
@@ -81,7 +81,7 @@ fn built() -> &'static Session {
     })
 }
 
-fn draw(app: &App, w: u16, h: u16) -> String {
+pub(crate) fn draw(app: &App, w: u16, h: u16) -> String {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| f.render_widget(app, f.area())).unwrap();
     t.backend().to_string()
