@@ -8,7 +8,9 @@
 //! torso moves its joint proportionally (the spine stays at the back of a growing belly).
 //!
 //! Bodies are compared in the rest pose, where the rings of every body in the topology share
-//! the reference's orientation, so the spread is measured along the world axes.
+//! the reference's orientation, so the spread is measured along the world axes. A root joint
+//! outside the body (a game skeleton's root on the ground) keeps the reference's x and z and
+//! stands on the body's soles.
 
 use super::Rig;
 use crate::geom::{Real, Vec3};
@@ -30,12 +32,21 @@ struct JointRing {
     vertices: Vec<u32>,
     /// Offset from the centroid, per axis, in units of the ring's spread on that axis.
     offset: Vec3,
+    /// For a root outside the body (a game skeleton's root on the ground between the feet):
+    /// its x and z, kept, and its height above the body's lowest point. It stays at the
+    /// character's origin whatever the feet do, as MakeHuman's own root does.
+    ground: Option<(Real, Real, Real)>,
 }
 
 /// Predicts joint positions from vertex positions (the reference's topology, rest pose).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointRegressor {
     joints: Vec<JointRing>,
+}
+
+/// The lowest height (y) of a body: where its soles stand.
+fn floor(p: &[Vec3]) -> Real {
+    p.iter().map(|q| q.y).fold(Real::INFINITY, Real::min)
 }
 
 fn centroid_spread(p: &[Vec3], idx: &[u32]) -> (Vec3, Vec3) {
@@ -79,6 +90,7 @@ impl JointRegressor {
                     })
                     .map(|v| v as u32)
                     .collect();
+                let ground = parent.is_none() && ring.len() < MIN_RING;
                 if ring.len() < MIN_RING {
                     let mut by_dist: Vec<(Real, u32)> = rest
                         .iter()
@@ -89,9 +101,11 @@ impl JointRegressor {
                     ring = by_dist.iter().take(NEAREST).map(|e| e.1).collect();
                 }
                 let (c, s) = centroid_spread(rest, &ring);
+                let ground = ground.then(|| (h.x, h.z, h.y - floor(rest)));
                 JointRing {
                     vertices: ring,
                     offset: (h - c).component_div(&s),
+                    ground,
                 }
             })
             .collect();
@@ -101,13 +115,17 @@ impl JointRegressor {
     /// Joint positions of a body with vertex `positions` (rest pose, this topology).
     ///
     /// # Performance
-    /// O(total ring size): a few microseconds per joint.
+    /// O(total ring size), plus one pass over the vertices for a ground root: a few
+    /// microseconds per joint.
     pub fn apply(&self, positions: &[Vec3]) -> Vec<Vec3> {
         self.joints
             .iter()
-            .map(|j| {
-                let (c, s) = centroid_spread(positions, &j.vertices);
-                c + j.offset.component_mul(&s)
+            .map(|j| match j.ground {
+                Some((x, z, dy)) => Vec3::new(x, floor(positions) + dy, z),
+                None => {
+                    let (c, s) = centroid_spread(positions, &j.vertices);
+                    c + j.offset.component_mul(&s)
+                }
             })
             .collect()
     }
@@ -137,6 +155,7 @@ impl JointRegressor {
                 JointRing {
                     vertices: ring,
                     offset: (h - c).component_div(&s),
+                    ground: None,
                 }
             })
             .collect();

@@ -65,6 +65,12 @@ fn regressed_joints_match_makehuman_rig() {
     // spread of 2-9 mm over the 24 bodies, while the surfaces around them sit within 4 mm of the
     // reference's): a regressor learned from reference.glb alone reproduces its convention.
     assert!(mean <= 10.0, "mean {mean} mm");
+    // The root stands on the ground at the character's origin, as MakeHuman's does (it
+    // followed the feet's nearest vertices before: 22.5 mm).
+    let root = &per_joint[0];
+    assert_eq!(names[0], "Root");
+    let root_mean = root.iter().sum::<f64>() / root.len() as f64;
+    assert!(root_mean <= 5.0, "Root {root_mean} mm");
     assert!(
         p95 <= 35.0 && p95 < bp95,
         "p95 {p95} mm (baseline {bp95} mm)"
