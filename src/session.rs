@@ -144,6 +144,8 @@ pub struct Session {
     pub(crate) log: Vec<LogLine>,
     pub(crate) revision: u64,
     pub(crate) exports: usize,
+    /// Examples whose landmarks were edited and not saved since.
+    pub(crate) unsaved_marks: std::collections::BTreeSet<String>,
 }
 
 impl Session {
@@ -164,6 +166,7 @@ impl Session {
             log: Vec::new(),
             revision: 0,
             exports: 0,
+            unsaved_marks: Default::default(),
         }
     }
 

@@ -124,14 +124,15 @@ fn choose(
         .iter()
         .map(|p| convex_hull(&in_plane(p, plane)))
         .collect();
-    let largest = |it: &mut dyn Iterator<Item = usize>, smallest: bool| {
+    // The hull of the largest (or, with `smallest`, the smallest) of the pieces `it` yields.
+    let pick = |it: &mut dyn Iterator<Item = usize>, smallest: bool| {
         it.map(|i| (closed_length(&hulls[i]), i))
             .reduce(|a, b| if (b.0 < a.0) == smallest { b } else { a })
             .map(|(_, i)| hulls[i].clone())
     };
     if let Some(c) = inside {
         let c2 = in_plane(&[*c], plane)[0];
-        let around = largest(
+        let around = pick(
             &mut (0..pieces.len()).filter(|&i| inside_hull(&hulls[i], c2)),
             true,
         );
@@ -156,7 +157,7 @@ fn choose(
         })
         .collect();
     let best = dist.iter().copied().fold(Real::INFINITY, Real::min);
-    largest(
+    pick(
         &mut (0..pieces.len()).filter(|&i| dist[i] <= best + PIECE_SLACK),
         false,
     )

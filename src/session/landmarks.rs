@@ -48,6 +48,11 @@ pub enum LandmarkEdit {
 }
 
 impl Session {
+    /// Examples whose landmarks were edited and not saved since, by name.
+    pub fn unsaved_landmarks(&self) -> Vec<&str> {
+        self.unsaved_marks.iter().map(String::as_str).collect()
+    }
+
     /// Applies `edit` to the landmarks of the example named `example`.
     ///
     /// # Errors
@@ -85,6 +90,7 @@ impl Session {
             })?;
             let side = io::sidecar_path(&path);
             io::sidecar::write(&side, lm)?;
+            self.unsaved_marks.remove(&name);
             let shown = self.show(&side);
             self.info(format!(
                 "saved {shown}; `normalize {name}` fits with these landmarks"
@@ -156,6 +162,7 @@ impl Session {
         };
         m.landmarks = Some(lm);
         self.examples[index].model = Some(Arc::new(m));
+        self.unsaved_marks.insert(name.clone());
         self.info(format!("{said} (not saved: `lm {name} save`)"));
         Ok(())
     }

@@ -361,7 +361,7 @@ impl App {
     /// Performs a key's action.
     pub fn act(&mut self, a: Action) {
         match a {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.quit_unless_unsaved(),
             Action::Show(s) => self.screen = s,
             Action::CycleScreen(d) => {
                 let i = Screen::ALL

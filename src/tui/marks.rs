@@ -17,6 +17,25 @@ use ratatui::layout::{Position, Rect};
 use std::sync::Arc;
 
 impl App {
+    /// Quits, unless landmark edits are unsaved and this is the first time of asking: then it
+    /// says which and how to save them, and the next quit goes.
+    pub(super) fn quit_unless_unsaved(&mut self) {
+        let unsaved = self.session.unsaved_landmarks();
+        let asked = matches!(&self.status, Some((true, t)) if t.starts_with(UNSAVED));
+        if unsaved.is_empty() || asked {
+            self.quit = true;
+            return;
+        }
+        let first = unsaved[0].to_string();
+        self.status = Some((
+            true,
+            format!(
+                "{UNSAVED} {}: `:lm {first} save`, or quit again to drop them",
+                unsaved.join(", ")
+            ),
+        ));
+    }
+
     /// The example the preview shows, when it shows one as loaded.
     fn shown_example(&self) -> Option<(&str, &Arc<Model>)> {
         if self.source != Source::Example {
@@ -101,6 +120,9 @@ impl App {
         }
     }
 }
+
+/// How the warning of unsaved landmark edits starts.
+const UNSAVED: &str = "unsaved landmark edits on";
 
 /// Draws the selected landmark over the preview's cells: a diamond and its name.
 pub(super) fn overlay(app: &App, camera: &(Camera, u32, u32), area: Rect, buf: &mut Buffer) {

@@ -131,4 +131,17 @@ fn a_right_click_on_the_preview_moves_the_selected_landmark_there() {
         c.abs_diff(col as usize) <= 1 && r.abs_diff(row as usize) <= 1,
         "drawn at {c},{r}, clicked {col},{row}"
     );
+    // Quitting with the edit unsaved asks first; a second quit goes.
+    a.act(Action::Quit);
+    assert!(!a.quit);
+    let (err, text) = a.status.clone().unwrap();
+    assert!(err && text.contains("lm example_000 save"), "{text}");
+    a.act(Action::Quit);
+    assert!(a.quit);
+    // Saved, it quits at once.
+    a.quit = false;
+    a.apply(Command::parse("lm example_000 save", &a.session).unwrap());
+    assert!(a.session.unsaved_landmarks().is_empty());
+    a.act(Action::Quit);
+    assert!(a.quit);
 }
