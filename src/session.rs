@@ -182,6 +182,11 @@ impl Session {
             .map(|(p, m)| (p.as_deref(), m.as_ref()))
     }
 
+    /// The index of the example named `name` (its file stem) in [`Session::examples`].
+    pub fn example_index(&self, name: &str) -> Option<usize> {
+        self.examples.iter().position(|e| e.name == name)
+    }
+
     /// The examples, in file-name order.
     pub fn examples(&self) -> &[Example] {
         &self.examples

@@ -110,17 +110,13 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
             let names: Vec<&str> = w.by_ref().collect();
             let mut idx = Vec::new();
             for n in names.iter().filter(|n| **n != "all") {
-                let i = s
-                    .examples()
-                    .iter()
-                    .position(|e| e.name == *n)
-                    .ok_or_else(|| {
-                        bad(
-                            line,
-                            format!("no example named {n:?}"),
-                            "give names from the pipeline panel, or `all`",
-                        )
-                    })?;
+                let i = s.example_index(n).ok_or_else(|| {
+                    bad(
+                        line,
+                        format!("no example named {n:?}"),
+                        "give names from the pipeline panel, or `all`",
+                    )
+                })?;
                 idx.push(i);
             }
             Command::Run(Task::Normalize(idx))
@@ -185,7 +181,7 @@ fn landmark<'a>(line: &str, w: &mut impl Iterator<Item = &'a str>, s: &Session) 
     let example = w
         .next()
         .ok_or_else(|| bad(line, "the example is missing", form))?;
-    if !s.examples().iter().any(|e| e.name == example) {
+    if s.example_index(example).is_none() {
         return Err(bad(
             line,
             format!("no example named {example:?}"),

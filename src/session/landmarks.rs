@@ -59,17 +59,13 @@ impl Session {
     /// [`Error::Invalid`] for an unknown example or one that did not load, an unknown name, a
     /// vertex out of range; the detector's and the sidecar writer's errors.
     pub(crate) fn edit_landmarks(&mut self, example: &str, edit: &LandmarkEdit) -> Result<()> {
-        let index = self
-            .examples
-            .iter()
-            .position(|e| e.name == example)
-            .ok_or_else(|| {
-                Error::invalid(
-                    format!("example {example:?}"),
-                    "there is no example of that name",
-                    "give a name from the pipeline panel",
-                )
-            })?;
+        let index = self.example_index(example).ok_or_else(|| {
+            Error::invalid(
+                format!("example {example:?}"),
+                "there is no example of that name",
+                "give a name from the pipeline panel",
+            )
+        })?;
         let e = &self.examples[index];
         let name = e.name.clone();
         let path = e.path.clone();
@@ -113,7 +109,11 @@ impl Session {
                         ));
                     }
                     Spot::Near(p) => auto::edit::nearest_vertex(mesh, &p).ok_or_else(|| {
-                        Error::invalid(format!("example {name}"), "it has no vertices", "")
+                        Error::invalid(
+                            format!("example {name}"),
+                            "it has no vertices",
+                            "check its file: a mesh needs vertices to carry landmarks",
+                        )
                     })?,
                 };
                 let before = lm.set_landmark(n, Anchor::Vertex(v))?;
