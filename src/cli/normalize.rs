@@ -28,6 +28,10 @@ pub struct NormalizeArgs {
     /// Also write each normalized model as OBJ.
     #[arg(long)]
     obj: bool,
+    /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
+    /// to overlay on the example (in Blender, or `populace render`) and check the fit.
+    #[arg(long)]
+    fitted: bool,
     /// Print the reports as JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -65,7 +69,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
         .examples
         .par_iter()
         .map(|path| {
-            let r = one(&fallback, &reference, path, &args.out, args.obj, &cfg);
+            let r = one(&fallback, &reference, path, args, &cfg);
             bar.inc(1);
             bar.set_message(io::model_name(path));
             (path.clone(), r)
@@ -133,8 +137,7 @@ fn one(
     fallback: &Fallback,
     reference: &populace::Model,
     path: &Path,
-    out_dir: &Path,
-    obj: bool,
+    args: &NormalizeArgs,
     cfg: &FitConfig,
 ) -> anyhow::Result<fit::report::FitReport> {
     let example = io::load(path)?;
@@ -142,11 +145,20 @@ fn one(
         .normalize(&example, cfg, &Job::silent())
         .with_context(|| format!("normalizing {}", path.display()))?;
     let model = n.model(reference)?;
-    io::save(&model, out_dir.join(format!("{}.glb", n.name)))?;
-    if obj {
+    io::save(&model, args.out.join(format!("{}.glb", n.name)))?;
+    if args.obj {
         let mut m = model.clone();
         m.landmarks = None;
-        io::save(&m, out_dir.join(format!("{}.obj", n.name)))?;
+        io::save(&m, args.out.join(format!("{}.obj", n.name)))?;
+    }
+    if args.fitted {
+        let mut m = reference.clone();
+        m.name = format!("{}.fitted", n.name);
+        m.mesh = reference.mesh.with_positions(n.fitted.clone())?;
+        m.rig = None;
+        m.landmarks = None;
+        m.morphs.clear();
+        io::save(&m, args.out.join(format!("{}.fitted.obj", n.name)))?;
     }
     Ok(n.report)
 }

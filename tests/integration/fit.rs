@@ -6,13 +6,20 @@ use populace::io;
 use populace::job::Job;
 use rayon::prelude::*;
 
+/// Distance of each vertex of `a` to the same vertex of `truth`.
+fn distances(a: &[populace::geom::Vec3], truth: &[[f64; 3]]) -> Vec<f64> {
+    assert_eq!(a.len(), truth.len(), "vertex counts");
+    a.iter()
+        .zip(truth)
+        .map(|(a, t)| ((a.x - t[0]).powi(2) + (a.y - t[1]).powi(2) + (a.z - t[2]).powi(2)).sqrt())
+        .collect()
+}
+
 /// Normalizes every example of `dir` with `reference` and returns, per body, the distances of
-/// each normalized vertex to the truth (`truth/NAME{suffix}.obj`) and the report.
-fn run(
-    reference: &str,
-    dir: &str,
-    suffix: &str,
-) -> Option<Vec<(Vec<f64>, fit::report::FitReport)>> {
+/// each normalized vertex to the truth (`truth/NAME{suffix}.obj`) and the report; with
+/// `posed_dir`, also the distances of the *fitted* (posed) reference to the same body posed
+/// in the reference's topology (`posed_dir/NAME.obj`).
+fn run(reference: &str, dir: &str, suffix: &str, posed_dir: Option<&str>) -> Option<Vec<Body>> {
     let mh = makehuman()?;
     let reference = io::load(mh.join(reference)).unwrap();
     let out = (0..24)
@@ -22,36 +29,46 @@ fn run(
             let ex = io::load(mh.join(format!("{dir}/{name}.obj"))).unwrap();
             let n = fit::normalize(&reference, &ex, &FitConfig::default(), &Job::silent()).unwrap();
             let truth = obj_vertices(&mh.join(format!("truth/{name}{suffix}.obj")));
-            let d: Vec<f64> = n
-                .rest
-                .iter()
-                .zip(&truth)
-                .map(|(a, t)| {
-                    ((a.x - t[0]).powi(2) + (a.y - t[1]).powi(2) + (a.z - t[2]).powi(2)).sqrt()
-                })
-                .collect();
-            (d, n.report)
+            let d = distances(&n.rest, &truth);
+            let posed = posed_dir.map_or_else(Vec::new, |p| {
+                distances(
+                    &n.fitted,
+                    &obj_vertices(&mh.join(format!("{p}/{name}.obj"))),
+                )
+            });
+            (d, n.report, posed)
         })
         .collect();
     Some(out)
 }
 
-fn summarize(label: &str, bodies: &[(Vec<f64>, fit::report::FitReport)]) -> (f64, f64, f64, usize) {
-    let mut all: Vec<f64> = bodies.iter().flat_map(|(d, _)| d.iter().copied()).collect();
+/// One normalized body: distances at rest, its report, distances posed.
+type Body = (Vec<f64>, fit::report::FitReport, Vec<f64>);
+type Bodies = [Body];
+
+/// Mean over the bodies of each body's mean distance, and the 95th percentile over all
+/// vertices of all bodies.
+fn mean_and_p95<'a>(per_body: impl Iterator<Item = &'a Vec<f64>>) -> (f64, f64) {
+    let per_body: Vec<&Vec<f64>> = per_body.collect();
+    let mut all: Vec<f64> = per_body.iter().flat_map(|d| d.iter().copied()).collect();
     all.sort_by(f64::total_cmp);
-    let mean_of_means = bodies
+    let mean_of_means = per_body
         .iter()
-        .map(|(d, _)| d.iter().sum::<f64>() / d.len() as f64)
+        .map(|d| d.iter().sum::<f64>() / d.len() as f64)
         .sum::<f64>()
-        / bodies.len() as f64;
-    let p95 = all[(all.len() as f64 * 0.95) as usize];
+        / per_body.len() as f64;
+    (mean_of_means, all[(all.len() as f64 * 0.95) as usize])
+}
+
+fn summarize(label: &str, bodies: &Bodies) -> (f64, f64, f64, usize) {
+    let (mean_of_means, p95) = mean_and_p95(bodies.iter().map(|b| &b.0));
     let surf = bodies
         .iter()
-        .map(|(_, r)| r.to_example.mean_mm)
+        .map(|(_, r, _)| r.to_example.mean_mm)
         .sum::<f64>()
         / bodies.len() as f64;
-    let flips: usize = bodies.iter().map(|(_, r)| r.flips).sum();
-    for (d, r) in bodies {
+    let flips: usize = bodies.iter().map(|(_, r, _)| r.flips).sum();
+    for (d, r, _) in bodies {
         eprintln!(
             "{label} {}: truth mean {:.1} mm max {:.1} | lm {:.1} mm, to-ex {:.2}/{:.2} mm, from-ex {:.2} mm, flips {}, sweeps {}, iters {}, {:.2} s",
             r.name,
@@ -76,20 +93,40 @@ fn summarize(label: &str, bodies: &[(Vec<f64>, fit::report::FitReport)]) -> (f64
 }
 
 /// The bar is a correspondence mean of 10 mm (p95 25 mm). What stands between: the
-/// truth bodies are in *their own* MakeHuman rest pose, whose limb orientations differ from
-/// the reference's by 2-10 degrees per bone (measured: Kabsch of each bone's vertices,
-/// reference rest vs truth rest), and no single posed example says what its own rest
-/// orientation is. Unposing to the reference's rest orientation therefore leaves ~25 mm; with
-/// the true rotations the same inverse skinning is exact to 0.2-3 mm. These bounds guard what
-/// is achieved; BENCHMARKS.md has the figures.
+/// truth bodies are in *their own* MakeHuman rest pose, whose limb directions differ from the
+/// reference's by 2-4 degrees per bone (the manifest's rest joints against the reference's:
+/// thigh 2.6, calf 3.8, upper arm 3.4, forearm 3.9 on average), and no single posed example
+/// says what its own rest orientation is; 2.6 degrees at the hip alone is 40 mm at the ankle.
+/// The fit itself is checked in the example's pose, where that question does not arise: the
+/// fitted reference against the same body posed in the reference's topology
+/// (`examples-low`): 14.9 mm, of which the limbs' twist about their own axis (free for
+/// landmarks on the axis) is the largest part (branch `fit-twist-rings` measures 11.4 mm with
+/// a twist penalty and completed contour arcs). These bounds guard what is achieved;
+/// BENCHMARKS.md has the figures.
 #[test]
 fn low_reference_onto_full_examples_matches_truth() {
-    let Some(bodies) = run("reference-low.glb", "examples", ".rest-low") else {
+    let Some(bodies) = run(
+        "reference-low.glb",
+        "examples",
+        ".rest-low",
+        Some("examples-low"),
+    ) else {
         return;
     };
     let (mean, p95, surf, flips) = summarize("low->full", &bodies);
+    let (posed_mean, posed_p95) = mean_and_p95(bodies.iter().map(|b| &b.2));
+    eprintln!(
+        "low->full: posed correspondence mean {:.2} mm, p95 {:.2} mm",
+        posed_mean * 1e3,
+        posed_p95 * 1e3
+    );
     assert!(mean <= 0.032, "correspondence mean {mean}");
     assert!(p95 <= 0.065, "correspondence p95 {p95}");
+    assert!(
+        posed_mean <= 0.017,
+        "posed correspondence mean {posed_mean}"
+    );
+    assert!(posed_p95 <= 0.045, "posed correspondence p95 {posed_p95}");
     assert!(surf <= 3.0, "surface distance mean {surf} mm");
     assert_eq!(flips, 0, "folded triangles");
 }
@@ -118,6 +155,7 @@ fn cli_normalize_writes_models_and_report_and_skips_failures() {
             "--out",
             "out",
             "--obj",
+            "--fitted",
             a.to_str().unwrap(),
             "bare.obj",
             b.to_str().unwrap(),
@@ -162,6 +200,19 @@ fn cli_normalize_writes_models_and_report_and_skips_failures() {
             .contains_key("muscle")
     );
     assert!(m.animated_mesh("walk", 0.3).is_ok());
+    // The fitted reference, in the example's own frame and pose: the example has the
+    // reference's topology here, so it can be compared vertex by vertex.
+    let fitted = obj_vertices(&dir.path().join("out/body_000.fitted.obj"));
+    let example = obj_vertices(&a);
+    let d = distances(
+        &fitted
+            .iter()
+            .map(|p| populace::geom::Vec3::new(p[0], p[1], p[2]))
+            .collect::<Vec<_>>(),
+        &example,
+    );
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    assert!(mean < 0.02, "fitted vs example, vertex by vertex: {mean} m");
 }
 
 #[test]
