@@ -169,6 +169,12 @@ fn sliders_pins_undo_batch_export_and_save_write_real_files() {
     let s = built().clone();
     let dir = s.dir().to_path_buf();
     let mut a = app(s);
+    // The shared session ends on a component move (`set pc2 1`), which drops the targets and
+    // moves the stature by however much pc2 carries: set the target again here.
+    a.apply(Command::SetParameter {
+        name: "stature".into(),
+        value: 180.0,
+    });
     let st = a.session.body().measured("stature").unwrap();
     assert!(
         (st - 180.0).abs() < 0.5,
