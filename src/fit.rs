@@ -8,13 +8,16 @@
 //! 3. Mesh fit ([`mesh_fit`]): project every vertex to the closest point of the example's
 //!    surface, relax under edge deformation and contour coplanarity (eqs. 3.10-3.12), repeat.
 //! 4. Back to rest pose ([`unpose`]): inverse skinning by the fitted pose, keeping the fitted
-//!    bone stretches and overall scale (shape) and removing rotations (pose).
+//!    bone stretches and overall scale (shape) and removing rotations (pose); then the blend
+//!    regions, where inverse skinning is not exact, re-shaped after the reference ([`blends`]).
 
+pub mod blends;
 pub mod markers;
 pub mod mesh_fit;
 pub mod powell;
 pub mod relax;
 pub mod report;
+pub mod rings;
 pub mod similarity;
 pub mod skeleton;
 pub mod unpose;
@@ -40,6 +43,8 @@ pub struct FitConfig {
     pub skeleton: SkeletonFitConfig,
     /// Mesh fit settings.
     pub mesh: MeshFitConfig,
+    /// Blend-region relaxation after unposing.
+    pub blends: blends::BlendConfig,
 }
 
 /// One normalized example.
@@ -115,15 +120,7 @@ pub fn fit_pose(reference: &Model, example: &Model, cfg: &FitConfig, job: &Job) 
     let el = example.require_landmarks()?;
     let rest = &reference.mesh.positions;
     let rest_posed = rig.deform(rest, &Pose::rest(&rig.skeleton));
-    let raw = markers::build(
-        rl,
-        rest,
-        el,
-        &example.mesh.positions,
-        CONTOUR_MARKER_WEIGHT,
-        &|p| *p,
-    );
-    let lms: Vec<&Marker> = raw.iter().filter(|m| m.verts.len() == 1).collect();
+    let lms = markers::landmarks(rl, rest, el, &example.mesh.positions);
     if lms.len() < 3 {
         return Err(Error::invalid(
             format!("normalize {}", example.name),
@@ -147,8 +144,23 @@ pub fn fit_pose(reference: &Model, example: &Model, cfg: &FitConfig, job: &Job) 
             "check the example's landmarks: they should span the body",
         )
     })?;
-    let mk: Vec<Marker> = raw
+    let contours = markers::contours(
+        &markers::Side {
+            landmarks: rl,
+            positions: &rest_posed,
+            triangles: &reference.mesh.triangles,
+        },
+        &markers::Side {
+            landmarks: el,
+            positions: &example.mesh.positions,
+            triangles: &example.mesh.triangles,
+        },
+        &sim.rotation,
+        CONTOUR_MARKER_WEIGHT,
+    );
+    let mk: Vec<Marker> = lms
         .into_iter()
+        .chain(contours)
         .map(|mut m| {
             m.target = sim.rigid_inverse(&m.target);
             m
@@ -229,8 +241,9 @@ pub fn normalize(
     // Back to rest, on the reference's ground.
     let pose = pf.pose.clone();
     let mut rest = unpose::unpose(rig, &mf.positions, &pose);
-    let feet = feet_vertices(rl);
     let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    blends::relax(rig, &rest_ref, &edges, &mut rest, &cfg.blends);
+    let feet = feet_vertices(rl);
     let ground = unpose::ground_height(&rest_ref, &feet);
     unpose::stand_on(&mut rest, &feet, ground);
     // The normalized body's own joints, from the regressor learned on the reference (the

@@ -2,12 +2,14 @@
 //!
 //! A marker is a weighted set of reference vertices and a target point on the example. Every
 //! landmark present on both models is a marker (one vertex), and so is every contour present on
-//! both: the centroid of the reference's ring against the centroid of the example's. Contour
-//! centroids lie on the limb's axis, so they pin bone directions that the thesis's landmarks
-//! alone (surface points at the joints) leave loose.
+//! both: the centre of the reference's ring against the centre of the example's. Contour
+//! centres lie on the limb's axis, so they pin bone directions that the thesis's landmarks
+//! alone (surface points at the joints) leave loose. A contour given as an arc on one side and
+//! a ring on the other is completed first ([`super::rings`]).
 
-use crate::geom::{Real, Vec3};
-use crate::landmarks::{Anchor, Landmarks};
+use super::rings;
+use crate::geom::{Mat3, Real, Vec3};
+use crate::landmarks::{Anchor, Landmarks, Plane};
 
 /// One correspondence.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,28 +38,27 @@ const CORE: [&str; 8] = [
     "r_hip",
 ];
 
-/// Builds markers from the reference's landmarks (vertex anchors; a point anchor is snapped to
-/// the nearest reference vertex) and the example's (resolved to points in `example_positions`).
-/// `transform` maps example points into the frame the fit works in.
-pub fn build(
+fn nearest(positions: &[Vec3], p: &Vec3) -> u32 {
+    positions
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            (a.1 - p)
+                .norm_squared()
+                .total_cmp(&(b.1 - p).norm_squared())
+        })
+        .map_or(0, |(i, _)| i as u32)
+}
+
+/// Builds a marker for every landmark on both models: the reference's (a vertex anchor, or a
+/// point anchor snapped to the nearest reference vertex) against the example's (resolved to a
+/// point in `example_positions`, in the example's frame).
+pub fn landmarks(
     reference: &Landmarks,
     reference_positions: &[Vec3],
     example: &Landmarks,
     example_positions: &[Vec3],
-    contour_weight: Real,
-    transform: &dyn Fn(&Vec3) -> Vec3,
 ) -> Vec<Marker> {
-    let nearest = |p: &Vec3| {
-        reference_positions
-            .iter()
-            .enumerate()
-            .min_by(|a, b| {
-                (a.1 - p)
-                    .norm_squared()
-                    .total_cmp(&(b.1 - p).norm_squared())
-            })
-            .map_or(0, |(i, _)| i as u32)
-    };
     let mut out = Vec::new();
     for (name, a) in &reference.landmarks {
         let Some(t) = example.point(name, example_positions) else {
@@ -65,7 +66,7 @@ pub fn build(
         };
         let v = match a {
             Anchor::Vertex(i) => *i,
-            Anchor::Point(p) => nearest(p),
+            Anchor::Point(p) => nearest(reference_positions, p),
         };
         if v as usize >= reference_positions.len() {
             continue;
@@ -73,40 +74,94 @@ pub fn build(
         out.push(Marker {
             name: name.clone(),
             verts: vec![(v, 1.0)],
-            target: transform(&t),
+            target: t,
             weight: 1.0,
             core: CORE.contains(&name.as_str()),
         });
     }
-    if contour_weight > 0.0 {
-        for (name, c) in &reference.contours {
-            let Some(pts) = example.contour_points(name, example_positions) else {
-                continue;
-            };
-            if pts.len() < 3 {
-                continue;
-            }
-            let verts: Vec<u32> = match c {
-                crate::landmarks::Contour::Vertices(v) => v.clone(),
-                crate::landmarks::Contour::Points(p) => p.iter().map(nearest).collect(),
-            };
-            let verts: Vec<u32> = verts
-                .into_iter()
-                .filter(|&v| (v as usize) < reference_positions.len())
-                .collect();
-            if verts.len() < 3 {
-                continue;
-            }
-            let w = 1.0 / verts.len() as Real;
-            let centroid = pts.iter().sum::<Vec3>() / pts.len() as Real;
-            out.push(Marker {
-                name: format!("contour:{name}"),
-                verts: verts.into_iter().map(|v| (v, w)).collect(),
-                target: transform(&centroid),
-                weight: contour_weight,
-                core: false,
-            });
+    out
+}
+
+/// One side of a contour pairing: a mesh and its frame.
+pub struct Side<'a> {
+    /// The contours.
+    pub landmarks: &'a Landmarks,
+    /// The mesh's vertex positions.
+    pub positions: &'a [Vec3],
+    /// The mesh's triangles.
+    pub triangles: &'a [[u32; 3]],
+}
+
+/// Builds a marker for every contour on both models, with `weight`: the centre of the
+/// reference's ring against the centre of the example's (target in the example's frame).
+/// `to_example` rotates reference-frame directions into the example's frame. When one side
+/// lists a ring and the other only an arc, the arc is completed on its own mesh
+/// ([`rings::complete`]) square to the ring's plane. (The bone the arc's vertices follow
+/// gives no better plane: at the ankle that bone is the foot, at the hips the pelvis, whose
+/// head-to-tail directions cross the contour.)
+pub fn contours(
+    reference: &Side<'_>,
+    example: &Side<'_>,
+    to_example: &Mat3,
+    weight: Real,
+) -> Vec<Marker> {
+    let mut out = Vec::new();
+    for (name, c) in &reference.landmarks.contours {
+        let Some(pts) = example.landmarks.contour_points(name, example.positions) else {
+            continue;
+        };
+        if pts.len() < 3 {
+            continue;
         }
+        let verts: Vec<u32> = match c {
+            crate::landmarks::Contour::Vertices(v) => v.clone(),
+            crate::landmarks::Contour::Points(p) => {
+                p.iter().map(|q| nearest(reference.positions, q)).collect()
+            }
+        };
+        let verts: Vec<u32> = verts
+            .into_iter()
+            .filter(|&v| (v as usize) < reference.positions.len())
+            .collect();
+        if verts.len() < 3 {
+            continue;
+        }
+        let ref_pts: Vec<Vec3> = verts
+            .iter()
+            .map(|&v| reference.positions[v as usize])
+            .collect();
+        let w = 1.0 / verts.len() as Real;
+        let mut ref_verts: Vec<(u32, Real)> = verts.iter().map(|&v| (v, w)).collect();
+        let mut target = pts.iter().sum::<Vec3>() / pts.len() as Real;
+        let ring = |p: &[Vec3]| rings::ring_plane(p).map(|pl: Plane| pl.normal);
+        match (ring(&ref_pts), ring(&pts)) {
+            (None, Some(n)) => {
+                let n = to_example.transpose() * n;
+                if let Some(v) =
+                    rings::complete(reference.positions, reference.triangles, &ref_pts, &n)
+                {
+                    ref_verts = v;
+                }
+            }
+            (Some(n), None) => {
+                if let Some(v) = rings::complete(
+                    example.positions,
+                    example.triangles,
+                    &pts,
+                    &(to_example * n),
+                ) {
+                    target = rings::centre(&v, example.positions);
+                }
+            }
+            _ => {}
+        }
+        out.push(Marker {
+            name: format!("contour:{name}"),
+            verts: ref_verts,
+            target,
+            weight,
+            core: false,
+        });
     }
     out
 }

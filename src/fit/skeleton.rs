@@ -28,6 +28,12 @@ pub struct SkeletonFitConfig {
     pub min_improvement: Real,
     /// Penalty per squared radian of a bone's rotation away from its starting pose.
     pub rotation_penalty: Real,
+    /// Extra penalty per squared radian of a bone's twist about its own axis (not the root's).
+    /// Markers on a limb's axis (contour centroids, the head top) leave the twist free, and
+    /// a bare rotation penalty is too weak to stop Powell's line searches wandering along
+    /// that flat valley (a neck turned by 145 degrees was seen); example bodies are posed by
+    /// swinging and bending their limbs, rarely by twisting them.
+    pub twist_penalty: Real,
     /// Penalty per squared log-stretch.
     pub stretch_penalty: Real,
     /// Largest stretch factor (and smallest, as its inverse) a bone may take.
@@ -49,6 +55,7 @@ impl Default for SkeletonFitConfig {
             tolerance: 1e-4,
             min_improvement: 0.01,
             rotation_penalty: 2e-3,
+            twist_penalty: 2e-2,
             stretch_penalty: 2e-3,
             max_stretch: 1.6,
             descendant_weight: 0.3,
@@ -141,6 +148,8 @@ impl Fitter<'_> {
                 bp.stretch = base.stretch * ls.exp();
             }
         };
+        // The bone's axis in its parent's frame, where the trial rotation applies.
+        let axis = base.rotation * sk.axes()[b];
         let n = if is_root { 7 } else { 4 };
         let mut f = |p: &[f64]| {
             apply(p, &mut trial);
@@ -151,9 +160,18 @@ impl Fitter<'_> {
                 (&p[0..3], p[3])
             };
             let r2 = rot.iter().map(|x| x * x).sum::<f64>();
+            let twist = if is_root {
+                0.0
+            } else {
+                let q = Quat::from_rotation_matrix(&na::Rotation3::from_matrix_unchecked(
+                    euler_xyz(rot[0], rot[1], rot[2]),
+                ));
+                2.0 * q.imag().dot(&axis).atan2(q.w)
+            };
             let over = (ls.abs() - max_ls).max(0.0);
             self.error_of(which, &scratch.skin)
                 + self.cfg.rotation_penalty * r2
+                + self.cfg.twist_penalty * twist * twist
                 + self.cfg.stretch_penalty * ls * ls
                 + 1e3 * over * over
         };

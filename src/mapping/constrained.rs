@@ -32,7 +32,9 @@ use step::{add_clamped, damped_step, finite, stalled};
 pub struct SolveConfig {
     /// Largest `|y_i / sigma_i|` allowed.
     pub bound: Real,
-    /// Most Gauss-Newton steps.
+    /// Most Gauss-Newton steps. A solve that pushes components to the bound can crawl (each
+    /// step cut to the trust region gains about 1%) and still converge: on the MakeHuman
+    /// bodies arm length -3 cm needed up to 60 on 5 of 24 bodies.
     pub max_steps: usize,
     /// Stop when every target and pin is met within this (cm).
     pub tolerance_cm: Real,
@@ -42,7 +44,7 @@ impl Default for SolveConfig {
     fn default() -> Self {
         SolveConfig {
             bound: 3.0,
-            max_steps: 20,
+            max_steps: 60,
             tolerance_cm: 0.02,
         }
     }

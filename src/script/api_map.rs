@@ -288,7 +288,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "solve",
         ["db", "params", "options"],
-        "`solve` with options: `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (|y/sigma| limit, 3), `max_steps` (20), `tolerance_cm` (0.02).",
+        "`solve` with options: `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (|y/sigma| limit, 3), `max_steps` (60), `tolerance_cm` (0.02).",
         move |d: &mut ScriptDb, p: Map, o: Map| solve(&c, d, &p, &o),
     );
     api.getter(

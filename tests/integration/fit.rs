@@ -99,10 +99,9 @@ fn summarize(label: &str, bodies: &Bodies) -> (f64, f64, f64, usize) {
 /// says what its own rest orientation is; 2.6 degrees at the hip alone is 40 mm at the ankle.
 /// The fit itself is checked in the example's pose, where that question does not arise: the
 /// fitted reference against the same body posed in the reference's topology
-/// (`examples-low`): 14.9 mm, of which the limbs' twist about their own axis (free for
-/// landmarks on the axis) is the largest part (branch `fit-twist-rings` measures 11.4 mm with
-/// a twist penalty and completed contour arcs). These bounds guard what is achieved;
-/// BENCHMARKS.md has the figures.
+/// (`examples-low`): 11.4 mm (14.9 before the skeleton fit penalized twist about each bone's
+/// own axis and completed contour arcs into whole sections). These bounds guard what is
+/// achieved; BENCHMARKS.md has the figures.
 #[test]
 fn low_reference_onto_full_examples_matches_truth() {
     let Some(bodies) = run(
@@ -120,13 +119,13 @@ fn low_reference_onto_full_examples_matches_truth() {
         posed_mean * 1e3,
         posed_p95 * 1e3
     );
-    assert!(mean <= 0.032, "correspondence mean {mean}");
+    assert!(mean <= 0.030, "correspondence mean {mean}");
     assert!(p95 <= 0.065, "correspondence p95 {p95}");
     assert!(
-        posed_mean <= 0.017,
+        posed_mean <= 0.013,
         "posed correspondence mean {posed_mean}"
     );
-    assert!(posed_p95 <= 0.045, "posed correspondence p95 {posed_p95}");
+    assert!(posed_p95 <= 0.032, "posed correspondence p95 {posed_p95}");
     assert!(surf <= 3.0, "surface distance mean {surf} mm");
     assert_eq!(flips, 0, "folded triangles");
 }

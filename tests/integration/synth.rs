@@ -44,24 +44,42 @@ fn walk_stretch(model: &populace::Model) -> Vec<(f64, f64)> {
     out
 }
 
+/// The worst edge of `body` under the walk, relative to what the walk does to the same edge
+/// of the reference (stretch and shrink each compared with the reference's own).
+fn worst_stretch(body: &populace::Model, reference: &[(f64, f64)]) -> f64 {
+    walk_stretch(body)
+        .iter()
+        .zip(reference)
+        .map(|(s, r)| (s.0 / r.0).max(r.1 / s.1))
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn the_reference_walk_plays_on_synthesized_bodies() {
     let Some(db) = database_low() else { return };
     let synth = pipeline::synthesizer(&db).unwrap();
     let reference = walk_stretch(db.reference());
-    let ys = populace::synth::draw(synth.space().sigma(), 8, &Default::default()).unwrap();
+    // 64 draws: the first 8 alone once passed a normalizer whose worst body over 64 was 5x.
+    let ys = populace::synth::draw(synth.space().sigma(), 64, &Default::default()).unwrap();
     let mut worst: f64 = 0.0;
     for (i, y) in ys.iter().enumerate() {
         let body = synth.synthesize(y, &format!("b{i}")).unwrap();
         assert_eq!(body.clips.len(), 1);
-        for (s, r) in walk_stretch(&body).iter().zip(&reference) {
-            // Stretch and shrink, each relative to what the clip does to the reference.
-            let worse = (s.0 / r.0).max(r.1 / s.1);
-            worst = worst.max(worse);
-        }
+        worst = worst.max(worst_stretch(&body, &reference));
     }
-    eprintln!("worst edge stretch relative to the reference's own: {worst:.3}x");
+    eprintln!("worst edge stretch over 64 draws, relative to the reference's own: {worst:.3}x");
     assert!(worst <= 1.25, "{worst}");
+    // The normalized bodies themselves, through their own coordinates. The truth bodies
+    // (MakeHuman's own rest meshes) reach 1.355x on the same check, so this bound is looser
+    // than the draws': it catches blend regions (armpits) bunched by the normalizer, which
+    // reached 4.2x before they were re-shaped after the reference.
+    let mut worst_example: f64 = 0.0;
+    for j in 0..db.pca().example_count() {
+        let body = synth.synthesize(db.pca().example_coords(j), "ex").unwrap();
+        worst_example = worst_example.max(worst_stretch(&body, &reference));
+    }
+    eprintln!("worst edge stretch over the normalized examples: {worst_example:.3}x");
+    assert!(worst_example <= 1.5, "{worst_example}");
 }
 
 #[test]

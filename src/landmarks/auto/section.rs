@@ -199,6 +199,25 @@ impl Slicer {
     }
 }
 
+/// Where the mesh edge from vertex `a` to vertex `b` crosses a plane: at `a + (b - a) * t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// The edge's first vertex.
+    pub a: u32,
+    /// The edge's second vertex.
+    pub b: u32,
+    /// Fraction of the way from `a` to `b`.
+    pub t: Real,
+}
+
+impl Crossing {
+    /// The crossing point on a mesh with `positions`.
+    pub fn point(&self, positions: &[Vec3]) -> Vec3 {
+        let (pa, pb) = (positions[self.a as usize], positions[self.b as usize]);
+        pa + (pb - pa) * self.t
+    }
+}
+
 /// The section of `triangles` by `plane` as ordered pieces (points, closed?): every mesh edge
 /// crossing the plane gives a point, every triangle crossed joins two of them.
 pub fn loops(
@@ -206,8 +225,21 @@ pub fn loops(
     triangles: impl Iterator<Item = [u32; 3]>,
     plane: &Plane,
 ) -> Vec<(Vec<Vec3>, bool)> {
+    edge_loops(positions, triangles, plane)
+        .into_iter()
+        .map(|(c, closed)| (c.iter().map(|x| x.point(positions)).collect(), closed))
+        .collect()
+}
+
+/// As [`loops`], with each point kept as the mesh edge it lies on, so that the section can
+/// follow the mesh when its vertices move (a skinned reference's contour ring).
+pub fn edge_loops(
+    positions: &[Vec3],
+    triangles: impl Iterator<Item = [u32; 3]>,
+    plane: &Plane,
+) -> Vec<(Vec<Crossing>, bool)> {
     let mut index: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut points: Vec<Vec3> = Vec::new();
+    let mut points: Vec<Crossing> = Vec::new();
     let mut links: Vec<[usize; 2]> = Vec::new();
     let link = |a: usize, b: usize, links: &mut Vec<[usize; 2]>| {
         for (x, y) in [(a, b), (b, a)] {
@@ -234,7 +266,11 @@ pub fn loops(
                 let key = (t[a].min(t[b]), t[a].max(t[b]));
                 ends[m] = *index.entry(key).or_insert_with(|| {
                     let f = d[a] / (d[a] - d[b]);
-                    points.push(p[a] + (p[b] - p[a]) * f);
+                    points.push(Crossing {
+                        a: t[a],
+                        b: t[b],
+                        t: f,
+                    });
                     points.len() - 1
                 });
                 m += 1;
