@@ -94,11 +94,14 @@ pub struct Side<'a> {
 
 /// Builds a marker for every contour on both models, with `weight`: the centre of the
 /// reference's ring against the centre of the example's (target in the example's frame).
-/// `to_example` rotates reference-frame directions into the example's frame. When one side
-/// lists a ring and the other only an arc, the arc is completed on its own mesh
-/// ([`rings::complete`]) square to the ring's plane. (The bone the arc's vertices follow
-/// gives no better plane: at the ankle that bone is the foot, at the hips the pelvis, whose
-/// head-to-tail directions cross the contour.)
+/// `to_example` rotates reference-frame directions into the example's frame. When the
+/// reference lists only an arc where the example has a ring, the arc is completed on the
+/// reference's mesh ([`rings::complete`]) square to the example ring's plane. (The bone the
+/// arc's vertices follow gives no better plane: at the ankle that bone is the foot, at the
+/// hips the pelvis, whose head-to-tail directions cross the contour.) An arc on the
+/// example's side is kept as it is: the reference ring's plane is a rest-pose plane turned by
+/// the similarity only, and square to it the section cut a posed example's torso obliquely
+/// (`reference.glb` onto four `examples-low` bodies went from 24.7 to 28.4 mm).
 pub fn contours(
     reference: &Side<'_>,
     example: &Side<'_>,
@@ -132,28 +135,14 @@ pub fn contours(
             .collect();
         let w = 1.0 / verts.len() as Real;
         let mut ref_verts: Vec<(u32, Real)> = verts.iter().map(|&v| (v, w)).collect();
-        let mut target = pts.iter().sum::<Vec3>() / pts.len() as Real;
+        let target = pts.iter().sum::<Vec3>() / pts.len() as Real;
         let ring = |p: &[Vec3]| rings::ring_plane(p).map(|pl: Plane| pl.normal);
-        match (ring(&ref_pts), ring(&pts)) {
-            (None, Some(n)) => {
-                let n = to_example.transpose() * n;
-                if let Some(v) =
-                    rings::complete(reference.positions, reference.triangles, &ref_pts, &n)
-                {
-                    ref_verts = v;
-                }
+        if let (None, Some(n)) = (ring(&ref_pts), ring(&pts)) {
+            let n = to_example.transpose() * n;
+            if let Some(v) = rings::complete(reference.positions, reference.triangles, &ref_pts, &n)
+            {
+                ref_verts = v;
             }
-            (Some(n), None) => {
-                if let Some(v) = rings::complete(
-                    example.positions,
-                    example.triangles,
-                    &pts,
-                    &(to_example * n),
-                ) {
-                    target = rings::centre(&v, example.positions);
-                }
-            }
-            _ => {}
         }
         out.push(Marker {
             name: format!("contour:{name}"),

@@ -5,10 +5,10 @@
 //! round. Sidecars written for a coarse mesh often list a few vertices on one side of the body
 //! (the MakeHuman low-poly reference's chest is five vertices across the front of the chest,
 //! 12 cm in front of the ring's centre), and comparing that arc's centre with a full ring's
-//! pulls the spine and neck off by centimetres and twists them. So when one side is a ring and
-//! the other an arc, the arc is completed into the whole plane section of its own mesh,
-//! through the arc, square to the ring's plane, and its centre is the section's
-//! length-weighted centre. On the reference the section is kept as weights of mesh-edge end
+//! pulls the spine and neck off by centimetres and twists them. So when the reference's side
+//! is an arc and the example's a ring, the arc is completed into the whole plane section of
+//! the reference's mesh, through the arc, square to the ring's plane, and its centre is the
+//! section's length-weighted centre. The section is kept as weights of mesh-edge end
 //! vertices, so it follows the skinned mesh exactly as a vertex ring does.
 
 use crate::geom::{Real, Vec3};
