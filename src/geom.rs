@@ -46,6 +46,19 @@ pub fn translation_of(m: &Mat4) -> Vec3 {
     Vec3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)])
 }
 
+/// Index of the point of `points` nearest to `p` (a linear scan; `None` when empty).
+pub fn nearest_index(points: &[Vec3], p: &Vec3) -> Option<usize> {
+    points
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            (a.1 - p)
+                .norm_squared()
+                .total_cmp(&(b.1 - p).norm_squared())
+        })
+        .map(|(i, _)| i)
+}
+
 /// An axis-aligned bounding box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {

@@ -39,15 +39,7 @@ const CORE: [&str; 8] = [
 ];
 
 fn nearest(positions: &[Vec3], p: &Vec3) -> u32 {
-    positions
-        .iter()
-        .enumerate()
-        .min_by(|a, b| {
-            (a.1 - p)
-                .norm_squared()
-                .total_cmp(&(b.1 - p).norm_squared())
-        })
-        .map_or(0, |(i, _)| i as u32)
+    crate::geom::nearest_index(positions, p).map_or(0, |i| i as u32)
 }
 
 /// Builds a marker for every landmark on both models: the reference's (a vertex anchor, or a

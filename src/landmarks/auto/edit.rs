@@ -17,15 +17,7 @@ use crate::mesh::Mesh;
 /// O(V), a scan: about 20 us for 13k vertices; use [`pick_vertex`] with a tree for many
 /// queries on the same mesh.
 pub fn nearest_vertex(mesh: &Mesh, p: &Vec3) -> Option<u32> {
-    mesh.positions
-        .iter()
-        .enumerate()
-        .min_by(|a, b| {
-            (a.1 - p)
-                .norm_squared()
-                .total_cmp(&(b.1 - p).norm_squared())
-        })
-        .map(|(i, _)| i as u32)
+    crate::geom::nearest_index(&mesh.positions, p).map(|i| i as u32)
 }
 
 /// The vertex under a ray (from the camera through the mouse): the corner, of the first

@@ -44,19 +44,8 @@ pub fn transfer(reference: &Model, mesh: &Mesh, cfg: &AutoConfig, job: &Job) -> 
     let s = &body.surface;
     let to_body = s.rotation.transpose();
     let h = s.height();
-    let nearest_ref = |p: &Vec3| {
-        reference
-            .mesh
-            .positions
-            .iter()
-            .enumerate()
-            .min_by(|a, b| {
-                (a.1 - p)
-                    .norm_squared()
-                    .total_cmp(&(b.1 - p).norm_squared())
-            })
-            .map_or(0, |(i, _)| i)
-    };
+    let nearest_ref =
+        |p: &Vec3| crate::geom::nearest_index(&reference.mesh.positions, p).unwrap_or(0);
     let vertex_of = |a: &Anchor| match a {
         Anchor::Vertex(v) => *v as usize,
         Anchor::Point(p) => nearest_ref(p),
