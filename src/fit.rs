@@ -150,11 +150,7 @@ pub fn fit_pose(reference: &Model, example: &Model, cfg: &FitConfig, job: &Job) 
             positions: &rest_posed,
             triangles: &reference.mesh.triangles,
         },
-        &markers::Side {
-            landmarks: el,
-            positions: &example.mesh.positions,
-            triangles: &example.mesh.triangles,
-        },
+        (el, &example.mesh.positions),
         &sim.rotation,
         CONTOUR_MARKER_WEIGHT,
     );

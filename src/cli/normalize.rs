@@ -152,12 +152,10 @@ fn one(
         io::save(&m, args.out.join(format!("{}.obj", n.name)))?;
     }
     if args.fitted {
-        let mut m = reference.clone();
-        m.name = format!("{}.fitted", n.name);
-        m.mesh = reference.mesh.with_positions(n.fitted.clone())?;
-        m.rig = None;
-        m.landmarks = None;
-        m.morphs.clear();
+        let m = populace::Model::new(
+            format!("{}.fitted", n.name),
+            reference.mesh.with_positions(n.fitted.clone())?,
+        );
         io::save(&m, args.out.join(format!("{}.fitted.obj", n.name)))?;
     }
     Ok(n.report)

@@ -74,7 +74,8 @@ pub fn landmarks(
     out
 }
 
-/// One side of a contour pairing: a mesh and its frame.
+/// The reference's side of a contour pairing: its contours and the mesh they lie on, whose
+/// triangles complete an arc into a section.
 pub struct Side<'a> {
     /// The contours.
     pub landmarks: &'a Landmarks,
@@ -85,7 +86,8 @@ pub struct Side<'a> {
 }
 
 /// Builds a marker for every contour on both models, with `weight`: the centre of the
-/// reference's ring against the centre of the example's (target in the example's frame).
+/// reference's ring against the centre of the example's (`example`: its contours and vertex
+/// positions; the target is in the example's frame).
 /// `to_example` rotates reference-frame directions into the example's frame. When the
 /// reference lists only an arc where the example has a ring, the arc is completed on the
 /// reference's mesh ([`rings::complete`]) square to the example ring's plane. (The bone the
@@ -96,13 +98,14 @@ pub struct Side<'a> {
 /// (`reference.glb` onto four `examples-low` bodies went from 24.7 to 28.4 mm).
 pub fn contours(
     reference: &Side<'_>,
-    example: &Side<'_>,
+    example: (&Landmarks, &[Vec3]),
     to_example: &Mat3,
     weight: Real,
 ) -> Vec<Marker> {
+    let (example_landmarks, example_positions) = example;
     let mut out = Vec::new();
     for (name, c) in &reference.landmarks.contours {
-        let Some(pts) = example.landmarks.contour_points(name, example.positions) else {
+        let Some(pts) = example_landmarks.contour_points(name, example_positions) else {
             continue;
         };
         if pts.len() < 3 {

@@ -122,17 +122,18 @@ pub fn complete(
     Some(out)
 }
 
-/// The weighted sum of `positions` by `weights` (as [`complete`] returns them).
-pub fn centre(weights: &[(u32, Real)], positions: &[Vec3]) -> Vec3 {
-    weights
-        .iter()
-        .map(|&(v, w)| positions[v as usize] * w)
-        .sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The weighted sum of `positions` by `weights` (as [`complete`] returns them; the fit
+    /// reads a marker's position the same way, `markers::position`).
+    fn centre(weights: &[(u32, Real)], positions: &[Vec3]) -> Vec3 {
+        weights
+            .iter()
+            .map(|&(v, w)| positions[v as usize] * w)
+            .sum()
+    }
 
     /// A closed cylinder of radius `r` along y from 0 to 1, `k` vertices round, 11 rings.
     fn cylinder(r: Real, k: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {

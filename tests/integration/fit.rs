@@ -201,15 +201,8 @@ fn cli_normalize_writes_models_and_report_and_skips_failures() {
     assert!(m.animated_mesh("walk", 0.3).is_ok());
     // The fitted reference, in the example's own frame and pose: the example has the
     // reference's topology here, so it can be compared vertex by vertex.
-    let fitted = obj_vertices(&dir.path().join("out/body_000.fitted.obj"));
-    let example = obj_vertices(&a);
-    let d = distances(
-        &fitted
-            .iter()
-            .map(|p| populace::geom::Vec3::new(p[0], p[1], p[2]))
-            .collect::<Vec<_>>(),
-        &example,
-    );
+    let fitted = io::load(dir.path().join("out/body_000.fitted.obj")).unwrap();
+    let d = distances(&fitted.mesh.positions, &obj_vertices(&a));
     let mean = d.iter().sum::<f64>() / d.len() as f64;
     assert!(mean < 0.02, "fitted vs example, vertex by vertex: {mean} m");
 }
