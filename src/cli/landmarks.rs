@@ -1,11 +1,12 @@
-//! `populace landmarks EXAMPLE [--reference REF] [--transfer] --out SIDECAR`: automatic
-//! landmarks and contours.
+//! `populace landmarks EXAMPLE [--reference REF] [--learn-from MODEL...] [--transfer] --out
+//! SIDECAR`: automatic landmarks and contours.
 
 use super::{Outcome, out};
 use clap::Args;
 use populace::io;
 use populace::job::Job;
-use populace::landmarks::auto::{self, AutoConfig, Detection};
+use populace::landmarks::auto::{self, AutoConfig, Detection, convention::Convention};
+use populace::model::Model;
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -20,6 +21,12 @@ pub struct LandmarksArgs {
     /// convention).
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// Annotated models (each with its landmarks sidecar: bodies placed or corrected by hand)
+    /// whose conventions are learned and merged with the reference's: a few such bodies place
+    /// contours nearer to how they were annotated than one reference does (BENCHMARKS.md,
+    /// `## Automatic landmarks`).
+    #[arg(long, num_args = 1.., value_name = "MODEL")]
+    learn_from: Vec<PathBuf>,
     /// Carry the reference's own landmarks and contours over by a rough skeleton fit to the
     /// detected ones (needs a rigged reference).
     #[arg(long, requires = "reference")]
@@ -38,19 +45,36 @@ pub struct LandmarksArgs {
 /// Runs `populace landmarks`.
 pub fn run(args: &LandmarksArgs) -> Outcome {
     let example = io::load(&args.example)?;
-    let mut cfg = match &args.reference {
+    let reference = match &args.reference {
         Some(r) => {
             let reference = io::load(r)?;
-            let cfg = AutoConfig::from_reference(&reference).map_err(|e| e.in_file(r))?;
+            reference.require_landmarks().map_err(|e| e.in_file(r))?;
             if args.transfer {
                 reference.require_rig().map_err(|e| e.in_file(r))?;
             }
-            (cfg, Some(reference))
+            Some(reference)
         }
-        None => (AutoConfig::default(), None),
+        None => None,
     };
-    cfg.0.contour_points = args.contour_points;
-    let (cfg, reference) = cfg;
+    let annotated = args
+        .learn_from
+        .iter()
+        .map(|p| {
+            let m = io::load(p)?;
+            m.require_landmarks().map_err(|e| e.in_file(p))?;
+            Ok(m)
+        })
+        .collect::<populace::error::Result<Vec<_>>>()?;
+    let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
+    let mut cfg = if learn.is_empty() {
+        AutoConfig::default()
+    } else {
+        AutoConfig {
+            convention: Convention::from_models(&learn)?,
+            ..AutoConfig::default()
+        }
+    };
+    cfg.contour_points = args.contour_points;
     let mut d = match (&reference, args.transfer) {
         (Some(r), true) => auto::transfer(r, &example.mesh, &cfg, &Job::silent()),
         _ => auto::detect(&example.mesh, &cfg),

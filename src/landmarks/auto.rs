@@ -80,6 +80,39 @@ impl Convention {
     }
 }
 
+impl Convention {
+    /// The convention of several annotated models (a reference, bodies whose landmarks were
+    /// placed or corrected by hand), learned on each and merged by [`Convention::merge`]: the
+    /// more bodies, the less one body's quirks decide where a contour leans. Learned in
+    /// parallel.
+    ///
+    /// # Errors
+    /// As [`Convention::from_model`] for the first model that fails, naming it; also when
+    /// `models` is empty.
+    ///
+    /// # Performance
+    /// One analysis per model (about 0.1 s for 13k vertices), on every core.
+    pub fn from_models(models: &[&Model]) -> Result<Convention> {
+        use rayon::prelude::*;
+        let learned: Vec<Convention> = models
+            .par_iter()
+            .map(|m| Convention::from_model(m))
+            .collect::<Result<_>>()?;
+        let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+        let source = match names.as_slice() {
+            [one] => one.to_string(),
+            many => format!("{} bodies: {}", many.len(), many.join(", ")),
+        };
+        Convention::merge(&learned, &source).ok_or_else(|| {
+            Error::invalid(
+                "landmark convention",
+                "no annotated model to learn from",
+                "give at least one model with a landmarks sidecar",
+            )
+        })
+    }
+}
+
 /// Settings of [`detect`].
 #[derive(Debug, Clone)]
 pub struct AutoConfig {

@@ -14,6 +14,8 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+mod learn;
+
 /// Per-name errors over a set of bodies.
 #[derive(Default)]
 struct Errors {

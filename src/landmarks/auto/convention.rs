@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 mod learn;
+mod merge;
 
 /// How one landmark is found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

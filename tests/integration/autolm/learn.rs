@@ -1,0 +1,105 @@
+//! Conventions learned from several annotated bodies (`Convention::from_models`,
+//! `populace landmarks --learn-from`): each MakeHuman example detected with the convention of
+//! the other 23 (its own sidecar stays hidden), and the command's errors.
+
+use super::Errors;
+use crate::common::{makehuman, populace, text};
+use populace::io;
+use populace::landmarks::auto::{self, AutoConfig, convention::Convention};
+use populace::model::Model;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Detects each example of `dir` with the convention merged from the other 23 examples'.
+fn leave_one_out(mh: &Path, dir: &str) -> Errors {
+    let examples: Vec<Model> = (0..24)
+        .map(|i| io::load(mh.join(format!("{dir}/body_{i:03}.obj"))).unwrap())
+        .collect();
+    let learned: Vec<Convention> = examples
+        .par_iter()
+        .map(|m| Convention::from_model(m).unwrap())
+        .collect();
+    let found: Vec<_> = (0..24)
+        .into_par_iter()
+        .map(|i| {
+            let others: Vec<Convention> = (0..24)
+                .filter(|&j| j != i)
+                .map(|j| learned[j].clone())
+                .collect();
+            let cfg = AutoConfig {
+                convention: Convention::merge(&others, "the other 23").unwrap(),
+                ..AutoConfig::default()
+            };
+            auto::detect(&examples[i].mesh, &cfg).unwrap()
+        })
+        .collect();
+    let mut e = Errors::default();
+    for (d, ex) in found.iter().zip(&examples) {
+        e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
+    }
+    e
+}
+
+/// Learned from 23 annotated bodies, the convention places the contours nearer the given ones
+/// than the reference's alone does (measured: 95.8% full, 95.1% low within 20 mm and 15°,
+/// against 81.8% and 79.5% from the reference; BENCHMARKS.md, `## Automatic landmarks`).
+/// Still not every contour: the given planes of the 4-6-point contours vary from body to
+/// body by more than the bar (the low calf's leans 25-50° from the shin).
+#[test]
+fn a_convention_learned_from_annotated_bodies_places_contours_nearer() {
+    let Some(mh) = makehuman() else { return };
+    for (dir, label) in [("examples", "loo full"), ("examples-low", "loo low")] {
+        let (within, med, contours) = leave_one_out(&mh, dir).report(label);
+        assert!(within >= 0.95, "{label}: {within}");
+        assert!(med < 8.0, "{label}: {med}");
+        assert!(contours >= 0.93, "{label}: {contours}");
+    }
+}
+
+#[test]
+fn learning_from_annotated_models_by_command() {
+    let Some(mh) = makehuman() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let low = mh.join("examples-low");
+    let annotated: Vec<String> = (1..4)
+        .map(|i| low.join(format!("body_{i:03}.obj")).display().to_string())
+        .collect();
+    let example = low.join("body_000.obj").display().to_string();
+    let mut args = vec!["landmarks", &example, "--out", "b0.json", "--json"];
+    args.push("--learn-from");
+    args.extend(annotated.iter().map(String::as_str));
+    let o = populace(dir.path(), &args);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    let rep: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(rep["landmarks"], 22);
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("b0.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        written["automatic"]["convention"],
+        "3 bodies: body_001, body_002, body_003"
+    );
+
+    // A model without a sidecar cannot teach a convention: exit 2, named, nothing written.
+    std::fs::copy(low.join("body_004.obj"), dir.path().join("bare.obj")).unwrap();
+    let o = populace(
+        dir.path(),
+        &[
+            "landmarks",
+            &example,
+            "--learn-from",
+            &annotated[0],
+            "bare.obj",
+            "--out",
+            "b1.json",
+        ],
+    );
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("bare.obj") && stderr.contains("has no landmarks"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("b1.json").exists());
+}
