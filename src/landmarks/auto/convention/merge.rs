@@ -279,7 +279,9 @@ mod tests {
         assert!(m.contours.contains_key("waist"), "half the bodies keep it");
         assert!(Convention::merge(&[], "x").is_none());
         assert_eq!(
-            Convention::merge(&[only.clone()], "x").unwrap().contours,
+            Convention::merge(std::slice::from_ref(&only), "x")
+                .unwrap()
+                .contours,
             only.contours
         );
     }
