@@ -6,7 +6,7 @@ use super::Session;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
 use crate::io;
-use crate::landmarks::auto::{self, AutoConfig};
+use crate::landmarks::auto::{self, AutoConfig, convention::Convention};
 use crate::landmarks::{Anchor, Landmarks};
 use std::sync::Arc;
 
@@ -147,13 +147,37 @@ impl Session {
                         "put reference.glb in the project folder",
                     )
                 })?;
-                let cfg = AutoConfig::from_reference(reference)?;
+                // The reference and every other example annotated by hand (its landmarks not
+                // placed by the detector) teach the convention: annotating a few bodies by
+                // hand places the rest's contours nearer how they were annotated.
+                let mut teachers: Vec<&crate::model::Model> = vec![reference];
+                teachers.extend(
+                    self.examples
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != index)
+                        .filter_map(|(_, e)| e.model.as_deref())
+                        .filter(|m| {
+                            m.landmarks
+                                .as_ref()
+                                .is_some_and(|l| !l.extra.contains_key("automatic"))
+                        }),
+                );
+                let cfg = AutoConfig {
+                    convention: Convention::from_models(&teachers)?,
+                    ..AutoConfig::default()
+                };
                 let found = auto::detect(mesh, &cfg)?;
                 let annotations = std::mem::take(&mut lm.annotations);
                 lm = found.landmarks;
                 lm.annotations = annotations;
+                let from = match teachers.len() - 1 {
+                    0 => "the reference's convention".to_string(),
+                    1 => "the convention of the reference and 1 annotated example".to_string(),
+                    n => format!("the convention of the reference and {n} annotated examples"),
+                };
                 format!(
-                    "{name}: {} landmarks and {} contours placed automatically",
+                    "{name}: {} landmarks and {} contours placed automatically ({from})",
                     lm.landmarks.len(),
                     lm.contours.len()
                 )

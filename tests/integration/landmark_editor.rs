@@ -81,6 +81,24 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
     let lm = e.model.as_ref().unwrap().landmarks.as_ref().unwrap();
     assert!(lm.landmarks.contains_key("l_elbow") && lm.contours.contains_key("l_calf"));
     assert_eq!(lm.annotations, notes);
+    // The convention came from the reference and the other examples, annotated by hand.
+    let others = s.examples().len() - 1;
+    let said = &s.log().last().unwrap().text;
+    assert!(
+        said.contains(&format!("the reference and {others} annotated examples")),
+        "{said}"
+    );
+    // A detected example does not teach the next detection: it was not annotated by hand.
+    s.apply(Command::Landmark {
+        example: "example_003".into(),
+        edit: LandmarkEdit::Detect,
+    })
+    .unwrap();
+    let said = &s.log().last().unwrap().text;
+    assert!(
+        said.contains(&format!("the reference and {} annotated examples", others - 1)),
+        "{said}"
+    );
 }
 
 fn right_click(a: &mut populace::tui::app::App, column: u16, row: u16) {

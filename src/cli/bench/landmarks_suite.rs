@@ -1,5 +1,5 @@
 //! Automatic landmarks: detecting on a 13k-vertex and a 1.2k-vertex MakeHuman example (one
-//! core), the analysis alone, learning a convention, the transfer by a rough fit, and all 24
+//! core), the analysis alone, learning a convention (from the reference, and from 23 annotated examples), the transfer by a rough fit, and all 24
 //! examples on all cores.
 
 use super::{Stats, measure};
@@ -65,6 +65,14 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
                 .map(|e| auto::detect(&e.mesh, &cfg).expect("detects").low.len())
                 .sum::<usize>()
         },
+    );
+    st.extra = serde_json::json!({ "threads": rayon::current_num_threads() });
+    out.push(st);
+    let teachers: Vec<&populace::Model> = examples[1..].iter().collect();
+    let mut st = measure(
+        "landmarks: learn convention from 23 annotated examples, all threads",
+        repeats.min(5),
+        || Convention::from_models(&teachers).expect("learns"),
     );
     st.extra = serde_json::json!({ "threads": rayon::current_num_threads() });
     out.push(st);
