@@ -33,6 +33,7 @@
 //! Rhai lives only here: no other module registers script functions or depends on `rhai`.
 
 mod api_io;
+mod api_landmarks;
 mod api_map;
 mod api_model;
 mod api_pipeline;
@@ -259,6 +260,7 @@ pub fn engine_with_docs(cfg: &ScriptConfig) -> Result<(Engine, Arc<Vec<FnDoc>>)>
     api_model::register(&mut api, &ctx);
     api_io::register(&mut api, &ctx);
     api_pipeline::register(&mut api, &ctx);
+    api_landmarks::register(&mut api, &ctx);
     api_map::register(&mut api, &ctx);
     api_render::register(&mut api, &ctx);
     api.section("Help");

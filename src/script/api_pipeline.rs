@@ -13,7 +13,7 @@ use rhai::{Array, Dynamic, Map};
 use std::sync::Arc;
 
 /// The models of a script array: `Model` values or paths to load.
-fn models_of(c: &Ctx, items: &Array, what: &str) -> ScriptResult<Vec<ScriptModel>> {
+pub(super) fn models_of(c: &Ctx, items: &Array, what: &str) -> ScriptResult<Vec<ScriptModel>> {
     items
         .iter()
         .enumerate()

@@ -96,7 +96,10 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
     .unwrap();
     let said = &s.log().last().unwrap().text;
     assert!(
-        said.contains(&format!("the reference and {} annotated examples", others - 1)),
+        said.contains(&format!(
+            "the reference and {} annotated examples",
+            others - 1
+        )),
         "{said}"
     );
 }

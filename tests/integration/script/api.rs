@@ -44,6 +44,22 @@ check(p.vertex_count == r.vertex_count && !p.rigged, "pose");
 check(p.bounds.min != r.bounds.min || p.bounds.max != r.bounds.max, "the walk moves the mesh");
 let q = rename(r, "other");
 check(q.name == "other" && r.name == "reference", "rename copies");
+// Automatic landmarks: the built-in convention, a reference's, one learned from annotated
+// examples (models or paths), and the transfer.
+let bare = load(`${samples}/example_002.obj`);
+let d = detect_landmarks(bare);
+check(d.model.landmarks.len() == 22 && d.method == "detected" && d.convention == "MakeHuman reference.glb", d.convention);
+check(d.confidence.len() == 22 && d.height_m > 1.0 && d.height_m < 2.5, `confidences ${d.confidence} ${d.height_m}`);
+let conf = d.confidence;
+let low = d.low_confidence;
+check(low.all(|n| n.starts_with("contour:") || conf[n] < 0.5), `flags ${low}`);
+let l = detect_landmarks(bare, #{reference: r, learn_from: [`${samples}/example_003.obj`, load(`${samples}/example_004.obj`)], contour_points: 16});
+check(l.convention == "3 bodies: reference, example_003, example_004", l.convention);
+check(l.model.landmarks.len() == 22 && l.model.annotations.weight == bare.annotations.weight, "learned, annotations kept");
+let both = detect_landmarks([bare, `${samples}/example_005.obj`], #{learn_from: [`${samples}/example_003.obj`]});
+check(both.len() == 2 && both[1].model.name == "example_005" && both[0].convention == "example_003", "array form");
+let t = detect_landmarks(bare, #{reference: r, transfer: true});
+check(t.method == "transferred" && t.model.landmarks.len() == 22, "transfer");
 check(help("load").contains("load(path: string) -> Model"), "help(name)");
 check(help().contains("synthesize_y(db: Db, y: array) -> Model"), "help()");
 print(`${r}`);
@@ -249,6 +265,13 @@ try { export(db, "x.obj"); } catch (e) { msg = e; }
 check(msg.contains("not a Model"), msg);
 try { db.coords(99); } catch (e) { msg = e; }
 check(msg.contains("out of range"), msg);
+let bare = load(`${samples}/example_000.obj`);
+try { detect_landmarks(bare, #{transfer: true}); } catch (e) { msg = e; }
+check(msg.contains("rigged reference"), msg);
+try { detect_landmarks(bare, #{contour_points: 99}); } catch (e) { msg = e; }
+check(msg.contains("12 to 40"), msg);
+try { detect_landmarks(bare, #{learn_from: [rename(bare, "x")], refrence: 1}); } catch (e) { msg = e; }
+check(msg.contains("\"refrence\"") && msg.contains("known options"), msg);
 print("all caught");
 "#;
     assert_eq!(ok(dir.path(), &src), vec!["all caught"]);

@@ -288,3 +288,55 @@ fn scripts_on_the_makehuman_database() {
         "unseen bodies are explained worse than a known one: {mean:?}"
     );
 }
+
+#[test]
+fn landmark_folder_learns_from_the_annotated_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir(&input).unwrap();
+    let samples = root().join("samples");
+    for i in 0..4 {
+        let name = format!("example_{i:03}");
+        std::fs::copy(
+            samples.join(format!("{name}.obj")),
+            input.join(format!("{name}.obj")),
+        )
+        .unwrap();
+        // Two annotated, two bare.
+        if i >= 2 {
+            std::fs::copy(
+                samples.join(format!("{name}.landmarks.json")),
+                input.join(format!("{name}.landmarks.json")),
+            )
+            .unwrap();
+        }
+    }
+    let out = dir.path().join("out");
+    let so = run(
+        "landmark_folder",
+        dir.path(),
+        &[input.to_str().unwrap(), out.to_str().unwrap()],
+    );
+    assert!(
+        so.contains("2 models placed, learned from 2 annotated"),
+        "{so}"
+    );
+    // Quoted fields (the convention and the flags hold commas).
+    let table = std::fs::read_to_string(out.join("landmarks.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    assert!(
+        rows[0].starts_with("example_000,\"2 bodies: example_002, example_003\","),
+        "{table}"
+    );
+    for i in 0..2 {
+        let m = populace::io::load(out.join(format!("example_{i:03}.obj"))).unwrap();
+        let lm = m.landmarks.expect("the sidecar is written");
+        assert!(lm.missing_standard().is_empty());
+        assert_eq!(lm.extra["automatic"]["method"], "detected");
+    }
+    assert!(
+        !out.join("example_002.obj").exists(),
+        "annotated ones are left alone"
+    );
+}
