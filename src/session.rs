@@ -20,6 +20,7 @@ pub mod task;
 use crate::fit::report::FitReport;
 use crate::geom::{Real, Vec3};
 use crate::io::db::Database;
+use crate::landmarks::auto::convention::Convention;
 use crate::mapping::store::Mappings;
 use crate::model::Model;
 use crate::pca::PcaModel;
@@ -146,6 +147,10 @@ pub struct Session {
     pub(crate) exports: usize,
     /// Examples whose landmarks were edited and not saved since.
     pub(crate) unsaved_marks: std::collections::BTreeSet<String>,
+    /// Landmark conventions learned from annotated models for `lm NAME detect`, by a
+    /// fingerprint of the model's name, vertex count and landmarks (learning one is an
+    /// analysis of its mesh, so each is learned once until its landmarks change).
+    pub(crate) conventions: std::collections::BTreeMap<u64, Arc<Convention>>,
 }
 
 impl Session {
@@ -167,6 +172,7 @@ impl Session {
             revision: 0,
             exports: 0,
             unsaved_marks: Default::default(),
+            conventions: Default::default(),
         }
     }
 

@@ -140,31 +140,38 @@ impl Session {
                 format!("{name}: deleted {n}")
             }
             LandmarkEdit::Detect => {
-                let (_, reference) = self.reference().ok_or_else(|| {
-                    Error::invalid(
-                        "lm detect",
-                        "no reference is loaded",
-                        "put reference.glb in the project folder",
-                    )
-                })?;
+                let reference =
+                    self.reference
+                        .as_ref()
+                        .map(|(_, r)| r.clone())
+                        .ok_or_else(|| {
+                            Error::invalid(
+                                "lm detect",
+                                "no reference is loaded",
+                                "put reference.glb in the project folder",
+                            )
+                        })?;
                 // The reference and every other example annotated by hand (its landmarks not
                 // placed by the detector) teach the convention: annotating a few bodies by
                 // hand places the rest's contours nearer how they were annotated.
-                let mut teachers: Vec<&crate::model::Model> = vec![reference];
+                let mut teachers: Vec<Arc<crate::model::Model>> = vec![reference];
                 teachers.extend(
                     self.examples
                         .iter()
                         .enumerate()
                         .filter(|(i, _)| *i != index)
-                        .filter_map(|(_, e)| e.model.as_deref())
+                        .filter_map(|(_, e)| e.model.clone())
                         .filter(|m| {
                             m.landmarks
                                 .as_ref()
                                 .is_some_and(|l| !l.extra.contains_key("automatic"))
                         }),
                 );
+                let learned = self.learned_conventions(&teachers)?;
                 let cfg = AutoConfig {
-                    convention: Convention::from_models(&teachers)?,
+                    convention: Convention::merge(&learned, "session").ok_or_else(|| {
+                        Error::invalid("lm detect", "no convention to follow", "load a reference")
+                    })?,
                     ..AutoConfig::default()
                 };
                 let found = auto::detect(mesh, &cfg)?;
@@ -189,6 +196,39 @@ impl Session {
         self.unsaved_marks.insert(name.clone());
         self.info(format!("{said} (not saved: `lm {name} save`)"));
         Ok(())
+    }
+}
+
+impl Session {
+    /// The convention of each of `models`, learned once per model and kept until its
+    /// landmarks change ([`Session::conventions`]); the ones not yet learned are learned in
+    /// parallel.
+    fn learned_conventions(
+        &mut self,
+        models: &[Arc<crate::model::Model>],
+    ) -> Result<Vec<Convention>> {
+        use rayon::prelude::*;
+        use std::hash::{Hash, Hasher};
+        let key = |m: &crate::model::Model| {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            (&m.name, m.mesh.vertex_count(), format!("{:?}", m.landmarks)).hash(&mut h);
+            h.finish()
+        };
+        let keys: Vec<u64> = models.iter().map(|m| key(m)).collect();
+        let fresh: Vec<(u64, Convention)> = models
+            .par_iter()
+            .zip(&keys)
+            .filter(|(_, k)| !self.conventions.contains_key(k))
+            .map(|(m, k)| Ok((*k, Convention::from_model(m)?)))
+            .collect::<Result<_>>()?;
+        for (k, c) in fresh {
+            self.conventions.insert(k, Arc::new(c));
+        }
+        Ok(keys
+            .iter()
+            .filter_map(|k| self.conventions.get(k))
+            .map(|c| (**c).clone())
+            .collect())
     }
 }
 
