@@ -5,7 +5,7 @@ use super::{Outcome, out};
 use clap::Args;
 use populace::io;
 use populace::job::Job;
-use populace::landmarks::auto::{self, AutoConfig, Detection, convention::Convention};
+use populace::landmarks::auto::{self, AutoConfig, Detection};
 use populace::model::Model;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -66,14 +66,7 @@ pub fn run(args: &LandmarksArgs) -> Outcome {
         })
         .collect::<populace::error::Result<Vec<_>>>()?;
     let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
-    let mut cfg = if learn.is_empty() {
-        AutoConfig::default()
-    } else {
-        AutoConfig {
-            convention: Convention::from_models(&learn)?,
-            ..AutoConfig::default()
-        }
-    };
+    let mut cfg = AutoConfig::from_models(&learn)?;
     cfg.contour_points = args.contour_points;
     let mut d = match (&reference, args.transfer) {
         (Some(r), true) => auto::transfer(r, &example.mesh, &cfg, &Job::silent()),

@@ -147,6 +147,23 @@ impl AutoConfig {
     }
 }
 
+impl AutoConfig {
+    /// The default settings with the convention learned from the annotated `models`
+    /// ([`Convention::from_models`]); the built-in convention when there are none.
+    ///
+    /// # Errors
+    /// As [`Convention::from_models`].
+    pub fn from_models(models: &[&Model]) -> Result<AutoConfig> {
+        if models.is_empty() {
+            return Ok(AutoConfig::default());
+        }
+        Ok(AutoConfig {
+            convention: Convention::from_models(models)?,
+            ..AutoConfig::default()
+        })
+    }
+}
+
 /// The result of [`detect`] or [`transfer`].
 #[derive(Debug, Clone)]
 pub struct Detection {

@@ -6,7 +6,7 @@ use super::context::Ctx;
 use super::convert::{self, Opts, ScriptResult, core, invalid};
 use super::registry::Api;
 use super::types::ScriptModel;
-use crate::landmarks::auto::{self, AutoConfig, convention::Convention};
+use crate::landmarks::auto::{self, AutoConfig};
 use crate::model::Model;
 use rhai::{Array, Dynamic, Map};
 use std::sync::Arc;
@@ -49,14 +49,7 @@ fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>
     for t in &teachers {
         core(t.require_landmarks().map(|_| ()))?;
     }
-    let mut cfg = if teachers.is_empty() {
-        AutoConfig::default()
-    } else {
-        AutoConfig {
-            convention: core(Convention::from_models(&teachers))?,
-            ..AutoConfig::default()
-        }
-    };
+    let mut cfg = core(AutoConfig::from_models(&teachers))?;
     if let Some(n) = points {
         cfg.contour_points = n;
     }
