@@ -81,6 +81,15 @@ impl Convention {
 }
 
 impl Convention {
+    /// How a convention learned from the models `names` says where it came from: the name
+    /// of one, `N bodies: a, b, ...` for several (written into each detected sidecar).
+    pub fn source_of(names: &[&str]) -> String {
+        match names {
+            [one] => one.to_string(),
+            many => format!("{} bodies: {}", many.len(), many.join(", ")),
+        }
+    }
+
     /// The convention of several annotated models (a reference, bodies whose landmarks were
     /// placed or corrected by hand), learned on each and merged by [`Convention::merge`]: the
     /// more bodies, the less one body's quirks decide where a contour leans. Learned in
@@ -99,11 +108,7 @@ impl Convention {
             .map(|m| Convention::from_model(m))
             .collect::<Result<_>>()?;
         let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
-        let source = match names.as_slice() {
-            [one] => one.to_string(),
-            many => format!("{} bodies: {}", many.len(), many.join(", ")),
-        };
-        Convention::merge(&learned, &source).ok_or_else(|| {
+        Convention::merge(&learned, &Convention::source_of(&names)).ok_or_else(|| {
             Error::invalid(
                 "landmark convention",
                 "no annotated model to learn from",

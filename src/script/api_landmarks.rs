@@ -46,9 +46,6 @@ fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>
         .chain(&learn_from)
         .map(|m| m.model.as_ref())
         .collect();
-    for t in &teachers {
-        core(t.require_landmarks().map(|_| ()))?;
-    }
     let mut cfg = core(AutoConfig::from_models(&teachers))?;
     if let Some(n) = points {
         cfg.contour_points = n;

@@ -168,10 +168,16 @@ impl Session {
                         }),
                 );
                 let learned = self.learned_conventions(&teachers)?;
+                let names: Vec<&str> = teachers.iter().map(|m| m.name.as_str()).collect();
                 let cfg = AutoConfig {
-                    convention: Convention::merge(&learned, "session").ok_or_else(|| {
-                        Error::invalid("lm detect", "no convention to follow", "load a reference")
-                    })?,
+                    convention: Convention::merge(&learned, &Convention::source_of(&names))
+                        .ok_or_else(|| {
+                            Error::invalid(
+                                "lm detect",
+                                "no convention to follow",
+                                "load a reference",
+                            )
+                        })?,
                     ..AutoConfig::default()
                 };
                 let found = auto::detect(mesh, &cfg)?;
@@ -201,8 +207,8 @@ impl Session {
 
 impl Session {
     /// The convention of each of `models`, learned once per model and kept until its
-    /// landmarks change ([`Session::conventions`]); the ones not yet learned are learned in
-    /// parallel.
+    /// landmarks change (the session's `conventions`); the ones not yet learned are learned
+    /// in parallel.
     fn learned_conventions(
         &mut self,
         models: &[Arc<crate::model::Model>],

@@ -81,8 +81,17 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
     let lm = e.model.as_ref().unwrap().landmarks.as_ref().unwrap();
     assert!(lm.landmarks.contains_key("l_elbow") && lm.contours.contains_key("l_calf"));
     assert_eq!(lm.annotations, notes);
-    // The convention came from the reference and the other examples, annotated by hand.
+    // The convention came from the reference and the other examples, annotated by hand, and
+    // the sidecar says so.
     let others = s.examples().len() - 1;
+    let source = lm.extra["automatic"]["convention"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        source.starts_with(&format!("{} bodies: reference, example_000", others + 1)),
+        "{source}"
+    );
     let said = &s.log().last().unwrap().text;
     assert!(
         said.contains(&format!("the reference and {others} annotated examples")),
