@@ -167,8 +167,7 @@ impl PcaModel {
                 "eigenvalues must be positive, finite and descending".into()
             ));
         }
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !(finite(&mean) && finite(&components) && finite(&coords)) {
+        if !(all_finite(&mean) && all_finite(&components) && all_finite(&coords)) {
             return Err(bad(
                 "a non-finite value in the mean, components or coordinates".into(),
             ));
@@ -413,6 +412,22 @@ pub fn combine(mean: &[f64], components: &[f64], y: &[f64]) -> Vec<f64> {
 /// The dot product of two equally long slices.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Whether every value is finite, in 8 independent lanes so that it vectorizes (x * 0 is 0
+/// for a finite x and NaN otherwise, and a NaN survives the sums).
+fn all_finite(v: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 8];
+    let mut blocks = v.chunks_exact(8);
+    for blk in &mut blocks {
+        for (l, x) in lanes.iter_mut().zip(blk) {
+            *l += x * 0.0;
+        }
+    }
+    lanes
+        .iter()
+        .chain(blocks.remainder())
+        .all(|x| x.is_finite())
 }
 
 #[cfg(test)]

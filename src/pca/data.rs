@@ -2,6 +2,9 @@
 
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
+use faer::MatMut;
+use faer::reborrow::ReborrowMut;
+use rayon::prelude::*;
 
 /// N examples of dimension M as an M x N column-major matrix (the thesis's X, table 3.2):
 /// column j holds example j's coordinates `x0 y0 z0 x1 y1 z1 ...` (section 3.1, "Representing
@@ -124,23 +127,57 @@ impl DataMatrix {
 
     /// Subtracts the mean in place, turning X into B (eq. 3.3); returns the mean and B's buffer.
     pub fn into_centered(self) -> (Vec<f64>, Vec<f64>) {
-        let mu = self.mean();
         let mut b = self.data;
-        for c in b.chunks_exact_mut(mu.len()) {
-            c.iter_mut().zip(&mu).for_each(|(x, m)| *x -= m);
-        }
+        let mu = centre_in_place(&mut b, self.rows, self.cols);
         (mu, b)
     }
 
     /// B as a new buffer (X is kept), with the mean.
     pub fn centered(&self) -> (Vec<f64>, Vec<f64>) {
-        let mu = self.mean();
-        let mut b = Vec::with_capacity(self.data.len());
-        for c in self.data.chunks_exact(self.rows) {
-            b.extend(c.iter().zip(&mu).map(|(x, m)| x - m));
-        }
+        let mut b = self.data.clone();
+        let mu = centre_in_place(&mut b, self.rows, self.cols);
         (mu, b)
     }
+}
+
+/// Bytes of B one centring task holds (its rows of every column), so that a block is summed
+/// and then subtracted while it is still in the core's cache.
+const CENTRE_BLOCK_BYTES: usize = 256 * 1024;
+
+/// Subtracts each row's mean from `b` (rows x cols, column-major) in place and returns the
+/// means: the same values as [`DataMatrix::mean`] (each row sums its columns in order), but
+/// with the row blocks in parallel and one pass over memory instead of two.
+fn centre_in_place(b: &mut [f64], rows: usize, cols: usize) -> Vec<f64> {
+    let mut mu = vec![0.0; rows];
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = (CENTRE_BLOCK_BYTES / (8 * cols))
+        .clamp(64, 8192)
+        .min(rows.div_ceil(threads))
+        .max(1);
+    let inv = 1.0 / cols as f64;
+    MatMut::from_column_major_slice_mut(b, rows, cols)
+        .par_row_chunks_mut(chunk)
+        .zip(mu.par_chunks_mut(chunk))
+        .for_each(|(mut blk, mu)| {
+            for j in 0..cols {
+                let c = column(blk.rb_mut(), j);
+                mu.iter_mut().zip(c.iter()).for_each(|(m, x)| *m += x);
+            }
+            mu.iter_mut().for_each(|m| *m *= inv);
+            for j in 0..cols {
+                let c = column(blk.rb_mut(), j);
+                c.iter_mut().zip(mu.iter()).for_each(|(x, m)| *x -= m);
+            }
+        });
+    mu
+}
+
+/// Column `j` of a column-major block as a slice.
+fn column<'a>(blk: MatMut<'a, f64>, j: usize) -> &'a mut [f64] {
+    blk.col_mut(j)
+        .try_as_col_major_mut()
+        .expect("row blocks of a column-major matrix keep unit row stride")
+        .as_slice_mut()
 }
 
 fn check_count(n: usize) -> Result<()> {
@@ -170,6 +207,24 @@ mod tests {
         let (mu2, c2) = x.clone().into_centered();
         assert_eq!((mu.clone(), c.clone()), (mu2, c2));
         assert_eq!(&c[..6], &[-1.0, 0.0, 1.0, 2.0, 2.0, 2.0]);
+    }
+
+    #[test]
+    fn the_parallel_centring_gives_the_sequential_mean_bitwise() {
+        // Shapes around the block sizes: one row, fewer rows than threads, blocks with a
+        // remainder, and wide matrices whose blocks are the 64-row minimum.
+        for (rows, cols) in [(1, 2), (3, 5), (1000, 3), (4099, 7), (777, 600)] {
+            let data: Vec<f64> = (0..rows * cols)
+                .map(|i| ((i * 7919) % 1013) as f64 * 0.37 - 150.0)
+                .collect();
+            let x = DataMatrix::from_column_major(rows, cols, data.clone()).unwrap();
+            let (mu, b) = x.centered();
+            assert_eq!(mu, x.mean(), "{rows} x {cols}");
+            for (i, (bv, xv)) in b.iter().zip(&data).enumerate() {
+                assert_eq!(*bv, xv - mu[i % rows], "{rows} x {cols}, entry {i}");
+            }
+            assert_eq!(x.into_centered(), (mu, b));
+        }
     }
 
     #[test]

@@ -234,20 +234,10 @@ pub(crate) fn fit_centered(
         reorthonormalize(&mut b, m, k, ys.as_mut())?;
     }
     // Deterministic signs: each component's largest-magnitude entry is positive.
-    for c in 0..k {
-        let u = &mut b[c * m..(c + 1) * m];
-        let imax = u
-            .iter()
-            .enumerate()
-            .fold((0, 0.0f64), |(bi, bv), (i, x)| {
-                if x.abs() > bv { (i, x.abs()) } else { (bi, bv) }
-            })
-            .0;
-        if u[imax] < 0.0 {
-            u.iter_mut().for_each(|x| *x = -*x);
-            for j in 0..n {
-                ys[(c, j)] = -ys[(c, j)];
-            }
+    let flipped = make_signs_deterministic(&mut b, m);
+    for (c, _) in flipped.iter().enumerate().filter(|(_, f)| **f) {
+        for j in 0..n {
+            ys[(c, j)] = -ys[(c, j)];
         }
     }
     let mut coords = vec![0.0; n * k];
@@ -258,6 +248,42 @@ pub(crate) fn fit_centered(
     }
     job.progress(4, 4, "done");
     PcaModel::from_parts(mean, b, eigenvalues, coords, selection, standardized)
+}
+
+/// Negates each component (a column of length `m` in `u`) whose largest-magnitude entry (the
+/// first one, on ties) is negative; returns which were negated. The components run in
+/// parallel, each scanned by [`max_abs`] in vector lanes (a scalar argmax was 0.3 ms of the
+/// 3-4 ms N = 100, M = 2000 fit).
+fn make_signs_deterministic(u: &mut [f64], m: usize) -> Vec<bool> {
+    u.par_chunks_mut(m)
+        .map(|c| {
+            let max = max_abs(c);
+            let i = c.iter().position(|x| x.abs() == max).unwrap_or(0);
+            let flip = c[i] < 0.0;
+            if flip {
+                c.iter_mut().for_each(|x| *x = -*x);
+            }
+            flip
+        })
+        .collect()
+}
+
+/// The largest |x| in `v` (0 when empty), in 8 independent lanes so that it vectorizes.
+fn max_abs(v: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let mut blocks = v.chunks_exact(8);
+    for blk in &mut blocks {
+        for (l, x) in lanes.iter_mut().zip(blk) {
+            let a = x.abs();
+            *l = if a > *l { a } else { *l };
+        }
+    }
+    blocks
+        .remainder()
+        .iter()
+        .map(|x| x.abs())
+        .chain(lanes)
+        .fold(0.0, |a, x| if x > a { x } else { a })
 }
 
 /// U <- U L^-T and Y <- L^-1 Y with U^T U = L L^T (U: M x k column-major in `u`).
@@ -290,20 +316,54 @@ fn reorthonormalize(u: &mut [f64], m: usize, k: usize, y: MatMut<'_, f64>) -> Re
 }
 
 /// Overwrites B's first k columns with B Vk, row block by row block, the blocks in parallel
-/// (each block reads its rows of all N columns before writing the first k of the same rows,
-/// so no row is overwritten early and the blocks touch disjoint rows).
+/// (each block copies its rows of all N columns out before writing the first k of the same
+/// rows, so no row is overwritten early and the blocks touch disjoint rows).
 pub(crate) fn back_project_in_place(b: &mut [f64], m: usize, n: usize, vk: MatRef<'_, f64>) {
     let k = vk.ncols();
     let chunk = row_chunk(m);
     MatMut::from_column_major_slice_mut(b, m, n)
         .par_row_chunks_mut(chunk)
-        .for_each_init(
-            || Mat::<f64>::zeros(chunk, k),
-            |tmp, blk| {
-                let r = blk.nrows();
-                let mut t = tmp.as_mut().subrows_mut(0, r);
-                matmul(t.rb_mut(), Accum::Replace, blk.rb(), vk, 1.0, Par::Seq);
-                blk.subcols_mut(0, k).copy_from(t.rb());
-            },
+        .for_each(|mut blk| {
+            // The block's rows are copied out first, then the product written over them.
+            let rows = blk.rb().to_owned();
+            matmul(
+                blk.rb_mut().subcols_mut(0, k),
+                Accum::Replace,
+                rows.as_ref(),
+                vk,
+                1.0,
+                Par::Seq,
+            );
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signs_follow_the_first_largest_magnitude_entry() {
+        // m = 19: two 8-lane blocks and a remainder; the largest entries sit in a lane, in
+        // the remainder, and tie with a later entry of the other sign.
+        let m = 19;
+        let mut u = vec![0.5; 4 * m];
+        u[3] = -2.0; // component 0: largest negative, in a lane -> negated
+        u[m + 17] = 3.0; // component 1: largest positive, in the remainder -> kept
+        u[2 * m + 18] = -3.0; // component 2: largest negative, last entry -> negated
+        u[3 * m + 2] = 4.0; // component 3: a tie, the first one (positive) decides -> kept
+        u[3 * m + 9] = -4.0;
+        let before = u.clone();
+        assert_eq!(
+            make_signs_deterministic(&mut u, m),
+            vec![true, false, true, false]
         );
+        for (c, flipped) in [true, false, true, false].into_iter().enumerate() {
+            let sign = if flipped { -1.0 } else { 1.0 };
+            for i in c * m..(c + 1) * m {
+                assert_eq!(u[i], sign * before[i], "component {c}, entry {i}");
+            }
+        }
+        assert_eq!(max_abs(&[]), 0.0);
+        assert_eq!(max_abs(&[-1.0, 0.25]), 1.0);
+    }
 }

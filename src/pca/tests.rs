@@ -271,3 +271,17 @@ fn standardized_eigenvalues_match_the_scaled_data_by_brute_force() {
         assert!((g - w).abs() <= 1e-9 * w.abs().max(1.0), "{g} vs {w}");
     }
 }
+
+#[test]
+fn the_finite_check_finds_a_bad_value_in_any_lane_or_the_remainder() {
+    assert!(all_finite(&[]));
+    let good: Vec<f64> = (0..21).map(|i| i as f64 * 1e300 - 1e301).collect();
+    assert!(all_finite(&good));
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for i in 0..good.len() {
+            let mut v = good.clone();
+            v[i] = bad;
+            assert!(!all_finite(&v), "{bad} at {i} of {}", v.len());
+        }
+    }
+}
