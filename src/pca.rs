@@ -110,8 +110,8 @@ impl Pca {
     /// # Performance
     /// O(M N^2): the Gram matrix (M N^2 flops, lower triangle only), an N x N symmetric
     /// eigendecomposition, and the back-projection B V (2 M N k flops), all through faer's
-    /// blocked, multi-threaded kernels. N = 500, M = 60000 (k = 470) took 0.75-0.9 s on two
-    /// shared cores, numpy's fastest route 1.4 s in the same sitting (BENCHMARKS.md, `## PCA`).
+    /// blocked, multi-threaded kernels. N = 500, M = 60000 (k = 470) took 0.53 s on two
+    /// cores, numpy's fastest route 0.65 s in the same sitting (BENCHMARKS.md, `## PCA`).
     pub fn fit_owned(data: DataMatrix, cfg: &PcaConfig, job: &Job) -> Result<PcaModel> {
         on_pool(|| {
             let (m, n) = (data.rows(), data.cols());
