@@ -253,6 +253,12 @@ impl Session {
             }
             Command::Progress(task, p) => self.progress(&task, &p),
             Command::Finish(task, r) => self.finish(&task, r),
+            // Detection learns conventions and analyzes the mesh (seconds in a project of
+            // many annotated bodies): a worker's job, like a fit.
+            Command::Landmark {
+                example,
+                edit: LandmarkEdit::Detect,
+            } => return Ok(Effect::Spawn(self.prepare(Task::DetectLandmarks(example))?)),
             Command::Landmark { example, edit } => self.edit_landmarks(&example, &edit)?,
             Command::Help => return Ok(Effect::Text(HELP.to_string())),
         }

@@ -13,6 +13,7 @@
 //! - [`task`]: the slow work as values: what to run, what it returns, how it is applied.
 
 pub mod body;
+pub mod detect;
 pub mod landmarks;
 pub mod project;
 pub mod task;

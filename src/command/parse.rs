@@ -253,5 +253,6 @@ pub(super) fn task_text(t: &Task) -> String {
         Task::Export(Some(p)) => format!("export {}", p.display()),
         Task::Export(None) => "export".into(),
         Task::Batch => "batch".into(),
+        Task::DetectLandmarks(name) => format!("lm {name} detect"),
     }
 }

@@ -1,12 +1,12 @@
 //! Correcting an example's landmarks by hand (issue 12): the session's side of the
 //! `lm` command. Edits change the example in memory, so the next `normalize NAME` fits with
-//! them; `lm NAME save` writes its sidecar.
+//! them; `lm NAME save` writes its sidecar. `lm NAME detect` is a job (`detect.rs`).
 
 use super::Session;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
 use crate::io;
-use crate::landmarks::auto::{self, AutoConfig, convention::Convention};
+use crate::landmarks::auto;
 use crate::landmarks::{Anchor, Landmarks};
 use std::sync::Arc;
 
@@ -76,6 +76,14 @@ impl Session {
                 "fix the file (see the log), then reopen the project",
             ));
         };
+        if let LandmarkEdit::Detect = edit {
+            // Detection is slow work: `Session::apply` runs it as a job (`Task::DetectLandmarks`).
+            return Err(Error::invalid(
+                format!("lm {name} detect"),
+                "detection runs as a job",
+                "send the command through Session::apply",
+            ));
+        }
         if let LandmarkEdit::Save = edit {
             let lm = model.landmarks.as_ref().ok_or_else(|| {
                 Error::invalid(
@@ -139,102 +147,13 @@ impl Session {
                 }
                 format!("{name}: deleted {n}")
             }
-            LandmarkEdit::Detect => {
-                let reference =
-                    self.reference
-                        .as_ref()
-                        .map(|(_, r)| r.clone())
-                        .ok_or_else(|| {
-                            Error::invalid(
-                                "lm detect",
-                                "no reference is loaded",
-                                "put reference.glb in the project folder",
-                            )
-                        })?;
-                // The reference and every other example annotated by hand (its landmarks not
-                // placed by the detector) teach the convention: annotating a few bodies by
-                // hand places the rest's contours nearer how they were annotated.
-                let mut teachers: Vec<Arc<crate::model::Model>> = vec![reference];
-                teachers.extend(
-                    self.examples
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| *i != index)
-                        .filter_map(|(_, e)| e.model.clone())
-                        .filter(|m| {
-                            m.landmarks
-                                .as_ref()
-                                .is_some_and(|l| !l.extra.contains_key("automatic"))
-                        }),
-                );
-                let learned = self.learned_conventions(&teachers)?;
-                let names: Vec<&str> = teachers.iter().map(|m| m.name.as_str()).collect();
-                let cfg = AutoConfig {
-                    convention: Convention::merge(&learned, &Convention::source_of(&names))
-                        .ok_or_else(|| {
-                            Error::invalid(
-                                "lm detect",
-                                "no convention to follow",
-                                "load a reference",
-                            )
-                        })?,
-                    ..AutoConfig::default()
-                };
-                let found = auto::detect(mesh, &cfg)?;
-                let annotations = std::mem::take(&mut lm.annotations);
-                lm = found.landmarks;
-                lm.annotations = annotations;
-                let from = match teachers.len() - 1 {
-                    0 => "the reference's convention".to_string(),
-                    1 => "the convention of the reference and 1 annotated example".to_string(),
-                    n => format!("the convention of the reference and {n} annotated examples"),
-                };
-                format!(
-                    "{name}: {} landmarks and {} contours placed automatically ({from})",
-                    lm.landmarks.len(),
-                    lm.contours.len()
-                )
-            }
-            LandmarkEdit::Save => unreachable!("handled above"),
+            LandmarkEdit::Detect | LandmarkEdit::Save => unreachable!("handled above"),
         };
         m.landmarks = Some(lm);
         self.examples[index].model = Some(Arc::new(m));
         self.unsaved_marks.insert(name.clone());
         self.info(format!("{said} (not saved: `lm {name} save`)"));
         Ok(())
-    }
-}
-
-impl Session {
-    /// The convention of each of `models`, learned once per model and kept until its
-    /// landmarks change (the session's `conventions`); the ones not yet learned are learned
-    /// in parallel.
-    fn learned_conventions(
-        &mut self,
-        models: &[Arc<crate::model::Model>],
-    ) -> Result<Vec<Convention>> {
-        use rayon::prelude::*;
-        use std::hash::{Hash, Hasher};
-        let key = |m: &crate::model::Model| {
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            (&m.name, m.mesh.vertex_count(), format!("{:?}", m.landmarks)).hash(&mut h);
-            h.finish()
-        };
-        let keys: Vec<u64> = models.iter().map(|m| key(m)).collect();
-        let fresh: Vec<(u64, Convention)> = models
-            .par_iter()
-            .zip(&keys)
-            .filter(|(_, k)| !self.conventions.contains_key(k))
-            .map(|(m, k)| Ok((*k, Convention::from_model(m)?)))
-            .collect::<Result<_>>()?;
-        for (k, c) in fresh {
-            self.conventions.insert(k, Arc::new(c));
-        }
-        Ok(keys
-            .iter()
-            .filter_map(|k| self.conventions.get(k))
-            .map(|c| (**c).clone())
-            .collect())
     }
 }
 

@@ -59,6 +59,8 @@ pub enum Task {
     Export(Option<PathBuf>),
     /// Write every queued body to `batch/NAME.glb` with a manifest.
     Batch,
+    /// Place an example's landmarks and contours automatically (`lm NAME detect`).
+    DetectLandmarks(String),
 }
 
 impl Task {
@@ -73,11 +75,12 @@ impl Task {
             Task::Save => "save".into(),
             Task::Export(_) => "export".into(),
             Task::Batch => "batch".into(),
+            Task::DetectLandmarks(name) => format!("detect landmarks of {name}"),
         }
     }
 }
 
-type Run = Box<dyn FnOnce(&Job) -> Result<Outcome> + Send>;
+pub(super) type Run = Box<dyn FnOnce(&Job) -> Result<Outcome> + Send>;
 
 /// Prepared work: run it anywhere, then hand the outcome to [`Session::finish`].
 pub struct Work {
@@ -113,6 +116,8 @@ pub enum Outcome {
     Ga(Box<GaResult>),
     /// Files written, with a summary line.
     Wrote(Vec<PathBuf>, String),
+    /// An example's detected landmarks.
+    Landmarks(Box<super::detect::Detected>),
 }
 
 fn need_db(s: &Session) -> Result<&Space> {
@@ -180,6 +185,7 @@ impl Session {
                 Box::new(move |job| Ok(Outcome::Ga(Box::new(ga::run(&space, &y, &p, &cfg, job)?))))
             }
             Task::Save => self.prepare_save()?,
+            Task::DetectLandmarks(example) => self.prepare_detect(example)?,
             Task::Export(path) => {
                 let model = self.body.model.clone().ok_or_else(|| {
                     Error::invalid("export", "there is no body yet", "analyze first (key a)")
@@ -474,6 +480,7 @@ impl Session {
             }
         };
         match outcome {
+            Outcome::Landmarks(d) => self.finish_detect(*d),
             Outcome::Normalized(fits) => {
                 let (mut ok, mut bad) = (0, 0);
                 for (i, f) in fits {

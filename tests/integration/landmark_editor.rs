@@ -2,7 +2,7 @@
 //! workstation's preview, where `.` selects a landmark and a right click moves it.
 
 use crate::tui::{app, draw, project};
-use populace::command::{Command, LandmarkEdit};
+use populace::command::{Command, Effect, LandmarkEdit};
 use populace::io;
 use populace::job::Job;
 use populace::landmarks::Anchor;
@@ -10,6 +10,21 @@ use populace::session::Session;
 use populace::tui::app::Screen;
 use populace::tui::keys::Action;
 use ratatui::crossterm::event::{Event, KeyModifiers, MouseButton, MouseEvent, MouseEventKind};
+
+/// `lm EXAMPLE detect` as the workstation runs it: the command hands back work for a worker
+/// thread (run here), whose outcome the session then applies.
+fn detect(s: &mut Session, example: &str) {
+    let Ok(Effect::Spawn(work)) = s.apply(Command::Landmark {
+        example: example.into(),
+        edit: LandmarkEdit::Detect,
+    }) else {
+        panic!("lm {example} detect did not start a job");
+    };
+    let task = work.task.clone();
+    let r = work.run(&Job::silent());
+    assert!(r.is_ok(), "{:?}", r.err());
+    s.apply(Command::Finish(task, r)).unwrap();
+}
 
 fn landmark(s: &Session, example: &str, name: &str) -> Option<Anchor> {
     let e = s.examples().iter().find(|e| e.name == example)?;
@@ -72,11 +87,7 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
     );
     // Detection replaces them all and keeps the annotations.
     let notes = lm.annotations.clone();
-    s.apply(Command::Landmark {
-        example: ex.into(),
-        edit: LandmarkEdit::Detect,
-    })
-    .unwrap();
+    detect(&mut s, ex);
     let e = &s.examples()[2];
     let lm = e.model.as_ref().unwrap().landmarks.as_ref().unwrap();
     assert!(lm.landmarks.contains_key("l_elbow") && lm.contours.contains_key("l_calf"));
@@ -98,11 +109,7 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
         "{said}"
     );
     // A detected example does not teach the next detection: it was not annotated by hand.
-    s.apply(Command::Landmark {
-        example: "example_003".into(),
-        edit: LandmarkEdit::Detect,
-    })
-    .unwrap();
+    detect(&mut s, "example_003");
     let said = &s.log().last().unwrap().text;
     assert!(
         said.contains(&format!(
@@ -111,6 +118,62 @@ fn lm_commands_edit_save_and_reload_an_examples_sidecar() {
         )),
         "{said}"
     );
+}
+
+#[test]
+fn a_detection_finishing_after_an_edit_is_dropped_and_says_so() {
+    let dir = project("lm_stale");
+    let mut s = Session::open(&dir, None, &Job::silent()).unwrap();
+    let ex = "example_001";
+    let Ok(Effect::Spawn(work)) = s.apply(Command::Landmark {
+        example: ex.into(),
+        edit: LandmarkEdit::Detect,
+    }) else {
+        panic!("lm {ex} detect did not start a job");
+    };
+    // The artist moves a landmark while the worker detects.
+    s.apply(Command::parse(&format!("lm {ex} set l_elbow 17"), &s).unwrap())
+        .unwrap();
+    let task = work.task.clone();
+    let r = work.run(&Job::silent());
+    s.apply(Command::Finish(task, r)).unwrap();
+    assert_eq!(landmark(&s, ex, "l_elbow"), Some(Anchor::Vertex(17)));
+    let said = &s.log().last().unwrap().text;
+    assert!(
+        said.contains("changed while they were being detected") && said.contains("detect` again"),
+        "{said}"
+    );
+    // Started again, it lands.
+    detect(&mut s, ex);
+    assert_ne!(landmark(&s, ex, "l_elbow"), Some(Anchor::Vertex(17)));
+}
+
+#[test]
+fn the_workstation_detects_on_a_worker_thread() {
+    use populace::tui::app::App;
+    use populace::tui::{console::Commands, jobs::Jobs, theme::Theme};
+    use std::time::{Duration, Instant};
+    let dir = project("lm_worker");
+    let s = Session::open(&dir, None, &Job::silent()).unwrap();
+    let mut a = App::with(s, Theme::plain(), Jobs::threaded(), Box::new(Commands));
+    let ex = "example_004";
+    let before = landmark(&a.session, ex, "l_elbow");
+    a.apply(Command::parse(&format!("lm {ex} detect"), &a.session).unwrap());
+    // The command returns with the job started; the landmarks change when it is done.
+    assert_eq!(a.jobs.running().len(), 1, "detection runs as a job");
+    for c in a.jobs.wait(Duration::from_secs(120)) {
+        a.apply(c);
+    }
+    a.tick(Instant::now());
+    assert!(a.jobs.running().is_empty());
+    let after = landmark(&a.session, ex, "l_elbow");
+    assert!(
+        after.is_some() && after != before,
+        "{before:?} -> {after:?}"
+    );
+    assert!(a.session.unsaved_landmarks().contains(&ex));
+    let said = &a.session.log().last().unwrap().text;
+    assert!(said.contains("placed automatically"), "{said}");
 }
 
 fn right_click(a: &mut populace::tui::app::App, column: u16, row: u16) {
