@@ -61,8 +61,16 @@ pub struct Cut {
     pub anchor: Feature,
     /// Distance past the feature along the axis, fraction of height.
     pub offset: Real,
-    /// Plane normal in the axis frame.
+    /// Plane normal in the axis frame at the cut.
     pub normal: [Real; 3],
+    /// The same normal in the axis frame at the anchor feature itself (learned cuts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anchor_normal: Option<[Real; 3]>,
+    /// Whether the cut is oriented by `anchor_normal` in the anchor's frame rather than by
+    /// `normal` in the frame at the cut. A merge chooses the frame in which the bodies'
+    /// normals agree best (see [`Convention::merge`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub anchored: bool,
     /// Offset of the plane's point from the axis, in the frame, fraction of height.
     pub shift: [Real; 3],
 }

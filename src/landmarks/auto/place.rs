@@ -155,7 +155,11 @@ impl Body {
         let h = self.surface.height();
         let f = self.frame(cut.part, cut.anchor, cut.offset);
         let point = f.origin + f.world(&cut.shift) * h;
-        let normal = f.world(&cut.normal).try_normalize(1e-12)?;
+        let normal = match (cut.anchored, cut.anchor_normal) {
+            (true, Some(n)) => self.frame(cut.part, cut.anchor, 0.0).world(&n),
+            _ => f.world(&cut.normal),
+        }
+        .try_normalize(1e-12)?;
         let plane = Plane { point, normal };
         let reach = if cut.part == Part::Torso {
             0.3 * h

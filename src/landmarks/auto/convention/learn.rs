@@ -195,19 +195,19 @@ impl Convention {
             };
             let part = part_of(name).unwrap_or_else(|| body.nearest_part(&plane.point));
             let (sv, f) = body.nearest_on(part, &plane.point);
-            let mut n = f.local(&plane.normal);
-            if n[0] < 0.0 {
-                n = n.map(|x| -x);
-            }
-            let shift = f.local(&(plane.point - f.origin)).map(|x| x / h);
             let (anchor, offset) = body.anchor_for(part, name, sv);
+            // Normals have no sign: the one pointing along the axis is kept.
+            let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
+            let shift = f.local(&(plane.point - f.origin)).map(|x| x / h);
             cuts.insert(
                 name.clone(),
                 Cut {
                     part,
                     anchor,
                     offset,
-                    normal: n,
+                    normal: along(f.local(&plane.normal)),
+                    anchor_normal: Some(along(body.frame(part, anchor, 0.0).local(&plane.normal))),
+                    anchored: false,
                     shift,
                 },
             );
