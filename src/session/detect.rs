@@ -43,22 +43,8 @@ impl Session {
     /// # Errors
     /// [`Error::Invalid`] for an unknown example, one that did not load, or no reference.
     pub(super) fn prepare_detect(&self, example: &str) -> Result<Run> {
-        let index = self.example_index(example).ok_or_else(|| {
-            Error::invalid(
-                format!("example {example:?}"),
-                "there is no example of that name",
-                "give a name from the pipeline panel",
-            )
-        })?;
-        let e = &self.examples[index];
-        let name = e.name.clone();
-        let model = e.model.clone().ok_or_else(|| {
-            Error::invalid(
-                format!("example {name}"),
-                "it did not load",
-                "fix the file (see the log), then reopen the project",
-            )
-        })?;
+        let (index, model) = self.loaded_example(example)?;
+        let name = self.examples[index].name.clone();
         let reference = self
             .reference
             .as_ref()

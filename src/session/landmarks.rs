@@ -8,6 +8,7 @@ use crate::geom::Vec3;
 use crate::io;
 use crate::landmarks::auto;
 use crate::landmarks::{Anchor, Landmarks};
+use crate::model::Model;
 use std::sync::Arc;
 
 /// Where a landmark goes: a vertex of the example, or the vertex nearest to a point.
@@ -48,6 +49,29 @@ pub enum LandmarkEdit {
 }
 
 impl Session {
+    /// The index and model of the example named `example`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for an unknown example or one that did not load.
+    pub(super) fn loaded_example(&self, example: &str) -> Result<(usize, Arc<Model>)> {
+        let index = self.example_index(example).ok_or_else(|| {
+            Error::invalid(
+                format!("example {example:?}"),
+                "there is no example of that name",
+                "give a name from the pipeline panel",
+            )
+        })?;
+        let e = &self.examples[index];
+        let model = e.model.clone().ok_or_else(|| {
+            Error::invalid(
+                format!("example {}", e.name),
+                "it did not load",
+                "fix the file (see the log), then reopen the project",
+            )
+        })?;
+        Ok((index, model))
+    }
+
     /// Examples whose landmarks were edited and not saved since, by name.
     pub fn unsaved_landmarks(&self) -> Vec<&str> {
         self.unsaved_marks.iter().map(String::as_str).collect()
@@ -59,23 +83,9 @@ impl Session {
     /// [`Error::Invalid`] for an unknown example or one that did not load, an unknown name, a
     /// vertex out of range; the detector's and the sidecar writer's errors.
     pub(crate) fn edit_landmarks(&mut self, example: &str, edit: &LandmarkEdit) -> Result<()> {
-        let index = self.example_index(example).ok_or_else(|| {
-            Error::invalid(
-                format!("example {example:?}"),
-                "there is no example of that name",
-                "give a name from the pipeline panel",
-            )
-        })?;
-        let e = &self.examples[index];
-        let name = e.name.clone();
-        let path = e.path.clone();
-        let Some(model) = e.model.clone() else {
-            return Err(Error::invalid(
-                format!("example {name}"),
-                "it did not load",
-                "fix the file (see the log), then reopen the project",
-            ));
-        };
+        let (index, model) = self.loaded_example(example)?;
+        let name = self.examples[index].name.clone();
+        let path = self.examples[index].path.clone();
         if let LandmarkEdit::Detect = edit {
             // Detection is slow work: `Session::apply` runs it as a job (`Task::DetectLandmarks`).
             return Err(Error::invalid(
