@@ -63,16 +63,42 @@ pub struct Cut {
     pub offset: Real,
     /// Plane normal in the axis frame at the cut.
     pub normal: [Real; 3],
-    /// The same normal in the axis frame at the anchor feature itself (learned cuts).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub anchor_normal: Option<[Real; 3]>,
-    /// Whether the cut is oriented by `anchor_normal` in the anchor's frame rather than by
-    /// `normal` in the frame at the cut. A merge chooses the frame in which the bodies'
-    /// normals agree best (see [`Convention::merge`]).
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub anchored: bool,
     /// Offset of the plane's point from the axis, in the frame, fraction of height.
     pub shift: [Real; 3],
+    /// The cut's distance past each feature of its part, fractions of height (learned cuts;
+    /// a merge chooses [`Cut::between`] from them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub spans: Vec<(Feature, Real)>,
+    /// The plane's normal in the axis frame at each feature of its part (learned cuts; a
+    /// merge chooses [`Cut::facing`] from them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub normals: Vec<(Feature, [Real; 3])>,
+    /// Where along the axis the cut goes, instead of `offset` past `anchor`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub between: Option<Between>,
+    /// How the plane faces, instead of `normal` in the frame at the cut.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facing: Option<Facing>,
+}
+
+/// A distance along an axis as a fraction of the way from one feature to another.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Between {
+    /// The feature at fraction 0.
+    pub from: Feature,
+    /// The feature at fraction 1.
+    pub to: Feature,
+    /// The fraction (may lie outside [0, 1]).
+    pub at: Real,
+}
+
+/// A plane normal given in the axis frame at a feature.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Facing {
+    /// The feature whose frame it is.
+    pub at: Feature,
+    /// The unit normal in that frame.
+    pub normal: [Real; 3],
 }
 
 /// A landmark convention.

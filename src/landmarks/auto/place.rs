@@ -2,7 +2,7 @@
 //! each with a confidence in [0, 1].
 
 use super::body::{Body, Feature, Frame, Part};
-use super::convention::{Cut, Probe};
+use super::convention::{Between, Cut, Probe};
 use super::section::around;
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
@@ -149,15 +149,29 @@ impl Body {
         )
     }
 
+    /// The frame of `part` at the fraction `b.at` of the way between two of its features;
+    /// `None` when it lacks one of them.
+    pub fn frame_between(&self, part: Part, b: &Between) -> Option<Frame> {
+        let a = self.axis(part);
+        let (from, to) = (a.feature(b.from)?, a.feature(b.to)?);
+        let h = self.surface.height();
+        Some(a.frame_at_s(from + b.at * (to - from), 0.05 * h))
+    }
+
     /// The ring of `cut` resampled to `n` points (detector frame) and its confidence; `None`
     /// when the plane misses the body.
     pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
         let h = self.surface.height();
-        let f = self.frame(cut.part, cut.anchor, cut.offset);
+        let f = match cut.between {
+            Some(b) => self
+                .frame_between(cut.part, &b)
+                .unwrap_or_else(|| self.frame(cut.part, cut.anchor, cut.offset)),
+            None => self.frame(cut.part, cut.anchor, cut.offset),
+        };
         let point = f.origin + f.world(&cut.shift) * h;
-        let normal = match (cut.anchored, cut.anchor_normal) {
-            (true, Some(n)) => self.frame(cut.part, cut.anchor, 0.0).world(&n),
-            _ => f.world(&cut.normal),
+        let normal = match cut.facing {
+            Some(g) => self.frame(cut.part, g.at, 0.0).world(&g.normal),
+            None => f.world(&cut.normal),
         }
         .try_normalize(1e-12)?;
         let plane = Plane { point, normal };

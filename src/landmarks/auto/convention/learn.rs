@@ -199,6 +199,7 @@ impl Convention {
             // Normals have no sign: the one pointing along the axis is kept.
             let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
             let shift = f.local(&(plane.point - f.origin)).map(|x| x / h);
+            let features = &body.axis(part).features;
             cuts.insert(
                 name.clone(),
                 Cut {
@@ -206,9 +207,17 @@ impl Convention {
                     anchor,
                     offset,
                     normal: along(f.local(&plane.normal)),
-                    anchor_normal: Some(along(body.frame(part, anchor, 0.0).local(&plane.normal))),
-                    anchored: false,
                     shift,
+                    spans: features.iter().map(|&(g, at)| (g, (sv - at) / h)).collect(),
+                    normals: features
+                        .iter()
+                        .map(|&(g, _)| {
+                            let frame = body.frame(part, g, 0.0);
+                            (g, along(frame.local(&plane.normal)))
+                        })
+                        .collect(),
+                    between: None,
+                    facing: None,
                 },
             );
         }

@@ -10,9 +10,12 @@ use super::{Convention, Cut, Probe};
 use crate::geom::{Real, Vec3};
 use std::collections::BTreeMap;
 
+mod cuts;
+use cuts::merge_cuts;
+
 /// The mean of unit vectors, each turned to agree with the first (a contour's normal has no
 /// sign), made unit again.
-fn mean_dir(dirs: &[[Real; 3]], signless: bool) -> [Real; 3] {
+pub(super) fn mean_dir(dirs: &[[Real; 3]], signless: bool) -> [Real; 3] {
     let first = Vec3::from(dirs[0]);
     let sum: Vec3 = dirs
         .iter()
@@ -29,17 +32,17 @@ fn mean_dir(dirs: &[[Real; 3]], signless: bool) -> [Real; 3] {
     [m.x, m.y, m.z]
 }
 
-fn mean(x: impl Iterator<Item = Real>) -> Real {
+pub(super) fn mean(x: impl Iterator<Item = Real>) -> Real {
     let (s, n) = x.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     s / n.max(1) as Real
 }
 
-fn mean3(x: &[[Real; 3]]) -> [Real; 3] {
+pub(super) fn mean3(x: &[[Real; 3]]) -> [Real; 3] {
     std::array::from_fn(|k| mean(x.iter().map(|v| v[k])))
 }
 
 /// The items of the most common kind (ties: the kind met first), by a key naming the kind.
-fn majority<'a, T, K: PartialEq>(items: &[&'a T], key: impl Fn(&T) -> K) -> Vec<&'a T> {
+pub(super) fn majority<'a, T, K: PartialEq>(items: &[&'a T], key: impl Fn(&T) -> K) -> Vec<&'a T> {
     let mut best: Vec<&T> = Vec::new();
     for it in items {
         let k = key(it);
@@ -114,52 +117,12 @@ fn merge_probes(probes: &[&Probe]) -> Probe {
     }
 }
 
-/// The mean angle (radians) between the signless directions `dirs` and `m`.
-fn spread(dirs: &[[Real; 3]], m: &[Real; 3]) -> Real {
-    let m = Vec3::from(*m);
-    mean(
-        dirs.iter()
-            .map(|d| Vec3::from(*d).dot(&m).abs().min(1.0).acos()),
-    )
-}
-
-/// Fewest bodies whose agreement decides a cut's frame.
-const FRAME_VOTERS: usize = 5;
-
-fn merge_cuts(cuts: &[&Cut]) -> Cut {
-    let kept = majority(cuts, |c| (c.part, c.anchor));
-    let normals: Vec<[Real; 3]> = kept.iter().map(|c| c.normal).collect();
-    let shifts: Vec<[Real; 3]> = kept.iter().map(|c| c.shift).collect();
-    let normal = mean_dir(&normals, true);
-    let at_anchor: Option<Vec<[Real; 3]>> = kept.iter().map(|c| c.anchor_normal).collect();
-    let anchor_normal = at_anchor.as_ref().map(|a| mean_dir(a, true));
-    // Where the annotators put a contour varies along the limb from body to body, and the
-    // axis turns along it (at the ankle, into the foot): the bodies' normals may agree better
-    // in the frame at the feature than in the frame at each one's cut. Measured on the
-    // bodies themselves, so one body (or two) keeps the frame at the cut.
-    let anchored = match (&at_anchor, &anchor_normal) {
-        (Some(a), Some(an)) if kept.len() >= FRAME_VOTERS => {
-            spread(a, an) < spread(&normals, &normal)
-        }
-        _ => false,
-    };
-    Cut {
-        part: kept[0].part,
-        anchor: kept[0].anchor,
-        offset: mean(kept.iter().map(|c| c.offset)),
-        normal,
-        anchor_normal,
-        anchored,
-        shift: mean3(&shifts),
-    }
-}
-
 impl Convention {
     /// The convention of several bodies: per landmark, the mean of the probes of its most
     /// common kind (a ray from the same part and feature, an extreme point of the same part,
     /// the crotch); per contour, the mean cut among those on its most common part and feature
-    /// (normals are signless), oriented in the frame at the cut or at the feature, whichever
-    /// the bodies' normals agree better in (from 5 bodies up; fewer keep the cut's). A name
+    /// (normals are signless), placed along the axis and oriented in whichever way predicts
+    /// each body's cut best from the others' (from 5 bodies up; see `merge/cuts.rs`). A name
     /// is kept when at least half the conventions have it.
     /// `None` for an empty list.
     pub fn merge(conventions: &[Convention], source: &str) -> Option<Convention> {
@@ -198,19 +161,21 @@ mod tests {
     use super::super::super::body::{Feature, Part};
     use super::*;
 
-    fn cut(offset: Real, normal: [Real; 3], anchor: Feature) -> Cut {
+    pub(super) fn cut(offset: Real, normal: [Real; 3], anchor: Feature) -> Cut {
         Cut {
             part: Part::LeftLeg,
             anchor,
             offset,
             normal,
-            anchor_normal: None,
-            anchored: false,
             shift: [offset, 0.0, 0.0],
+            spans: vec![],
+            normals: vec![],
+            between: None,
+            facing: None,
         }
     }
 
-    fn conv(contours: Vec<(&str, Cut)>, landmarks: Vec<(&str, Probe)>) -> Convention {
+    pub(super) fn conv(contours: Vec<(&str, Cut)>, landmarks: Vec<(&str, Probe)>) -> Convention {
         Convention {
             source: "test".into(),
             landmarks: landmarks
@@ -250,44 +215,6 @@ mod tests {
         let want = Vec3::new(1.0 + s, s, 0.0).normalize();
         assert!((n - want).norm() < 1e-12, "{n:?}");
         assert_eq!(m.source, "three");
-    }
-
-    #[test]
-    fn a_cut_is_oriented_in_the_frame_where_the_bodies_agree() {
-        let tilt = |a: Real| [a.cos(), a.sin(), 0.0];
-        // Cut-frame normals spread over 0.4 rad; anchor-frame ones over 0.04.
-        let bodies = |k: usize| -> Vec<Convention> {
-            (0..k)
-                .map(|i| {
-                    let x = i as Real / (k - 1).max(1) as Real - 0.5;
-                    let mut c = cut(0.1, tilt(0.4 * x), Feature::Ankle);
-                    c.anchor_normal = Some(tilt(0.3 + 0.04 * x));
-                    conv(vec![("ankle", c)], vec![])
-                })
-                .collect()
-        };
-        let m = Convention::merge(&bodies(FRAME_VOTERS), "agree").unwrap();
-        let k = &m.contours["ankle"];
-        assert!(k.anchored);
-        let n = Vec3::from(k.anchor_normal.unwrap());
-        assert!((n - Vec3::from(tilt(0.3))).norm() < 1e-9, "{n:?}");
-        // Too few bodies to tell: the frame at the cut.
-        let m = Convention::merge(&bodies(FRAME_VOTERS - 1), "few").unwrap();
-        assert!(!m.contours["ankle"].anchored);
-        // The bodies agree better at the cut: kept there.
-        let mut swapped = bodies(FRAME_VOTERS);
-        for c in &mut swapped {
-            let k = c.contours.get_mut("ankle").unwrap();
-            let a = k.anchor_normal.unwrap();
-            k.anchor_normal = Some(k.normal);
-            k.normal = a;
-        }
-        assert!(!Convention::merge(&swapped, "at the cut").unwrap().contours["ankle"].anchored);
-        // A cut without an anchor normal (the built-in convention's) keeps the cut's frame.
-        let mut old = bodies(FRAME_VOTERS);
-        old[0].contours.get_mut("ankle").unwrap().anchor_normal = None;
-        let k = &Convention::merge(&old, "old").unwrap().contours["ankle"];
-        assert!(!k.anchored && k.anchor_normal.is_none());
     }
 
     #[test]
