@@ -79,6 +79,9 @@ pub struct Cut {
     /// How the plane faces, instead of `normal` in the frame at the cut.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facing: Option<Facing>,
+    /// How the normal turns with the body's proportions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trend: Option<Trend>,
 }
 
 /// A distance along an axis as a fraction of the way from one feature to another.
@@ -101,6 +104,32 @@ pub struct Facing {
     pub normal: [Real; 3],
 }
 
+/// Where a feature lies on a body, as a fraction of its height: along a limb's axis from its
+/// extremity, or above the lowest point for the torso's. Bodies' proportions differ in these.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Proportion {
+    /// The part.
+    pub part: Part,
+    /// The feature.
+    pub feature: Feature,
+    /// Its distance, fraction of height.
+    pub at: Real,
+}
+
+/// A normal's change with one of the body's proportions: the normal used is the cut's (or
+/// its facing's) plus `slope` times the body's proportion less `mean`, made unit again.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Trend {
+    /// The part of the proportion.
+    pub part: Part,
+    /// The feature of the proportion.
+    pub feature: Feature,
+    /// The mean proportion of the bodies it was learned on.
+    pub mean: Real,
+    /// Change of the normal per unit of proportion, in the normal's frame.
+    pub slope: [Real; 3],
+}
+
 /// A landmark convention.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Convention {
@@ -110,6 +139,10 @@ pub struct Convention {
     pub landmarks: BTreeMap<String, Probe>,
     /// Contour cuts by name.
     pub contours: BTreeMap<String, Cut>,
+    /// The proportions of the body it was learned on (learned conventions; a merge learns
+    /// [`Cut::trend`] from them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub build: Vec<Proportion>,
 }
 
 /// The side of a name (`l_...` left, `r_...` right).

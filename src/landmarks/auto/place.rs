@@ -169,11 +169,18 @@ impl Body {
             None => self.frame(cut.part, cut.anchor, cut.offset),
         };
         let point = f.origin + f.world(&cut.shift) * h;
-        let normal = match cut.facing {
-            Some(g) => self.frame(cut.part, g.at, 0.0).world(&g.normal),
-            None => f.world(&cut.normal),
-        }
-        .try_normalize(1e-12)?;
+        let (frame, local) = match cut.facing {
+            Some(g) => (self.frame(cut.part, g.at, 0.0), g.normal),
+            None => (f, cut.normal),
+        };
+        let local = match cut.trend {
+            Some(t) => match self.proportion(t.part, t.feature) {
+                Some(x) => std::array::from_fn(|k| local[k] + t.slope[k] * (x - t.mean)),
+                None => local,
+            },
+            None => local,
+        };
+        let normal = frame.world(&local).try_normalize(1e-12)?;
         let plane = Plane { point, normal };
         let reach = if cut.part == Part::Torso {
             0.3 * h

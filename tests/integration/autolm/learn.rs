@@ -41,7 +41,7 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 }
 
 /// Learned from 23 annotated bodies, the convention places the contours nearer the given ones
-/// than the reference's alone does (measured: 99.1% full, 97.7% low within 20 mm and 15°,
+/// than the reference's alone does (measured: 99.2% full, 98.9% low within 20 mm and 15°,
 /// against 81.8% and 79.5% from the reference; BENCHMARKS.md, `## Automatic landmarks`).
 /// Still not every contour: the given planes of the 4-6-point contours vary from body to
 /// body by more than the bar (the low calf's leans 25-50° from the shin).
@@ -52,7 +52,7 @@ fn a_convention_learned_from_annotated_bodies_places_contours_nearer() {
         let (within, med, contours) = leave_one_out(&mh, dir).report(label);
         assert!(within >= 0.95, "{label}: {within}");
         assert!(med < 8.0, "{label}: {med}");
-        assert!(contours >= 0.97, "{label}: {contours}");
+        assert!(contours >= 0.98, "{label}: {contours}");
     }
 }
 

@@ -6,12 +6,12 @@
 //! from the shin, where the 24 example bodies' same 5 points lean 38.7° ± 5.8°: a convention
 //! learned on several annotated bodies follows the set, not the one.
 
-use super::{Convention, Cut, Probe};
+use super::{Convention, Probe};
 use crate::geom::{Real, Vec3};
 use std::collections::BTreeMap;
 
 mod cuts;
-use cuts::merge_cuts;
+use cuts::{Voter, mean_build, merge_cuts};
 
 /// The mean of unit vectors, each turned to agree with the first (a contour's normal has no
 /// sign), made unit again.
@@ -128,13 +128,16 @@ impl Convention {
     pub fn merge(conventions: &[Convention], source: &str) -> Option<Convention> {
         let half = conventions.len().div_ceil(2).max(1);
         let mut probes: BTreeMap<&str, Vec<&Probe>> = BTreeMap::new();
-        let mut cuts: BTreeMap<&str, Vec<&Cut>> = BTreeMap::new();
+        let mut cuts: BTreeMap<&str, Vec<Voter>> = BTreeMap::new();
         for c in conventions {
             for (n, p) in &c.landmarks {
                 probes.entry(n).or_default().push(p);
             }
             for (n, k) in &c.contours {
-                cuts.entry(n).or_default().push(k);
+                cuts.entry(n).or_default().push(Voter {
+                    cut: k,
+                    build: &c.build,
+                });
             }
         }
         if conventions.is_empty() {
@@ -152,6 +155,7 @@ impl Convention {
                 .filter(|(_, v)| v.len() >= half)
                 .map(|(n, v)| (n.to_string(), merge_cuts(&v)))
                 .collect(),
+            build: mean_build(conventions),
         })
     }
 }
@@ -159,6 +163,7 @@ impl Convention {
 #[cfg(test)]
 mod tests {
     use super::super::super::body::{Feature, Part};
+    use super::super::Cut;
     use super::*;
 
     pub(super) fn cut(offset: Real, normal: [Real; 3], anchor: Feature) -> Cut {
@@ -172,6 +177,7 @@ mod tests {
             normals: vec![],
             between: None,
             facing: None,
+            trend: None,
         }
     }
 
@@ -186,6 +192,7 @@ mod tests {
                 .into_iter()
                 .map(|(n, c)| (n.to_string(), c))
                 .collect(),
+            build: vec![],
         }
     }
 

@@ -6,10 +6,13 @@
 //! merge tries each way of placing the cut (the offset past its anchor, or a fraction of the
 //! way between two features) and each frame to give its normal in (at the cut, or at one of
 //! the part's features), predicts each body's cut from the others' (leave-one-out), and
-//! keeps the way with the smallest error.
+//! keeps the way with the smallest error. With enough bodies it also tries a line of the
+//! normal against each of the body's proportions (where a feature lies, as a fraction of the
+//! height): on the MakeHuman set the thigh, knee and upper-arm contours lean further the
+//! longer the legs are, and the mean leaves the shortest and the tallest bodies 15-21° off.
 
-use super::super::super::body::Feature;
-use super::super::{Between, Cut, Facing};
+use super::super::super::body::{Feature, Part};
+use super::super::{Between, Convention, Cut, Facing, Proportion, Trend};
 use super::{majority, mean, mean_dir, mean3};
 use crate::geom::{Real, Vec3};
 
@@ -17,8 +20,50 @@ use crate::geom::{Real, Vec3};
 /// fewer, one body's quirk would decide (K = 3 on the MakeHuman set fell from 92.4 to 91.3%).
 pub(super) const VOTERS: usize = 5;
 
+/// Fewest bodies a normal's line against a proportion is fitted to: with 5 or 8 it predicted
+/// the MakeHuman bodies' contours worse than the mean did (leave-one-out, 95.1 against 96.8%
+/// and 97.7 against 98.1% of the full-topology planes within the bar), with 12 better.
+pub(super) const TREND_VOTERS: usize = 12;
+
 /// Features closer than this (fraction of height) on some body do not span a cut.
 const MIN_SPAN: Real = 0.02;
+
+/// One body's cut of a contour, with the body's proportions.
+pub(super) struct Voter<'a> {
+    /// The cut.
+    pub cut: &'a Cut,
+    /// The proportions of the body it was learned on.
+    pub build: &'a [Proportion],
+}
+
+/// The proportion of `part`'s `feature` in `build`.
+fn proportion(build: &[Proportion], part: Part, feature: Feature) -> Option<Real> {
+    build
+        .iter()
+        .find(|p| p.part == part && p.feature == feature)
+        .map(|p| p.at)
+}
+
+/// The mean proportions of the conventions, for those every one of them has.
+pub(super) fn mean_build(conventions: &[Convention]) -> Vec<Proportion> {
+    let Some(first) = conventions.first() else {
+        return vec![];
+    };
+    first
+        .build
+        .iter()
+        .filter_map(|p| {
+            let all: Option<Vec<Real>> = conventions
+                .iter()
+                .map(|c| proportion(&c.build, p.part, p.feature))
+                .collect();
+            Some(Proportion {
+                at: mean(all?.into_iter()),
+                ..*p
+            })
+        })
+        .collect()
+}
 
 /// A learned per-feature value of a cut.
 fn at<T: Copy>(list: &[(Feature, T)], f: Feature) -> Option<T> {
@@ -105,16 +150,95 @@ fn choose_facing(kept: &[&Cut]) -> Option<Facing> {
     best.1
 }
 
+/// The least-squares line through `(x, y)` points: the mean of `y`, the slope, the mean of
+/// `x`.
+fn line(x: &[Real], y: &[Vec3]) -> (Vec3, Vec3, Real) {
+    let n = x.len() as Real;
+    let mx = x.iter().sum::<Real>() / n;
+    let my = y.iter().sum::<Vec3>() / n;
+    let sxx: Real = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let sxy: Vec3 = x.iter().zip(y).map(|(v, w)| (w - my) * (v - mx)).sum();
+    (my, sxy / sxx.max(1e-18), mx)
+}
+
+/// The mean angle (radians) between each body's normal and the one the line through the
+/// others' normals against proportion `x` predicts for it.
+fn loo_trend_angle(x: &[Real], dirs: &[Vec3]) -> Real {
+    let n = x.len();
+    mean((0..n).map(|i| {
+        let others = |v: &[Real]| (0..n).filter(|&j| j != i).map(|j| v[j]).collect::<Vec<_>>();
+        let ys: Vec<Vec3> = (0..n).filter(|&j| j != i).map(|j| dirs[j]).collect();
+        let (my, slope, mx) = line(&others(x), &ys);
+        let p = (my + slope * (x[i] - mx))
+            .try_normalize(1e-12)
+            .unwrap_or(my);
+        dirs[i].dot(&p).abs().min(1.0).acos()
+    }))
+}
+
+/// The proportion against which the bodies' normals (in the frame `facing` chose) follow a
+/// line that predicts each body's from the others' best, when it beats their mean.
+fn choose_trend(kept: &[&Voter], facing: &Option<Facing>) -> Option<Trend> {
+    let in_frame = |c: &Cut| match facing {
+        Some(f) => at(&c.normals, f.at),
+        None => Some(c.normal),
+    };
+    let first = Vec3::from(in_frame(kept[0].cut)?);
+    // One sign for all, so that a line through them means something.
+    let dirs: Vec<Vec3> = kept
+        .iter()
+        .map(|v| {
+            let d = Vec3::from(in_frame(v.cut)?);
+            Some(if d.dot(&first) < 0.0 { -d } else { d })
+        })
+        .collect::<Option<_>>()?;
+    let raw: Vec<[Real; 3]> = dirs.iter().map(|d| [d.x, d.y, d.z]).collect();
+    let mut best = (loo_angle(&raw), None);
+    for p in kept[0].build {
+        let Some(x): Option<Vec<Real>> = kept
+            .iter()
+            .map(|v| proportion(v.build, p.part, p.feature))
+            .collect()
+        else {
+            continue;
+        };
+        let a = loo_trend_angle(&x, &dirs);
+        if a < best.0 {
+            // The cut's normal is the unit mean, so the slope is scaled with it: the same
+            // direction comes out once made unit.
+            let (my, slope, mx) = line(&x, &dirs);
+            let slope = slope / my.norm().max(1e-12);
+            let trend = Trend {
+                part: p.part,
+                feature: p.feature,
+                mean: mx,
+                slope: [slope.x, slope.y, slope.z],
+            };
+            best = (a, Some(trend));
+        }
+    }
+    best.1
+}
+
 /// The mean cut among those on the most common part and feature (normals signless); from
-/// [`VOTERS`] bodies up, placed and oriented the way that predicts them best.
-pub(super) fn merge_cuts(cuts: &[&Cut]) -> Cut {
-    let kept = majority(cuts, |c| (c.part, c.anchor));
+/// [`VOTERS`] bodies up, placed and oriented the way that predicts them best, and from
+/// [`TREND_VOTERS`] up turning with a proportion when that predicts them better still.
+pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
+    let all: Vec<&Voter> = voters.iter().collect();
+    let chosen = majority(&all, |v| (v.cut.part, v.cut.anchor));
+    let kept: Vec<&Cut> = chosen.iter().map(|v| v.cut).collect();
     let normals: Vec<[Real; 3]> = kept.iter().map(|c| c.normal).collect();
     let shifts: Vec<[Real; 3]> = kept.iter().map(|c| c.shift).collect();
     let decides = kept.len() >= VOTERS
         && kept
             .iter()
             .all(|c| !c.spans.is_empty() && !c.normals.is_empty());
+    let facing = if decides { choose_facing(&kept) } else { None };
+    let trend = if decides && kept.len() >= TREND_VOTERS {
+        choose_trend(&chosen, &facing)
+    } else {
+        None
+    };
     Cut {
         part: kept[0].part,
         anchor: kept[0].anchor,
@@ -130,7 +254,8 @@ pub(super) fn merge_cuts(cuts: &[&Cut]) -> Cut {
             .map(|(f, v)| (f, mean_dir(&v, true)))
             .collect(),
         between: if decides { choose_between(&kept) } else { None },
-        facing: if decides { choose_facing(&kept) } else { None },
+        facing,
+        trend,
     }
 }
 
@@ -157,9 +282,45 @@ mod tests {
                     (Feature::Ankle, tilt(0.9 * x)),
                     (Feature::Knee, tilt(0.3 + 0.04 * x)),
                 ];
-                conv(vec![("calf", c)], vec![])
+                let mut b = conv(vec![("calf", c)], vec![]);
+                b.build = vec![
+                    // Unrelated to the normals.
+                    Proportion {
+                        part: Part::Torso,
+                        feature: Feature::Top,
+                        at: 1.0 + 0.01 * ((i * 7) % 5) as Real,
+                    },
+                    // What they lean with.
+                    Proportion {
+                        part: Part::LeftLeg,
+                        feature: Feature::CrotchLevel,
+                        at: 0.45 + 0.1 * x,
+                    },
+                ];
+                b
             })
             .collect()
+    }
+
+    #[test]
+    fn from_enough_bodies_a_normal_turns_with_the_proportion_it_follows() {
+        let m = Convention::merge(&bodies(TREND_VOTERS), "twelve").unwrap();
+        let k = &m.contours["calf"];
+        let t = k.trend.unwrap();
+        assert_eq!((t.part, t.feature), (Part::LeftLeg, Feature::CrotchLevel));
+        assert!((t.mean - 0.45).abs() < 1e-12, "{t:?}");
+        // The normal placed for the longest legs is the last body's, in the knee's frame.
+        let f = k.facing.unwrap();
+        assert_eq!(f.at, Feature::Knee);
+        let n = Vec3::from(f.normal) + Vec3::from(t.slope) * 0.05;
+        let want = Vec3::new(0.32f64.cos(), 0.32f64.sin(), 0.0);
+        assert!((n.normalize() - want).norm() < 1e-4, "{n:?}");
+        // One body fewer: no line.
+        let m = Convention::merge(&bodies(TREND_VOTERS - 1), "eleven").unwrap();
+        assert!(m.contours["calf"].trend.is_none());
+        // The merged convention keeps the mean proportions.
+        assert_eq!(m.build.len(), 2);
+        assert!((m.build[1].at - 0.45).abs() < 1e-12);
     }
 
     #[test]
