@@ -66,22 +66,33 @@ pub struct Cut {
     /// Offset of the plane's point from the axis, in the frame, fraction of height.
     pub shift: [Real; 3],
     /// The cut's distance past each feature of its part, fractions of height (learned cuts;
-    /// a merge chooses [`Cut::between`] from them).
+    /// a merge chooses [`Cut::along`] from them).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub spans: Vec<(Feature, Real)>,
     /// The plane's normal in the axis frame at each feature of its part (learned cuts; a
     /// merge chooses [`Cut::facing`] from them).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub normals: Vec<(Feature, [Real; 3])>,
-    /// Where along the axis the cut goes, instead of `offset` past `anchor`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub between: Option<Between>,
+    /// Where along the axis the cut goes: the mean of these placements' distances (empty:
+    /// `offset` past `anchor`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub along: Vec<Along>,
     /// How the plane faces, instead of `normal` in the frame at the cut.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facing: Option<Facing>,
     /// How the normal turns with the body's proportions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trend: Option<Trend>,
+}
+
+/// One way of placing a cut along its part's axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Along {
+    /// The cut's `offset` past its `anchor`.
+    Offset,
+    /// A fraction of the way between two features.
+    Between(Between),
 }
 
 /// A distance along an axis as a fraction of the way from one feature to another.

@@ -2,7 +2,7 @@
 //! each with a confidence in [0, 1].
 
 use super::body::{Body, Feature, Frame, Part};
-use super::convention::{Between, Cut, Probe};
+use super::convention::{Along, Cut, Probe};
 use super::section::around;
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
@@ -149,25 +149,35 @@ impl Body {
         )
     }
 
-    /// The frame of `part` at the fraction `b.at` of the way between two of its features;
-    /// `None` when it lacks one of them.
-    pub fn frame_between(&self, part: Part, b: &Between) -> Option<Frame> {
-        let a = self.axis(part);
-        let (from, to) = (a.feature(b.from)?, a.feature(b.to)?);
+    /// The distance along its part's axis where `cut` goes: the mean of its placements'
+    /// (those whose features the part has), or its offset past its anchor.
+    pub fn cut_at(&self, cut: &Cut) -> Real {
+        let a = self.axis(cut.part);
         let h = self.surface.height();
-        Some(a.frame_at_s(from + b.at * (to - from), 0.05 * h))
+        let past_anchor = a.feature(cut.anchor).unwrap_or(a.s[0]) + cut.offset * h;
+        let at: Vec<Real> = cut
+            .along
+            .iter()
+            .filter_map(|p| match p {
+                Along::Offset => Some(past_anchor),
+                Along::Between(b) => {
+                    let (from, to) = (a.feature(b.from)?, a.feature(b.to)?);
+                    Some(from + b.at * (to - from))
+                }
+            })
+            .collect();
+        if at.is_empty() {
+            past_anchor
+        } else {
+            at.iter().sum::<Real>() / at.len() as Real
+        }
     }
 
     /// The ring of `cut` resampled to `n` points (detector frame) and its confidence; `None`
     /// when the plane misses the body.
     pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
         let h = self.surface.height();
-        let f = match cut.between {
-            Some(b) => self
-                .frame_between(cut.part, &b)
-                .unwrap_or_else(|| self.frame(cut.part, cut.anchor, cut.offset)),
-            None => self.frame(cut.part, cut.anchor, cut.offset),
-        };
+        let f = self.axis(cut.part).frame_at_s(self.cut_at(cut), 0.05 * h);
         let point = f.origin + f.world(&cut.shift) * h;
         let (frame, local) = match cut.facing {
             Some(g) => (self.frame(cut.part, g.at, 0.0), g.normal),

@@ -3,7 +3,7 @@
 //! the other 23 (its own sidecar stays hidden), and the command's errors.
 
 use super::Errors;
-use crate::common::{makehuman, populace, text};
+use crate::common::{makehuman, populace, root, text};
 use populace::io;
 use populace::landmarks::auto::{self, AutoConfig, convention::Convention};
 use populace::model::Model;
@@ -41,7 +41,7 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 }
 
 /// Learned from 23 annotated bodies, the convention places the contours nearer the given ones
-/// than the reference's alone does (measured: 99.2% full, 98.9% low within 20 mm and 15°,
+/// than the reference's alone does (measured: 99.8% full, 98.9% low within 20 mm and 15°,
 /// against 81.8% and 79.5% from the reference; BENCHMARKS.md, `## Automatic landmarks`).
 /// Still not every contour: the given planes of the 4-6-point contours vary from body to
 /// body by more than the bar (the low calf's leans 25-50° from the shin).
@@ -102,4 +102,52 @@ fn learning_from_annotated_models_by_command() {
         "{stderr}"
     );
     assert!(!dir.path().join("b1.json").exists());
+}
+
+/// A merged cut goes to the mean of its placements along the axis: its offset past its
+/// anchor, fractions of the way between two features, or both; a placement whose features the
+/// body lacks is left out.
+#[test]
+fn a_cut_goes_to_the_mean_of_its_placements() {
+    use populace::landmarks::auto::body::{Body, Feature, Part};
+    use populace::landmarks::auto::convention::{Along, Between};
+    let reference = io::load(root().join("samples/reference.glb")).unwrap();
+    let body = Body::analyze(&reference.mesh).unwrap();
+    let mut cut = Convention::from_model(&reference).unwrap().contours["l_calf"].clone();
+    let axis = body.axis(Part::LeftLeg);
+    let (ankle, knee) = (
+        axis.feature(Feature::Ankle).unwrap(),
+        axis.feature(Feature::Knee).unwrap(),
+    );
+    let h = body.surface.height();
+    let past = axis.feature(cut.anchor).unwrap() + cut.offset * h;
+    assert!(
+        cut.along.is_empty(),
+        "a single body's cut is placed by its offset"
+    );
+    assert_eq!(body.cut_at(&cut), past);
+    let quarter = Along::Between(Between {
+        from: Feature::Ankle,
+        to: Feature::Knee,
+        at: 0.25,
+    });
+    cut.along = vec![quarter];
+    let at_quarter = ankle + 0.25 * (knee - ankle);
+    assert!((body.cut_at(&cut) - at_quarter).abs() < 1e-12);
+    cut.along = vec![quarter, Along::Offset];
+    assert!((body.cut_at(&cut) - (at_quarter + past) / 2.0).abs() < 1e-12);
+    // The leg has no neck: that placement is left out.
+    let neck = Along::Between(Between {
+        from: Feature::Neck,
+        to: Feature::Knee,
+        at: 0.5,
+    });
+    cut.along = vec![neck, Along::Offset];
+    assert_eq!(body.cut_at(&cut), past);
+    // The ring is cut there.
+    cut.along = vec![quarter];
+    let (ring, _) = body.cut(&cut, 24).unwrap();
+    let centre = ring.iter().sum::<populace::geom::Vec3>() / ring.len() as populace::geom::Real;
+    let (s, _) = body.nearest_on(Part::LeftLeg, &centre);
+    assert!((s - at_quarter).abs() < 0.03 * h, "{s} vs {at_quarter}");
 }

@@ -246,7 +246,7 @@ impl Convention {
                             (g, along(frame.local(&plane.normal)))
                         })
                         .collect(),
-                    between: None,
+                    along: vec![],
                     facing: None,
                     trend: None,
                 },

@@ -175,7 +175,7 @@ mod tests {
             shift: [offset, 0.0, 0.0],
             spans: vec![],
             normals: vec![],
-            between: None,
+            along: vec![],
             facing: None,
             trend: None,
         }

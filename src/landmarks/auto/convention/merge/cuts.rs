@@ -5,14 +5,14 @@
 //! proportions, and the axis turns along the limb (at the ankle, into the foot). So the
 //! merge tries each way of placing the cut (the offset past its anchor, or a fraction of the
 //! way between two features) and each frame to give its normal in (at the cut, or at one of
-//! the part's features), predicts each body's cut from the others' (leave-one-out), and
-//! keeps the way with the smallest error. With enough bodies it also tries a line of the
+//! the part's features), and predicts each body's cut from the others' (leave-one-out). It
+//! keeps the frame with the smallest error and the mean of the two best placements. With enough bodies it also tries a line of the
 //! normal against each of the body's proportions (where a feature lies, as a fraction of the
 //! height): on the MakeHuman set the thigh, knee and upper-arm contours lean further the
 //! longer the legs are, and the mean leaves the shortest and the tallest bodies 15-21° off.
 
 use super::super::super::body::{Feature, Part};
-use super::super::{Between, Convention, Cut, Facing, Proportion, Trend};
+use super::super::{Along, Between, Convention, Cut, Facing, Proportion, Trend};
 use super::{majority, mean, mean_dir, mean3};
 use crate::geom::{Real, Vec3};
 
@@ -24,6 +24,9 @@ pub(super) const VOTERS: usize = 5;
 /// the MakeHuman bodies' contours worse than the mean did (leave-one-out, 95.1 against 96.8%
 /// and 97.7 against 98.1% of the full-topology planes within the bar), with 12 better.
 pub(super) const TREND_VOTERS: usize = 12;
+
+/// How many placements along the axis a merged cut averages.
+const PLACEMENTS: usize = 2;
 
 /// Features closer than this (fraction of height) on some body do not span a cut.
 const MIN_SPAN: Real = 0.02;
@@ -94,12 +97,17 @@ fn loo_rms(n: usize, value: impl Fn(usize) -> Real, err: impl Fn(usize, Real) ->
     (sq / n as Real).sqrt()
 }
 
-/// The pair of features whose fraction of the way places the bodies' cuts best along the
-/// axis (leave-one-out, in fractions of height), when it beats the offset past the anchor.
-fn choose_between(kept: &[&Cut]) -> Option<Between> {
+/// The placements whose distances along the axis are averaged: the best [`PLACEMENTS`] of
+/// the offset past the anchor and the fractions of the way between two features, by how
+/// well each predicts the bodies' cuts from the others' (leave-one-out, in fractions of
+/// height). Their mean misses by less than the best one alone: on the MakeHuman bodies
+/// (leave-one-out from 23) the tallest body's calves were 28 mm off with the best one, and
+/// the contour planes within the bar rose from 99.2 to 99.8% (full topology; 98.9% low
+/// either way). Three or four placements did no better.
+fn choose_along(kept: &[&Cut]) -> Vec<Along> {
     let n = kept.len();
     let offset = |i: usize| kept[i].offset;
-    let mut best = (loo_rms(n, offset, |i, m| offset(i) - m), None);
+    let mut ranked = vec![(loo_rms(n, offset, |i, m| offset(i) - m), Along::Offset)];
     let spans = per_feature(kept, |c| &c.spans);
     for (k, (from, a)) in spans.iter().enumerate() {
         for (to, b) in &spans[k + 1..] {
@@ -109,20 +117,13 @@ fn choose_between(kept: &[&Cut]) -> Option<Between> {
             // The cut lies `a` past `from` and `b` past `to`: a / (a - b) of the way.
             let frac = |i: usize| a[i] / (a[i] - b[i]);
             let rms = loo_rms(n, frac, |i, m| a[i] - m * (a[i] - b[i]));
-            if rms < best.0 {
-                let at = mean((0..n).map(frac));
-                best = (
-                    rms,
-                    Some(Between {
-                        from: *from,
-                        to: *to,
-                        at,
-                    }),
-                );
-            }
+            let at = mean((0..n).map(frac));
+            let (from, to) = (*from, *to);
+            ranked.push((rms, Along::Between(Between { from, to, at })));
         }
     }
-    best.1
+    ranked.sort_by(|x, y| x.0.total_cmp(&y.0));
+    ranked.into_iter().take(PLACEMENTS).map(|x| x.1).collect()
 }
 
 /// The mean angle (radians) between each signless unit normal and the mean of the others.
@@ -253,7 +254,7 @@ pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
             .into_iter()
             .map(|(f, v)| (f, mean_dir(&v, true)))
             .collect(),
-        between: if decides { choose_between(&kept) } else { None },
+        along: if decides { choose_along(&kept) } else { vec![] },
         facing,
         trend,
     }
@@ -327,7 +328,10 @@ mod tests {
     fn a_cut_is_placed_and_oriented_the_way_that_predicts_the_bodies() {
         let m = Convention::merge(&bodies(VOTERS), "five").unwrap();
         let k = &m.contours["calf"];
-        let b = k.between.unwrap();
+        // The fraction of the way predicts every body; the offset comes second.
+        let [Along::Between(b), Along::Offset] = k.along[..] else {
+            panic!("{:?}", k.along)
+        };
         assert_eq!((b.from, b.to), (Feature::Ankle, Feature::Knee));
         assert!((b.at - 0.4).abs() < 1e-12, "{b:?}");
         let f = k.facing.unwrap();
@@ -343,7 +347,7 @@ mod tests {
     fn too_few_bodies_or_a_better_offset_keep_the_plain_cut() {
         let m = Convention::merge(&bodies(VOTERS - 1), "four").unwrap();
         let k = &m.contours["calf"];
-        assert!(k.between.is_none() && k.facing.is_none());
+        assert!(k.along.is_empty() && k.facing.is_none());
         // Every body's cut the same distance past the ankle, normals agreeing at the cut.
         let mut same = bodies(VOTERS);
         for c in &mut same {
@@ -354,13 +358,14 @@ mod tests {
             k.normal = [1.0, 0.0, 0.0];
         }
         let k = &Convention::merge(&same, "same").unwrap().contours["calf"];
-        assert!(k.between.is_none() && k.facing.is_none(), "{k:?}");
+        assert!(matches!(k.along[..], [Along::Offset, _]), "{k:?}");
+        assert!(k.facing.is_none(), "{k:?}");
         // Features nearly on top of each other on one body do not span it.
         let mut close = bodies(VOTERS);
         let k = close[0].contours.get_mut("calf").unwrap();
         k.spans[1].1 = k.spans[0].1 - 0.5 * MIN_SPAN;
         let k = &Convention::merge(&close, "close").unwrap().contours["calf"];
-        assert!(k.between.is_none(), "{k:?}");
+        assert_eq!(k.along, [Along::Offset], "{k:?}");
     }
 
     #[test]
@@ -369,6 +374,6 @@ mod tests {
         v[2].contours.get_mut("calf").unwrap().spans.truncate(1);
         let k = &Convention::merge(&v, "x").unwrap().contours["calf"];
         assert_eq!(k.spans.len(), 1);
-        assert!(k.between.is_none());
+        assert_eq!(k.along, [Along::Offset]);
     }
 }
