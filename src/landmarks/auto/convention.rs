@@ -13,6 +13,7 @@ use crate::geom::Real;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+mod build;
 mod learn;
 mod merge;
 
@@ -80,7 +81,7 @@ pub struct Cut {
     /// How the plane faces, instead of `normal` in the frame at the cut.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub facing: Option<Facing>,
-    /// How the normal turns with the body's proportions.
+    /// How the normal turns with the body's build.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trend: Option<Trend>,
 }
@@ -115,29 +116,53 @@ pub struct Facing {
     pub normal: [Real; 3],
 }
 
-/// Where a feature lies on a body, as a fraction of its height: along a limb's axis from its
-/// extremity, or above the lowest point for the torso's. Bodies' proportions differ in these.
+/// A measurement of a body's build that does not depend on its scale, orientation or
+/// position. Bodies' contours lean with their build (see [`Cut::trend`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Proportion {
-    /// The part.
-    pub part: Part,
-    /// The feature.
-    pub feature: Feature,
-    /// Its distance, fraction of height.
-    pub at: Real,
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Measure {
+    /// Where a part's feature lies, fraction of height: along a limb's axis from its
+    /// extremity, or above the lowest point for the torso's.
+    Place {
+        /// The part.
+        part: Part,
+        /// The feature.
+        feature: Feature,
+    },
+    /// The torso's depth (front to back) `tenth` tenths of the way from the crotch to the
+    /// neck, fraction of height.
+    TorsoDepth {
+        /// Tenths of the way, 0-9.
+        tenth: u8,
+    },
+    /// The torso's depth over its width there.
+    TorsoShape {
+        /// Tenths of the way, 0-9.
+        tenth: u8,
+    },
 }
 
-/// A normal's change with one of the body's proportions: the normal used is the cut's (or
-/// its facing's) plus `slope` times the body's proportion less `mean`, made unit again.
+/// One measurement of a body.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Proportion {
+    /// What was measured.
+    pub of: Measure,
+    /// Its value.
+    pub value: Real,
+}
+
+/// A normal's change with one of the body's measurements: the normal used is the cut's (or
+/// its facing's) plus `slope` times the body's measurement less `mean`, made unit again.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Trend {
-    /// The part of the proportion.
-    pub part: Part,
-    /// The feature of the proportion.
-    pub feature: Feature,
-    /// The mean proportion of the bodies it was learned on.
+    /// The measurement.
+    pub by: Measure,
+    /// Its mean over the bodies the trend was learned on.
     pub mean: Real,
-    /// Change of the normal per unit of proportion, in the normal's frame.
+    /// Its least and greatest value on them: a body's measurement is brought into it, so
+    /// that the line is not followed past the bodies it was fitted to.
+    pub range: [Real; 2],
+    /// Change of the normal per unit of the measurement, in the normal's frame.
     pub slope: [Real; 3],
 }
 
@@ -150,7 +175,7 @@ pub struct Convention {
     pub landmarks: BTreeMap<String, Probe>,
     /// Contour cuts by name.
     pub contours: BTreeMap<String, Cut>,
-    /// The proportions of the body it was learned on (learned conventions; a merge learns
+    /// The measurements of the body it was learned on (learned conventions; a merge learns
     /// [`Cut::trend`] from them).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub build: Vec<Proportion>,

@@ -184,8 +184,11 @@ impl Body {
             None => (f, cut.normal),
         };
         let local = match cut.trend {
-            Some(t) => match self.proportion(t.part, t.feature) {
-                Some(x) => std::array::from_fn(|k| local[k] + t.slope[k] * (x - t.mean)),
+            Some(t) => match self.measure(&t.by) {
+                Some(x) => {
+                    let x = x.clamp(t.range[0], t.range[1]);
+                    std::array::from_fn(|k| local[k] + t.slope[k] * (x - t.mean))
+                }
                 None => local,
             },
             None => local,

@@ -41,7 +41,7 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 }
 
 /// Learned from 23 annotated bodies, the convention places the contours nearer the given ones
-/// than the reference's alone does (measured: 99.8% full, 98.9% low within 20 mm and 15°,
+/// than the reference's alone does (measured: 99.8% full, 99.1% low within 20 mm and 15°,
 /// against 81.8% and 79.5% from the reference; BENCHMARKS.md, `## Automatic landmarks`).
 /// Still not every contour: the given planes of the 4-6-point contours vary from body to
 /// body by more than the bar (the low calf's leans 25-50° from the shin).
@@ -150,4 +150,41 @@ fn a_cut_goes_to_the_mean_of_its_placements() {
     let centre = ring.iter().sum::<populace::geom::Vec3>() / ring.len() as populace::geom::Real;
     let (s, _) = body.nearest_on(Part::LeftLeg, &centre);
     assert!((s - at_quarter).abs() < 0.03 * h, "{s} vs {at_quarter}");
+}
+
+/// The build a merge learns trends from does not depend on where the body stands, which way
+/// it faces or its scale: the same measurements come out of the turned, scaled and moved
+/// body, and every one of them is there (each feature's place, the torso's depth and shape at
+/// ten levels).
+#[test]
+fn a_body_measures_the_same_turned_scaled_and_moved() {
+    use populace::geom::{Mat3, Real, Vec3};
+    use populace::landmarks::auto::body::Body;
+    let ex = io::load(root().join("samples/example_004.obj")).unwrap();
+    let body = Body::analyze(&ex.mesh).unwrap();
+    let base = body.build();
+    let places: usize = populace::landmarks::auto::convention::PARTS
+        .iter()
+        .map(|&p| body.axis(p).features.len())
+        .sum();
+    assert_eq!(base.len(), places + 20, "{base:?}");
+    for (deg, scale) in [(90.0, 1.0), (-135.0, 0.01), (170.0, 25.0)] {
+        let a: Real = deg * std::f64::consts::PI / 180.0;
+        let rot = Mat3::new(a.cos(), 0.0, a.sin(), 0.0, 1.0, 0.0, -a.sin(), 0.0, a.cos());
+        let mut m = ex.mesh.clone();
+        m.positions = m
+            .positions
+            .iter()
+            .map(|p| rot * p * scale + Vec3::new(3.0, -1.0, 2.0))
+            .collect();
+        let moved = Body::analyze(&m).unwrap().build();
+        assert_eq!(moved.len(), base.len());
+        for (p, q) in base.iter().zip(&moved) {
+            assert_eq!(p.of, q.of);
+            assert!(
+                (p.value - q.value).abs() < 2e-3,
+                "{deg} x{scale}: {p:?} vs {q:?}"
+            );
+        }
+    }
 }

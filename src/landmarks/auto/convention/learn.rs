@@ -2,7 +2,7 @@
 //! placed from the feature nearest to it, each contour a cut.
 
 use super::super::body::{Body, Feature, Frame, Part};
-use super::{Convention, Cut, PARTS, Probe, Proportion, anchor_of, is_extreme, part_of};
+use super::{Convention, Cut, PARTS, Probe, anchor_of, is_extreme, part_of};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::{Landmarks, Plane};
 use std::collections::BTreeMap;
@@ -119,36 +119,6 @@ impl Body {
             dir: f.local(&d),
             window,
         })
-    }
-
-    /// Where `part`'s feature `f` lies, fraction of height (see [`Proportion`]).
-    pub fn proportion(&self, part: Part, f: Feature) -> Option<Real> {
-        let s = &self.surface;
-        let base = if part == Part::Torso {
-            s.y_range[0]
-        } else {
-            0.0
-        };
-        Some((self.axis(part).feature(f)? - base) / s.height())
-    }
-
-    /// Every feature's [`Proportion`].
-    pub fn build(&self) -> Vec<Proportion> {
-        PARTS
-            .iter()
-            .flat_map(|&part| {
-                self.axis(part)
-                    .features
-                    .iter()
-                    .filter_map(move |&(feature, _)| {
-                        Some(Proportion {
-                            part,
-                            feature,
-                            at: self.proportion(part, feature)?,
-                        })
-                    })
-            })
-            .collect()
     }
 
     /// Area-weighted mean normal of the triangles within `radius` of `p`.

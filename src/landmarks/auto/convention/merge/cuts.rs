@@ -11,8 +11,8 @@
 //! height): on the MakeHuman set the thigh, knee and upper-arm contours lean further the
 //! longer the legs are, and the mean leaves the shortest and the tallest bodies 15-21° off.
 
-use super::super::super::body::{Feature, Part};
-use super::super::{Along, Between, Convention, Cut, Facing, Proportion, Trend};
+use super::super::super::body::Feature;
+use super::super::{Along, Between, Convention, Cut, Facing, Measure, Proportion, Trend};
 use super::{majority, mean, mean_dir, mean3};
 use crate::geom::{Real, Vec3};
 
@@ -39,12 +39,9 @@ pub(super) struct Voter<'a> {
     pub build: &'a [Proportion],
 }
 
-/// The proportion of `part`'s `feature` in `build`.
-fn proportion(build: &[Proportion], part: Part, feature: Feature) -> Option<Real> {
-    build
-        .iter()
-        .find(|p| p.part == part && p.feature == feature)
-        .map(|p| p.at)
+/// The value of measurement `m` in `build`.
+fn value(build: &[Proportion], m: &Measure) -> Option<Real> {
+    build.iter().find(|p| p.of == *m).map(|p| p.value)
 }
 
 /// The mean proportions of the conventions, for those every one of them has.
@@ -56,13 +53,11 @@ pub(super) fn mean_build(conventions: &[Convention]) -> Vec<Proportion> {
         .build
         .iter()
         .filter_map(|p| {
-            let all: Option<Vec<Real>> = conventions
-                .iter()
-                .map(|c| proportion(&c.build, p.part, p.feature))
-                .collect();
+            let all: Option<Vec<Real>> =
+                conventions.iter().map(|c| value(&c.build, &p.of)).collect();
             Some(Proportion {
-                at: mean(all?.into_iter()),
-                ..*p
+                of: p.of,
+                value: mean(all?.into_iter()),
             })
         })
         .collect()
@@ -162,15 +157,24 @@ fn line(x: &[Real], y: &[Vec3]) -> (Vec3, Vec3, Real) {
     (my, sxy / sxx.max(1e-18), mx)
 }
 
+/// The least and greatest of `x`.
+fn range(x: &[Real]) -> [Real; 2] {
+    x.iter()
+        .fold([Real::INFINITY, Real::NEG_INFINITY], |[lo, hi], &v| {
+            [lo.min(v), hi.max(v)]
+        })
+}
+
 /// The mean angle (radians) between each body's normal and the one the line through the
 /// others' normals against proportion `x` predicts for it.
 fn loo_trend_angle(x: &[Real], dirs: &[Vec3]) -> Real {
     let n = x.len();
     mean((0..n).map(|i| {
-        let others = |v: &[Real]| (0..n).filter(|&j| j != i).map(|j| v[j]).collect::<Vec<_>>();
+        let xs: Vec<Real> = (0..n).filter(|&j| j != i).map(|j| x[j]).collect();
         let ys: Vec<Vec3> = (0..n).filter(|&j| j != i).map(|j| dirs[j]).collect();
-        let (my, slope, mx) = line(&others(x), &ys);
-        let p = (my + slope * (x[i] - mx))
+        let (my, slope, mx) = line(&xs, &ys);
+        let [lo, hi] = range(&xs);
+        let p = (my + slope * (x[i].clamp(lo, hi) - mx))
             .try_normalize(1e-12)
             .unwrap_or(my);
         dirs[i].dot(&p).abs().min(1.0).acos()
@@ -196,10 +200,7 @@ fn choose_trend(kept: &[&Voter], facing: &Option<Facing>) -> Option<Trend> {
     let raw: Vec<[Real; 3]> = dirs.iter().map(|d| [d.x, d.y, d.z]).collect();
     let mut best = (loo_angle(&raw), None);
     for p in kept[0].build {
-        let Some(x): Option<Vec<Real>> = kept
-            .iter()
-            .map(|v| proportion(v.build, p.part, p.feature))
-            .collect()
+        let Some(x): Option<Vec<Real>> = kept.iter().map(|v| value(v.build, &p.of)).collect()
         else {
             continue;
         };
@@ -210,9 +211,9 @@ fn choose_trend(kept: &[&Voter], facing: &Option<Facing>) -> Option<Trend> {
             let (my, slope, mx) = line(&x, &dirs);
             let slope = slope / my.norm().max(1e-12);
             let trend = Trend {
-                part: p.part,
-                feature: p.feature,
+                by: p.of,
                 mean: mx,
+                range: range(&x),
                 slope: [slope.x, slope.y, slope.z],
             };
             best = (a, Some(trend));
@@ -262,9 +263,18 @@ pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
 
 #[cfg(test)]
 mod tests {
+    use super::super::super::super::body::Part;
     use super::super::super::Convention;
     use super::super::tests::{conv, cut};
     use super::*;
+
+    /// Where the legs end: what the bodies' normals lean with.
+    fn legs() -> Measure {
+        Measure::Place {
+            part: Part::LeftLeg,
+            feature: Feature::CrotchLevel,
+        }
+    }
 
     /// `k` bodies whose ankle-to-knee length varies, each cut 0.4 of the way up, with normals
     /// spread over 0.4 rad in the frame at the cut and over 0.04 rad in the knee's.
@@ -287,15 +297,13 @@ mod tests {
                 b.build = vec![
                     // Unrelated to the normals.
                     Proportion {
-                        part: Part::Torso,
-                        feature: Feature::Top,
-                        at: 1.0 + 0.01 * ((i * 7) % 5) as Real,
+                        of: Measure::TorsoDepth { tenth: 3 },
+                        value: 0.1 + 0.01 * ((i * 7) % 5) as Real,
                     },
                     // What they lean with.
                     Proportion {
-                        part: Part::LeftLeg,
-                        feature: Feature::CrotchLevel,
-                        at: 0.45 + 0.1 * x,
+                        of: legs(),
+                        value: 0.45 + 0.1 * x,
                     },
                 ];
                 b
@@ -308,8 +316,9 @@ mod tests {
         let m = Convention::merge(&bodies(TREND_VOTERS), "twelve").unwrap();
         let k = &m.contours["calf"];
         let t = k.trend.unwrap();
-        assert_eq!((t.part, t.feature), (Part::LeftLeg, Feature::CrotchLevel));
+        assert_eq!(t.by, legs());
         assert!((t.mean - 0.45).abs() < 1e-12, "{t:?}");
+        assert!((t.range[0] - 0.40).abs() < 1e-12 && (t.range[1] - 0.50).abs() < 1e-12);
         // The normal placed for the longest legs is the last body's, in the knee's frame.
         let f = k.facing.unwrap();
         assert_eq!(f.at, Feature::Knee);
@@ -321,7 +330,7 @@ mod tests {
         assert!(m.contours["calf"].trend.is_none());
         // The merged convention keeps the mean proportions.
         assert_eq!(m.build.len(), 2);
-        assert!((m.build[1].at - 0.45).abs() < 1e-12);
+        assert!((m.build[1].value - 0.45).abs() < 1e-12);
     }
 
     #[test]
