@@ -186,7 +186,8 @@ impl Body {
         let local = match cut.trend {
             Some(t) => match self.measure(&t.by) {
                 Some(x) => {
-                    let x = x.clamp(t.range[0], t.range[1]);
+                    // Not `clamp`: a range read from a file must not be able to panic.
+                    let x = x.max(t.range[0]).min(t.range[1]);
                     std::array::from_fn(|k| local[k] + t.slope[k] * (x - t.mean))
                 }
                 None => local,

@@ -174,7 +174,7 @@ fn loo_trend_angle(x: &[Real], dirs: &[Vec3]) -> Real {
         let ys: Vec<Vec3> = (0..n).filter(|&j| j != i).map(|j| dirs[j]).collect();
         let (my, slope, mx) = line(&xs, &ys);
         let [lo, hi] = range(&xs);
-        let p = (my + slope * (x[i].clamp(lo, hi) - mx))
+        let p = (my + slope * (x[i].max(lo).min(hi) - mx))
             .try_normalize(1e-12)
             .unwrap_or(my);
         dirs[i].dot(&p).abs().min(1.0).acos()
