@@ -1,5 +1,5 @@
-//! `populace landmarks EXAMPLE [--reference REF] [--learn-from MODEL...] [--transfer] --out
-//! SIDECAR`: automatic landmarks and contours.
+//! `populace landmarks EXAMPLE [--reference REF [--transfer | --by-shape]] [--learn-from
+//! MODEL...] --out SIDECAR`: automatic landmarks and contours.
 
 use super::{Outcome, out};
 use clap::Args;
@@ -31,10 +31,15 @@ pub struct LandmarksArgs {
     /// detected ones (needs a rigged reference).
     #[arg(long, requires = "reference")]
     transfer: bool,
+    /// Place the landmarks from the example's shape even when it has the reference's
+    /// topology (by default such an example gets the reference's landmarks and contours by
+    /// vertex index, exactly).
+    #[arg(long, requires = "reference")]
+    by_shape: bool,
     /// Where to write the landmarks sidecar (for example EXAMPLE.landmarks.json).
     #[arg(long)]
     out: PathBuf,
-    /// Points per contour ring (12 to 40).
+    /// Points per contour ring (12 to 40) where contours are cut from the shape.
     #[arg(long, default_value_t = 24)]
     contour_points: usize,
     /// Print the result as JSON instead of text.
@@ -65,14 +70,23 @@ pub fn run(args: &LandmarksArgs) -> Outcome {
             Ok(m)
         })
         .collect::<populace::error::Result<Vec<_>>>()?;
-    let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
-    let mut cfg = AutoConfig::from_models(&learn)?;
-    cfg.contour_points = args.contour_points;
-    let mut d = match (&reference, args.transfer) {
-        (Some(r), true) => auto::transfer(r, &example.mesh, &cfg, &Job::silent()),
-        _ => auto::detect(&example.mesh, &cfg),
-    }
-    .map_err(|e| e.in_file(&args.example))?;
+    let same = reference
+        .as_ref()
+        .filter(|_| !args.by_shape)
+        .and_then(|r| auto::by_index(r, &example.mesh));
+    let mut d = match same {
+        Some(d) => d,
+        None => {
+            let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
+            let mut cfg = AutoConfig::from_models(&learn)?;
+            cfg.contour_points = args.contour_points;
+            match (&reference, args.transfer) {
+                (Some(r), true) => auto::transfer(r, &example.mesh, &cfg, &Job::silent()),
+                _ => auto::detect(&example.mesh, &cfg),
+            }
+            .map_err(|e| e.in_file(&args.example))?
+        }
+    };
     if let Some(old) = &example.landmarks {
         d.landmarks.annotations = old.annotations.clone();
     }
@@ -111,6 +125,12 @@ fn report_text(args: &LandmarksArgs, d: &Detection) -> String {
         d.yaw_degrees(),
         d.height
     );
+    if d.method == "same topology" {
+        let _ = writeln!(
+            s,
+            "  it has the reference's topology: the reference's landmarks and contours were carried by vertex index (--by-shape places them from the shape instead)"
+        );
+    }
     for (name, c) in &d.confidence {
         let flag = if d.low.contains(name) { "  LOW" } else { "" };
         let _ = writeln!(s, "  {name:<12} {c:.2}{flag}");

@@ -50,7 +50,8 @@ pub struct FitReport {
     pub landmarks: usize,
     /// Contours used.
     pub contours: usize,
-    /// Where the example's landmarks came from (`sidecar` or `automatic`).
+    /// Where the example's landmarks came from: `sidecar`, `automatic` (detected), or `same
+    /// topology` (the reference's, by vertex index).
     pub landmark_source: String,
     /// Automatic landmarks and contours (`contour:NAME`) the detector is unsure of: worth
     /// checking by hand (empty for a sidecar).

@@ -18,6 +18,10 @@
 //! With a rigged reference, [`transfer`] also fits the reference's skeleton to the detected
 //! landmarks and carries the reference's own landmarks and contours over.
 //!
+//! An example that has the reference's topology (bodies exported from one base mesh) gets the
+//! reference's landmarks and contours by vertex index instead ([`by_index`]): exact, where
+//! any detection from the shape is not.
+//!
 //! [`Fallback`] is how the normalizer gets landmarks for an example that has none.
 //!
 //! [`edit`] has the operations a workstation needs to correct landmarks by hand.
@@ -32,12 +36,14 @@ pub mod normalize;
 pub mod place;
 pub mod profile;
 pub mod rings;
+pub mod same_topology;
 pub mod section;
 pub mod surface;
 pub mod torso;
 mod transfer;
 
 pub use normalize::Fallback;
+pub use same_topology::{by_index, same_topology};
 pub use transfer::transfer;
 
 use crate::error::{Error, Result};

@@ -25,6 +25,9 @@ pub struct Detected {
     learned: Vec<(u64, Arc<Convention>)>,
     /// Annotated examples that taught the convention (besides the reference).
     examples_taught: usize,
+    /// Whether the example has the reference's topology and got its landmarks by vertex
+    /// index ([`auto::by_index`]) rather than from its shape.
+    by_index: bool,
 }
 
 /// The cache key of a model's convention: its name, vertex count and landmarks.
@@ -78,6 +81,17 @@ impl Session {
             .map(|k| self.conventions.get(k).cloned())
             .collect();
         Ok(Box::new(move |job| {
+            // An example of the reference's own topology gets its landmarks exactly.
+            if let Some(found) = auto::by_index(&teachers[0], &model.mesh) {
+                return Ok(Outcome::Landmarks(Box::new(Detected {
+                    example: name,
+                    from: model,
+                    landmarks: found.landmarks,
+                    learned: vec![],
+                    examples_taught: 0,
+                    by_index: true,
+                })));
+            }
             let missing = known.iter().filter(|c| c.is_none()).count();
             job.progress(
                 0,
@@ -118,6 +132,7 @@ impl Session {
                 landmarks: found.landmarks,
                 learned,
                 examples_taught: teachers.len() - 1,
+                by_index: false,
             })))
         }))
     }
@@ -145,6 +160,9 @@ impl Session {
             .map(|l| l.annotations)
             .unwrap_or_default();
         let from = match d.examples_taught {
+            _ if d.by_index => {
+                "the reference's, by vertex index: it has the reference's topology".to_string()
+            }
             0 => "the reference's convention".to_string(),
             1 => "the convention of the reference and 1 annotated example".to_string(),
             n => format!("the convention of the reference and {n} annotated examples"),

@@ -15,6 +15,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 mod learn;
+mod same_topology;
 
 /// Per-name errors over a set of bodies.
 #[derive(Default)]
@@ -433,12 +434,14 @@ fn a_t_pose_gets_every_landmark() {
 
 /// `populace normalize` on an example whose sidecar is hidden (the OBJ copied alone) detects
 /// its landmarks, says so in the report with the unsure ones listed, and normalizes it about
-/// as well as with the given sidecar (same example, same run).
+/// as well as with the given sidecar (same example, same run). The example is of the dense
+/// topology: one of the low reference's own would get its landmarks by vertex index
+/// (`autolm/same_topology.rs`).
 #[test]
 fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     let Some(mh) = makehuman() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let given = mh.join("examples-low/body_021.obj");
+    let given = mh.join("examples/body_021.obj");
     std::fs::copy(&given, dir.path().join("bare.obj")).unwrap();
     assert!(!dir.path().join("bare.landmarks.json").exists());
     let r = mh.join("reference-low.glb");

@@ -238,3 +238,24 @@ fn a_right_click_on_the_preview_moves_the_selected_landmark_there() {
     a.act(Action::Quit);
     assert!(a.quit);
 }
+
+#[test]
+fn an_example_of_the_references_topology_gets_its_landmarks_by_index() {
+    let dir = project("lm_same_topology");
+    let reference = io::load(dir.join("reference.glb")).unwrap();
+    // The reference's own mesh, moved, as a bare example.
+    let mut bare = populace::model::Model::new("example_009", reference.mesh.clone());
+    for p in &mut bare.mesh.positions {
+        p.x += 0.5;
+    }
+    io::save(&bare, dir.join("example_009.obj")).unwrap();
+    let mut s = Session::open(&dir, None, &Job::silent()).unwrap();
+    detect(&mut s, "example_009");
+    let said = &s.log().last().unwrap().text;
+    assert!(said.contains("by vertex index"), "{said}");
+    let given = reference.landmarks.as_ref().unwrap();
+    assert_eq!(
+        landmark(&s, "example_009", "l_elbow"),
+        Some(given.landmarks["l_elbow"])
+    );
+}

@@ -1,6 +1,7 @@
 //! Automatic landmarks: detecting on a 13k-vertex and a 1.2k-vertex MakeHuman example (one
-//! core), the analysis alone, learning a convention (from the reference, and from 23 annotated examples), the transfer by a rough fit, and all 24
-//! examples on all cores.
+//! core), the analysis alone, learning a convention (from the reference, and from 23
+//! annotated examples), the transfer by a rough fit, the carry by vertex index onto an
+//! example of the reference's topology, and all 24 examples on all cores.
 
 use super::{Stats, measure};
 use populace::io;
@@ -55,6 +56,11 @@ pub fn run(data: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
                     .expect("transfers")
             })
         },
+    ));
+    out.push(measure(
+        "landmarks: by vertex index (13k ref onto a 13k example of its topology), 1 thread",
+        repeats,
+        || one.install(|| auto::by_index(&reference, &full.mesh).expect("same topology")),
     ));
     let mut st = measure(
         "landmarks: detect all 24 examples, all threads",

@@ -1,7 +1,8 @@
-//! The normalizer's fallback for examples without landmarks: detect them with the reference's
-//! own convention, then normalize, and say so in the report.
+//! The normalizer's fallback for examples without landmarks: carry the reference's by vertex
+//! index when the example has its topology, else detect them with the reference's own
+//! convention; then normalize, and say so in the report.
 
-use super::{AutoConfig, Detection, detect};
+use super::{AutoConfig, Detection, by_index, detect};
 use crate::error::{Error, Result};
 use crate::fit::{self, FitConfig, Normalized};
 use crate::job::Job;
@@ -46,7 +47,9 @@ impl<'a> Fallback<'a> {
             })
     }
 
-    /// Detects the landmarks of `example` when it has none (`None` when it has them).
+    /// The landmarks of `example` when it has none (`None` when it has them): the
+    /// reference's by vertex index when the example has its topology ([`by_index`]), else
+    /// detected.
     ///
     /// # Errors
     /// As [`Fallback::config`] and [`detect`]; the message names the example.
@@ -62,13 +65,17 @@ impl<'a> Fallback<'a> {
             },
             other => other,
         };
+        if let Some(d) = by_index(self.reference, &example.mesh) {
+            return Ok(Some(d));
+        }
         let cfg = self.config().map_err(named)?;
         detect(&example.mesh, cfg).map(Some).map_err(named)
     }
 
     /// [`fit::normalize`] of `example`; an example without landmarks gets detected ones, and
-    /// its report says `landmark_source: "automatic"` and lists the low-confidence landmarks
-    /// and contours (`contour:NAME`).
+    /// its report says `landmark_source: "automatic"` (or `"same topology"` when they were
+    /// carried by vertex index) and lists the low-confidence landmarks and contours
+    /// (`contour:NAME`).
     ///
     /// # Errors
     /// As [`Fallback::detect`] and [`fit::normalize`].
@@ -84,7 +91,11 @@ impl<'a> Fallback<'a> {
         let mut with = example.clone();
         with.landmarks = Some(d.landmarks);
         let mut n = fit::normalize(self.reference, &with, cfg, job)?;
-        n.report.landmark_source = "automatic".into();
+        n.report.landmark_source = match d.method.as_str() {
+            "same topology" => "same topology",
+            _ => "automatic",
+        }
+        .into();
         n.report.low_confidence = d.low;
         Ok(n)
     }
