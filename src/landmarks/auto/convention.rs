@@ -140,6 +140,12 @@ pub enum Measure {
         /// Tenths of the way, 0-9.
         tenth: u8,
     },
+    /// The body's height, in model units: the one measurement that is not a proportion.
+    /// On the MakeHuman set the low upper-arm contours lean with it (MakeHuman's height
+    /// changes the shape, not only the size); a trend keeps it within the range of the
+    /// bodies it was learned on, so bodies in other units lean at most like the tallest or
+    /// shortest of them.
+    Stature,
 }
 
 /// One measurement of a body.

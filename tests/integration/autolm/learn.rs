@@ -41,10 +41,10 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 }
 
 /// Learned from 23 annotated bodies, the convention places the contours nearer the given ones
-/// than the reference's alone does (measured: 99.8% full, 99.1% low within 20 mm and 15°,
+/// than the reference's alone does (measured: 99.8% full, 99.4% low within 20 mm and 15°,
 /// against 81.8% and 79.5% from the reference; BENCHMARKS.md, `## Automatic landmarks`).
-/// Still not every contour: the given planes of the 4-6-point contours vary from body to
-/// body by more than the bar (the low calf's leans 25-50° from the shin).
+/// Still not every contour: the given plane of the low chest's 5 points leans with the body's
+/// shape in a way no fit on the build predicts (`docs/analysis/contour_lean.py`).
 #[test]
 fn a_convention_learned_from_annotated_bodies_places_contours_nearer() {
     let Some(mh) = makehuman() else { return };
@@ -152,14 +152,15 @@ fn a_cut_goes_to_the_mean_of_its_placements() {
     assert!((s - at_quarter).abs() < 0.03 * h, "{s} vs {at_quarter}");
 }
 
-/// The build a merge learns trends from does not depend on where the body stands, which way
-/// it faces or its scale: the same measurements come out of the turned, scaled and moved
-/// body, and every one of them is there (each feature's place, the torso's depth and shape at
-/// ten levels).
+/// The build a merge learns trends from does not depend on where the body stands or which way
+/// it faces, and only its stature depends on its scale: the same measurements come out of the
+/// turned, scaled and moved body, and every one of them is there (each feature's place, the
+/// torso's depth and shape at ten levels, the stature).
 #[test]
 fn a_body_measures_the_same_turned_scaled_and_moved() {
     use populace::geom::{Mat3, Real, Vec3};
     use populace::landmarks::auto::body::Body;
+    use populace::landmarks::auto::convention::Measure;
     let ex = io::load(root().join("samples/example_004.obj")).unwrap();
     let body = Body::analyze(&ex.mesh).unwrap();
     let base = body.build();
@@ -167,7 +168,7 @@ fn a_body_measures_the_same_turned_scaled_and_moved() {
         .iter()
         .map(|&p| body.axis(p).features.len())
         .sum();
-    assert_eq!(base.len(), places + 20, "{base:?}");
+    assert_eq!(base.len(), places + 21, "{base:?}");
     for (deg, scale) in [(90.0, 1.0), (-135.0, 0.01), (170.0, 25.0)] {
         let a: Real = deg * std::f64::consts::PI / 180.0;
         let rot = Mat3::new(a.cos(), 0.0, a.sin(), 0.0, 1.0, 0.0, -a.sin(), 0.0, a.cos());
@@ -181,8 +182,12 @@ fn a_body_measures_the_same_turned_scaled_and_moved() {
         assert_eq!(moved.len(), base.len());
         for (p, q) in base.iter().zip(&moved) {
             assert_eq!(p.of, q.of);
+            let (want, tol) = match p.of {
+                Measure::Stature => (p.value * scale, 1e-3 * p.value * scale),
+                _ => (p.value, 2e-3),
+            };
             assert!(
-                (p.value - q.value).abs() < 2e-3,
+                (want - q.value).abs() < tol,
                 "{deg} x{scale}: {p:?} vs {q:?}"
             );
         }

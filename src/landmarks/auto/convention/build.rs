@@ -1,5 +1,5 @@
 //! Measuring a body's build: where its features lie and the torso's depth and shape, each
-//! free of the body's scale, orientation and position.
+//! free of the body's scale, orientation and position, and its stature.
 
 use super::super::body::{Body, Feature, Part};
 use super::{Measure, PARTS, Proportion};
@@ -24,6 +24,7 @@ impl Body {
                 Some((self.axis(part).feature(feature)? - base) / h)
             }
             Measure::TorsoDepth { tenth } => Some(self.torso_extent(tenth)?.0 / h),
+            Measure::Stature => Some(h),
             Measure::TorsoShape { tenth } => {
                 let (depth, width) = self.torso_extent(tenth)?;
                 (width > 0.0).then(|| depth / width)
@@ -64,6 +65,7 @@ impl Body {
             .flat_map(|tenth| [Measure::TorsoDepth { tenth }, Measure::TorsoShape { tenth }]);
         places
             .chain(torso)
+            .chain([Measure::Stature])
             .filter_map(|of| {
                 Some(Proportion {
                     of,
