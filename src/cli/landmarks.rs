@@ -1,5 +1,5 @@
-//! `populace landmarks EXAMPLE [--reference REF [--transfer | --by-shape]] [--learn-from
-//! MODEL...] --out SIDECAR`: automatic landmarks and contours.
+//! `populace landmarks EXAMPLE [--reference REF [--transfer]] [--learn-from MODEL...]
+//! [--by-shape] --out SIDECAR`: automatic landmarks and contours.
 
 use super::{Outcome, out};
 use clap::Args;
@@ -31,10 +31,10 @@ pub struct LandmarksArgs {
     /// detected ones (needs a rigged reference).
     #[arg(long, requires = "reference")]
     transfer: bool,
-    /// Place the landmarks from the example's shape even when it has the reference's
-    /// topology (by default such an example gets the reference's landmarks and contours by
-    /// vertex index, exactly).
-    #[arg(long, requires = "reference")]
+    /// Place the landmarks from the example's shape even when it has the topology of the
+    /// reference or of an annotated model (by default such an example gets that model's
+    /// landmarks and contours by vertex index, exactly: the reference's first).
+    #[arg(long)]
     by_shape: bool,
     /// Where to write the landmarks sidecar (for example EXAMPLE.landmarks.json).
     #[arg(long)]
@@ -70,14 +70,15 @@ pub fn run(args: &LandmarksArgs) -> Outcome {
             Ok(m)
         })
         .collect::<populace::error::Result<Vec<_>>>()?;
-    let same = reference
-        .as_ref()
+    let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
+    let same = learn
+        .iter()
         .filter(|_| !args.by_shape)
-        .and_then(|r| auto::by_index(r, &example.mesh));
+        .find_map(|m| Some((m.name.clone(), auto::by_index(m, &example.mesh)?)));
+    let carried_from = same.as_ref().map(|(name, _)| name.clone());
     let mut d = match same {
-        Some(d) => d,
+        Some((_, d)) => d,
         None => {
-            let learn: Vec<&Model> = reference.iter().chain(&annotated).collect();
             let mut cfg = AutoConfig::from_models(&learn)?;
             cfg.contour_points = args.contour_points;
             match (&reference, args.transfer) {
@@ -94,7 +95,7 @@ pub fn run(args: &LandmarksArgs) -> Outcome {
     if args.json {
         out(&(serde_json::to_string_pretty(&report_json(args, &d))? + "\n"))
     } else {
-        out(&report_text(args, &d))
+        out(&report_text(args, &d, carried_from.as_deref()))
     }
 }
 
@@ -113,7 +114,7 @@ fn report_json(args: &LandmarksArgs, d: &Detection) -> serde_json::Value {
     })
 }
 
-fn report_text(args: &LandmarksArgs, d: &Detection) -> String {
+fn report_text(args: &LandmarksArgs, d: &Detection, carried_from: Option<&str>) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -125,10 +126,10 @@ fn report_text(args: &LandmarksArgs, d: &Detection) -> String {
         d.yaw_degrees(),
         d.height
     );
-    if d.method == "same topology" {
+    if let Some(m) = carried_from {
         let _ = writeln!(
             s,
-            "  it has the reference's topology: the reference's landmarks and contours were carried by vertex index (--by-shape places them from the shape instead)"
+            "  it has the topology of {m}: its landmarks and contours were carried by vertex index (--by-shape places them from the shape instead)"
         );
     }
     for (name, c) in &d.confidence {

@@ -11,9 +11,19 @@ use crate::model::Model;
 use rhai::{Array, Dynamic, Map};
 use std::sync::Arc;
 
-/// The detector's settings from the options (the convention learned once) and, for
-/// `transfer`, the rigged reference.
-fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>)> {
+/// How the options say to place landmarks.
+struct Settings {
+    /// The detector's settings (the convention learned once).
+    cfg: AutoConfig,
+    /// For `transfer`, the rigged reference.
+    rigged: Option<Arc<Model>>,
+    /// The models (the reference first) whose landmarks a model of their topology gets by
+    /// vertex index; empty with `by_shape`.
+    carry: Vec<Arc<Model>>,
+}
+
+/// The settings of `opts`.
+fn settings(c: &Ctx, opts: &Map) -> ScriptResult<Settings> {
     let mut o = Opts::new(opts, "detect_landmarks");
     let reference = match o.value("reference") {
         None => None,
@@ -39,6 +49,7 @@ fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>
         }
     };
     let transfer = o.bool("transfer")?.unwrap_or(false);
+    let by_shape = o.bool("by_shape")?.unwrap_or(false);
     let points = o.usize("contour_points")?;
     o.finish()?;
     let teachers: Vec<&Model> = reference
@@ -47,6 +58,14 @@ fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>
         .map(|m| m.model.as_ref())
         .collect();
     let mut cfg = core(AutoConfig::from_models(&teachers))?;
+    let carry = match by_shape {
+        true => vec![],
+        false => reference
+            .iter()
+            .chain(&learn_from)
+            .map(|m| m.model.clone())
+            .collect(),
+    };
     if let Some(n) = points {
         cfg.contour_points = n;
     }
@@ -64,21 +83,29 @@ fn settings(c: &Ctx, opts: &Map) -> ScriptResult<(AutoConfig, Option<Arc<Model>>
         }
         (_, false) => None,
     };
-    Ok((cfg, rigged))
+    Ok(Settings { cfg, rigged, carry })
 }
 
 /// One model's detection as the script's result map.
-fn detect_one(
-    c: &Ctx,
-    model: &ScriptModel,
-    cfg: &AutoConfig,
-    transfer: Option<&Model>,
-) -> crate::Result<Map> {
-    let d = match transfer {
-        Some(r) => auto::transfer(r, &model.model.mesh, cfg, &c.job()),
-        None => auto::detect(&model.model.mesh, cfg),
-    }
-    .map_err(|e| e.in_file(&model.model.name))?;
+fn detect_one(c: &Ctx, model: &ScriptModel, set: &Settings) -> crate::Result<Map> {
+    let mesh = &model.model.mesh;
+    let carried = set.carry.iter().find_map(|t| {
+        Some((
+            format!("{} (by vertex index)", t.name),
+            auto::by_index(t, mesh)?,
+        ))
+    });
+    let (convention, d) = match carried {
+        Some(found) => found,
+        None => (
+            set.cfg.convention.source.clone(),
+            match &set.rigged {
+                Some(r) => auto::transfer(r, mesh, &set.cfg, &c.job()),
+                None => auto::detect(mesh, &set.cfg),
+            }
+            .map_err(|e| e.in_file(&model.model.name))?,
+        ),
+    };
     let mut m = (*model.model).clone();
     let mut lm = d.landmarks.clone();
     if let Some(old) = &m.landmarks {
@@ -98,10 +125,7 @@ fn detect_one(
         Dynamic::from_array(d.low.iter().cloned().map(Dynamic::from).collect()),
     );
     out.insert("method".into(), Dynamic::from(d.method.clone()));
-    out.insert(
-        "convention".into(),
-        Dynamic::from(cfg.convention.source.clone()),
-    );
+    out.insert("convention".into(), Dynamic::from(convention));
     out.insert("yaw_deg".into(), Dynamic::from(d.yaw_degrees()));
     out.insert("height_m".into(), Dynamic::from(d.height));
     out.insert(
@@ -112,14 +136,14 @@ fn detect_one(
 }
 
 fn detect(c: &Ctx, model: ScriptModel, opts: Map) -> ScriptResult<Map> {
-    let (cfg, rigged) = settings(c, &opts)?;
-    core(detect_one(c, &model, &cfg, rigged.as_deref()))
+    let set = settings(c, &opts)?;
+    core(detect_one(c, &model, &set))
 }
 
 /// Every model of `models` (models or paths), the convention learned once, in parallel.
 fn detect_all(c: &Ctx, models: Array, opts: Map) -> ScriptResult<Array> {
     use rayon::prelude::*;
-    let (cfg, rigged) = settings(c, &opts)?;
+    let set = settings(c, &opts)?;
     let models = models_of(c, &models, "detect_landmarks models")?;
     let job = c.job();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -127,7 +151,7 @@ fn detect_all(c: &Ctx, models: Array, opts: Map) -> ScriptResult<Array> {
         .par_iter()
         .map(|m| {
             job.check()?;
-            let r = detect_one(c, m, &cfg, rigged.as_deref());
+            let r = detect_one(c, m, &set);
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             job.progress(n, models.len(), format!("landmarks of {}", m.model.name));
             r
@@ -146,7 +170,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "detect_landmarks",
         ["model", "options"],
-        "Places the standard landmarks and contours on a humanoid (rough A- or T-pose, +Y up, any turn about +Y, scale and topology), as `populace landmarks` does. Returns `#{model, low_confidence, method, convention, yaw_deg, height_m, confidence}`: `model` carries them (and keeps its annotations; `export` writes the sidecar); `low_confidence` lists what to check by hand. Options: `reference` (a model whose convention to follow; default the built-in MakeHuman one), `learn_from` (annotated models or paths whose conventions are learned and merged with the reference's), `transfer` (carry the reference's own landmarks over by a rough skeleton fit; needs a rigged reference), `contour_points` (12 to 40, default 24).",
+        "Places the standard landmarks and contours on a humanoid (rough A- or T-pose, +Y up, any turn about +Y, scale and topology), as `populace landmarks` does. Returns `#{model, low_confidence, method, convention, yaw_deg, height_m, confidence}`: `model` carries them (and keeps its annotations; `export` writes the sidecar); `low_confidence` lists what to check by hand. Options: `reference` (a model whose convention to follow; default the built-in MakeHuman one), `learn_from` (annotated models or paths whose conventions are learned and merged with the reference's), `transfer` (carry the reference's own landmarks over by a rough skeleton fit; needs a rigged reference), `by_shape` (place them from the shape even for a model of the reference's or an annotated model's topology, which by default gets that model's landmarks by vertex index, method `same topology`), `contour_points` (12 to 40, default 24).",
         move |m: ScriptModel, o: Map| detect(&c, m, o),
     );
     let c = ctx.clone();

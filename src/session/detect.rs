@@ -25,9 +25,9 @@ pub struct Detected {
     learned: Vec<(u64, Arc<Convention>)>,
     /// Annotated examples that taught the convention (besides the reference).
     examples_taught: usize,
-    /// Whether the example has the reference's topology and got its landmarks by vertex
-    /// index ([`auto::by_index`]) rather than from its shape.
-    by_index: bool,
+    /// The teacher whose topology the example has and whose landmarks it got by vertex
+    /// index ([`auto::by_index`]), rather than from its shape.
+    by_index: Option<String>,
 }
 
 /// The cache key of a model's convention: its name, vertex count and landmarks.
@@ -81,15 +81,19 @@ impl Session {
             .map(|k| self.conventions.get(k).cloned())
             .collect();
         Ok(Box::new(move |job| {
-            // An example of the reference's own topology gets its landmarks exactly.
-            if let Some(found) = auto::by_index(&teachers[0], &model.mesh) {
+            // An example of a teacher's topology (the reference's first) gets its
+            // landmarks exactly.
+            let same = teachers
+                .iter()
+                .find_map(|t| Some((t.name.clone(), auto::by_index(t, &model.mesh)?)));
+            if let Some((teacher, found)) = same {
                 return Ok(Outcome::Landmarks(Box::new(Detected {
                     example: name,
                     from: model,
                     landmarks: found.landmarks,
                     learned: vec![],
                     examples_taught: 0,
-                    by_index: true,
+                    by_index: Some(teacher),
                 })));
             }
             let missing = known.iter().filter(|c| c.is_none()).count();
@@ -132,7 +136,7 @@ impl Session {
                 landmarks: found.landmarks,
                 learned,
                 examples_taught: teachers.len() - 1,
-                by_index: false,
+                by_index: None,
             })))
         }))
     }
@@ -159,13 +163,11 @@ impl Session {
             .take()
             .map(|l| l.annotations)
             .unwrap_or_default();
-        let from = match d.examples_taught {
-            _ if d.by_index => {
-                "the reference's, by vertex index: it has the reference's topology".to_string()
-            }
-            0 => "the reference's convention".to_string(),
-            1 => "the convention of the reference and 1 annotated example".to_string(),
-            n => format!("the convention of the reference and {n} annotated examples"),
+        let from = match (&d.by_index, d.examples_taught) {
+            (Some(t), _) => format!("{t}'s, by vertex index: it has the topology of {t}"),
+            (None, 0) => "the reference's convention".to_string(),
+            (None, 1) => "the convention of the reference and 1 annotated example".to_string(),
+            (None, n) => format!("the convention of the reference and {n} annotated examples"),
         };
         let said = format!(
             "{name}: {} landmarks and {} contours placed automatically ({from})",

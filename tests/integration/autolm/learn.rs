@@ -64,7 +64,9 @@ fn learning_from_annotated_models_by_command() {
     let annotated: Vec<String> = (1..4)
         .map(|i| low.join(format!("body_{i:03}.obj")).display().to_string())
         .collect();
-    let example = low.join("body_000.obj").display().to_string();
+    // Of the other topology: one of the annotated bodies' own would get the first one's
+    // landmarks by vertex index (`same_topology.rs`).
+    let example = mh.join("examples/body_000.obj").display().to_string();
     let mut args = vec!["landmarks", &example, "--out", "b0.json", "--json"];
     args.push("--learn-from");
     args.extend(annotated.iter().map(String::as_str));

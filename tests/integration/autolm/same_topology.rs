@@ -74,6 +74,27 @@ fn the_command_and_the_normalizer_carry_landmarks_by_index() {
     let e = lm.point("l_knee", &m.mesh.positions).unwrap()
         - truth.point("l_knee", &given.mesh.positions).unwrap();
     assert!(e.norm() < 1e-5, "{e:?}");
+    // An annotated body of the same mesh does the same without a reference: its sidecar's
+    // points sit on its vertices, so they land on the same vertices of the example.
+    let other = mh.join("examples-low/body_006.obj");
+    let o = populace(
+        dir.path(),
+        &[
+            "landmarks",
+            ex_s,
+            "--learn-from",
+            other.to_str().unwrap(),
+            "--out",
+            "c.json",
+        ],
+    );
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("topology of body_006"), "{stdout}");
+    let c = io::sidecar::read(&dir.path().join("c.json")).unwrap();
+    let e = c.point("l_knee", &m.mesh.positions).unwrap()
+        - truth.point("l_knee", &given.mesh.positions).unwrap();
+    assert!(e.norm() < 1e-5, "{e:?}");
     // --by-shape detects from the shape instead.
     let mut args = base.to_vec();
     args.extend(["--by-shape", "--json"]);

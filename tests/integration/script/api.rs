@@ -60,6 +60,10 @@ let both = detect_landmarks([bare, `${samples}/example_005.obj`], #{learn_from: 
 check(both.len() == 2 && both[1].model.name == "example_005" && both[0].convention == "example_003", "array form");
 let t = detect_landmarks(bare, #{reference: r, transfer: true});
 check(t.method == "transferred" && t.model.landmarks.len() == 22, "transfer");
+// A model of the reference's own mesh gets its landmarks by vertex index, unless by_shape.
+let s = detect_landmarks(p, #{reference: r});
+check(s.method == "same topology" && s.convention == "reference (by vertex index)" && s.model.landmarks.len() == 22, `${s.method} ${s.convention}`);
+check(detect_landmarks(r, #{reference: r, by_shape: true}).method == "detected", "by_shape");
 check(help("load").contains("load(path: string) -> Model"), "help(name)");
 check(help().contains("synthesize_y(db: Db, y: array) -> Model"), "help()");
 print(`${r}`);
