@@ -1,4 +1,5 @@
-//! Landmarks carried by vertex index onto an example that has the reference's topology.
+//! Landmarks carried by vertex index onto an example that has the topology of a reference or
+//! of a body annotated by hand.
 //!
 //! Bodies exported from one base mesh (MakeHuman's, a studio's own) share its vertices and
 //! faces: vertex `i` is the same place on every body, whatever its shape and pose. There the
@@ -49,11 +50,11 @@ pub fn same_topology(reference: &Mesh, mesh: &Mesh) -> bool {
 /// as a triangle's three vertex indices and weights.
 type Barycentric = ([u32; 3], [Real; 3]);
 
-/// The reference's landmarks and contours on `mesh`, which has its topology
-/// ([`same_topology`]): those given by vertex keep their vertices; those given as points
-/// keep their place on the reference's surface (the same triangle's vertices, with the same
-/// weights). Every confidence is 1. `None` when the topologies differ or the reference has no
-/// landmarks.
+/// The landmarks and contours of `reference` (a reference, or any body annotated by hand) on
+/// `mesh`, which has its topology ([`same_topology`]): those given by vertex keep their
+/// vertices; those given as points keep their place on the reference's surface (the same
+/// triangle's vertices, with the same weights). Every confidence is 1. `None` when the
+/// topologies differ or the reference has no landmarks.
 ///
 /// # Performance
 /// [`same_topology`] plus, when the reference has landmarks given as points, a bounding

@@ -22,6 +22,15 @@ pub struct Slice {
     pub x_range: [Real; 2],
 }
 
+impl Slice {
+    /// The slice of `slices` nearest height `y`; `None` when there are none.
+    pub fn nearest(slices: &[Slice], y: Real) -> Option<&Slice> {
+        slices
+            .iter()
+            .min_by(|a, b| (a.y - y).abs().total_cmp(&(b.y - y).abs()))
+    }
+}
+
 /// The torso's features.
 #[derive(Debug, Clone)]
 pub struct Torso {
@@ -278,10 +287,7 @@ fn find_axilla(
     let sign = if side == 0 { 1.0 } else { -1.0 };
     // A little below the join the torso and the arm are separate pieces.
     let yb = ya - 0.03 * h;
-    let sl = slices
-        .iter()
-        .min_by(|a, b| (a.y - yb).abs().total_cmp(&(b.y - yb).abs()))
-        .expect("slices exist");
+    let sl = Slice::nearest(slices, yb).expect("slices exist");
     let plane = Plane {
         point: sl.piece.centroid,
         normal: Vec3::y(),

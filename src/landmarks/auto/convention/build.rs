@@ -2,6 +2,7 @@
 //! free of the body's scale, orientation and position, and its stature.
 
 use super::super::body::{Body, Feature, Part};
+use super::super::torso::Slice;
 use super::{Measure, PARTS, Proportion};
 use crate::geom::Real;
 
@@ -38,11 +39,7 @@ impl Body {
         let a = self.axis(Part::Torso);
         let (crotch, neck) = (a.feature(Feature::Crotch)?, a.feature(Feature::Neck)?);
         let y = crotch + (neck - crotch) * Real::from(tenth) / Real::from(TENTHS);
-        let slice = self
-            .torso
-            .slices
-            .iter()
-            .min_by(|p, q| (p.y - y).abs().total_cmp(&(q.y - y).abs()))?;
+        let slice = Slice::nearest(&self.torso.slices, y)?;
         let (lo, hi) = slice
             .piece
             .points
