@@ -1,57 +1,67 @@
-"""Whether the low chest's given plane could be found from the surface itself.
+"""Whether the low chest's given plane could be read off the body's surface.
 
-The low chest contour is five vertices across the front of the chest, in a shallow V; the
+The low chest contour is five vertices in a shallow V across the front of the chest, so the
 plane fitted to them is set by a few millimetres of depth between the middle and the sides.
-This script places each body's five points (at rest, truth/NAME.rest-low.obj) where the
-other 23 bodies put theirs (x as a fraction of the half shoulder width, y as a fraction of
-crotch-to-nape), takes the surface's front-most depth there, and fits the plane. It prints,
-per body, the angle (degrees) to the given plane, and beside it the angle of the mean of the
-other 23 normals. Usage: python3 docs/analysis/chest_projection.py   (needs numpy)
+For each body at rest (truth/NAME.rest-low.obj) this places the five points where the other
+23 bodies put theirs (x as a fraction of half the shoulder width, y as a fraction of crotch to
+nape), takes the front of the surface there, and fits the plane. It prints per body the
+angle (degrees) between that plane and the given one, beside the angle of the mean of the
+other 23 bodies' normals, and the largest of each.
+Usage: python3 docs/analysis/chest_projection.py   (needs numpy)
 """
-import json, numpy as np
-from pathlib import Path
-MH=Path(__file__).resolve().parents[2]/'../shared/data/makehuman'
-ref=json.loads((MH/'reference-low.landmarks.json').read_text())
-def load(p):
-    v=[];f=[]
-    for l in open(p):
-        if l.startswith('v '): v.append([float(t) for t in l.split()[1:4]])
-        elif l.startswith('f '):
-            ids=[int(t.split('/')[0])-1 for t in l.split()[1:]]
-            for k in range(1,len(ids)-1): f.append([ids[0],ids[k],ids[k+1]])
-    return np.array(v),np.array(f)
-lm={k:v['vertex'] for k,v in ref['landmarks'].items()}
-ids=ref['contours']['chest']['vertices']
-def normal(p): return np.linalg.svd(p-p.mean(0))[2][2]
-def ang(a,b): return np.degrees(np.arccos(min(1,abs(a@b))))
-B=[load(MH/f'truth/body_{i:03d}.rest-low.obj') for i in range(24)]
+import json
+
+import numpy as np
+
+from mh import MH, angle, normal, read_obj
+
+ref = json.loads((MH / "reference-low.landmarks.json").read_text())
+landmark = {k: v["vertex"] for k, v in ref["landmarks"].items()}
+chest = ref["contours"]["chest"]["vertices"]
+bodies = [read_obj(MH / f"truth/body_{i:03d}.rest-low.obj") for i in range(24)]
+
+
 def frame(v):
-    y0=v[lm['crotch'],1]; y1=v[lm['nape'],1]; xs=abs(v[lm['l_shoulder'],0]-v[lm['r_shoulder'],0])/2
-    return y0,y1,xs
-def front_z(v,f,x,y):
-    a,b,c=v[f[:,0]],v[f[:,1]],v[f[:,2]]
-    d=(b[:,1]-c[:,1])*(a[:,0]-c[:,0])+(c[:,0]-b[:,0])*(a[:,1]-c[:,1])
-    ok=np.abs(d)>1e-12
-    l1=((b[:,1]-c[:,1])*(x-c[:,0])+(c[:,0]-b[:,0])*(y-c[:,1]))/np.where(ok,d,1)
-    l2=((c[:,1]-a[:,1])*(x-c[:,0])+(a[:,0]-c[:,0])*(y-c[:,1]))/np.where(ok,d,1)
-    l3=1-l1-l2
-    inside=ok&(l1>=-1e-9)&(l2>=-1e-9)&(l3>=-1e-9)
-    z=l1*a[:,2]+l2*b[:,2]+l3*c[:,2]
+    """Crotch height, nape height and half the shoulder width of a body at rest."""
+    half_width = abs(v[landmark["l_shoulder"], 0] - v[landmark["r_shoulder"], 0]) / 2
+    return v[landmark["crotch"], 1], v[landmark["nape"], 1], half_width
+
+
+def front(v, tri, x, y):
+    """The largest z (the front, +Z) of the surface at (x, y), or NaN off the body."""
+    a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+    d = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
+    ok = np.abs(d) > 1e-12
+    d = np.where(ok, d, 1.0)
+    wa = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / d
+    wb = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / d
+    wc = 1.0 - wa - wb
+    inside = ok & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9)
+    z = wa * a[:, 2] + wb * b[:, 2] + wc * c[:, 2]
     return z[inside].max() if inside.any() else np.nan
-# normalized coords of the points
-N=[]
-for v,f in B:
-    y0,y1,xs=frame(v); p=v[ids]
-    N.append(np.c_[p[:,0]/xs,(p[:,1]-y0)/(y1-y0)])
-N=np.array(N)
-worst=[];worstm=[]
-for i,(v,f) in enumerate(B):
-    pred=np.delete(N,i,0).mean(0)
-    y0,y1,xs=frame(v)
-    pts=np.array([[x*xs,y0+yy*(y1-y0),0] for x,yy in pred])
-    for k in range(5): pts[k,2]=front_z(v,f,pts[k,0],pts[k,1])
-    g=normal(v[ids]); e=ang(normal(pts),g)
-    nm=np.array([normal(B[j][0][ids]) for j in range(24) if j!=i]); nm=nm*np.sign(nm[:,2:3]); m=nm.mean(0); m/=np.linalg.norm(m)
-    worst.append(e); worstm.append(ang(m,g))
-    print(i, round(e,1), round(worstm[-1],1))
-print('max proj',max(worst),'max mean',max(worstm))
+
+
+# Each body's five points in its own frame.
+placed = []
+for v, _ in bodies:
+    y0, y1, half_width = frame(v)
+    p = v[chest]
+    placed.append(np.c_[p[:, 0] / half_width, (p[:, 1] - y0) / (y1 - y0)])
+placed = np.array(placed)
+normals = np.array([normal(v[chest]) for v, _ in bodies])
+normals *= np.sign(normals[:, 2:3])
+
+print("body  surface  mean of the others   (degrees from the given plane)")
+worst_surface = worst_mean = 0.0
+for i, (v, tri) in enumerate(bodies):
+    y0, y1, half_width = frame(v)
+    guess = np.delete(placed, i, 0).mean(0)
+    points = np.array([[x * half_width, y0 + f * (y1 - y0), 0.0] for x, f in guess])
+    for p in points:
+        p[2] = front(v, tri, p[0], p[1])
+    given = normals[i]
+    surface = angle(normal(points), given)
+    mean = angle(np.delete(normals, i, 0).mean(0), given)
+    worst_surface, worst_mean = max(worst_surface, surface), max(worst_mean, mean)
+    print(f"{i:4d} {surface:8.1f} {mean:8.1f}")
+print(f"worst {worst_surface:7.1f} {worst_mean:8.1f}")

@@ -12,32 +12,17 @@ Usage: python3 docs/analysis/contour_lean.py [low|full]   (needs numpy)
 """
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-MH = Path(__file__).resolve().parents[2] / "../shared/data/makehuman"
+from mh import MH, angle, normal, read_obj
+
 low = (sys.argv[1:] or ["low"])[0] == "low"
 ref = json.loads((MH / ("reference-low" if low else "reference")).with_suffix(".landmarks.json").read_text())
 bodies = json.loads((MH / "manifest.json").read_text())["bodies"]
 keys = ["gender", "age", "muscle", "weight", "height", "proportions"]
 M = np.array([[b["macro"][k] for k in keys] for b in bodies])
-
-
-def vertices(path):
-    with open(path) as f:
-        return np.array([[float(t) for t in l.split()[1:4]] for l in f if l.startswith("v ")])
-
-
-rest = [vertices(MH / f"truth/body_{i:03d}.rest{'-low' if low else ''}.obj") for i in range(24)]
-
-
-def normal(p):
-    return np.linalg.svd(p - p.mean(0))[2][2]
-
-
-def angle(a, b):
-    return np.degrees(np.arccos(min(1.0, abs(a @ b) / np.linalg.norm(a) / np.linalg.norm(b))))
+rest = [read_obj(MH / f"truth/body_{i:03d}.rest{'-low' if low else ''}.obj")[0] for i in range(24)]
 
 
 print(f"{'contour':12} {'mean':>6} {'linear':>7} {'knn3':>6}   (largest leave-one-out error, degrees)")
