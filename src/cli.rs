@@ -16,6 +16,7 @@ mod normalize;
 mod open;
 mod render;
 mod repl;
+mod rig;
 mod run;
 mod samples;
 mod synthesize;
@@ -97,6 +98,8 @@ enum Command {
     Map(map::MapArgs),
     /// Make one rigged body from parameters or coordinates, or export the shape space.
     Synthesize(synthesize::SynthArgs),
+    /// Rig a body made from the reference's mesh (same vertices, same order) like the reference.
+    Rig(rig::RigArgs),
     /// Make many rigged bodies: random draws, grids over parameters, or a JSON spec; shardable.
     Batch(batch::BatchArgs),
     /// Run the whole pipeline on the built-in samples into populace-demo/.
@@ -139,6 +142,7 @@ pub fn main() -> ExitCode {
         Command::Batch(args) => batch::run(&args),
         Command::Map(args) => map::run(&args),
         Command::Synthesize(args) => synthesize::run(&args),
+        Command::Rig(args) => rig::run(&args),
         Command::Normalize(args) => normalize::run(&args),
         Command::Landmarks(args) => landmarks::run(&args),
         Command::Measure { file, json } => measure::run(&file, json),

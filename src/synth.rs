@@ -11,17 +11,19 @@ use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 use crate::mapping::ShapeSpace;
 use crate::model::{Model, MorphTarget};
-use crate::rig::{JointRegressor, Pose, Rig};
+use crate::rig::JointRegressor;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+
+mod rigger;
+pub use rigger::{POSED_DEGREES, Rigged, Rigger};
 
 /// Makes rigged bodies from coordinates.
 #[derive(Debug, Clone)]
 pub struct Synthesizer {
     space: ShapeSpace,
-    reference: Model,
-    regressor: JointRegressor,
+    rigger: Rigger,
 }
 
 impl Synthesizer {
@@ -31,7 +33,7 @@ impl Synthesizer {
     /// [`Error::Invalid`] when the reference has no rig or its vertex count differs from the
     /// space's.
     pub fn new(space: ShapeSpace, reference: Model) -> Result<Synthesizer> {
-        let rig = reference.require_rig()?;
+        reference.require_rig()?;
         let v = space.synthesize(&[]).len();
         if v != reference.mesh.vertex_count() {
             return Err(Error::invalid(
@@ -43,12 +45,9 @@ impl Synthesizer {
                 "use the reference the database was analyzed with",
             ));
         }
-        let rest = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
-        let regressor = JointRegressor::learn(rig, &rest);
         Ok(Synthesizer {
             space,
-            reference,
-            regressor,
+            rigger: Rigger::new(reference)?,
         })
     }
 
@@ -59,12 +58,17 @@ impl Synthesizer {
 
     /// The reference.
     pub fn reference(&self) -> &Model {
-        &self.reference
+        self.rigger.reference()
     }
 
     /// The joint regressor.
     pub fn regressor(&self) -> &JointRegressor {
-        &self.regressor
+        self.rigger.regressor()
+    }
+
+    /// The rigger (the reference and its joint regressor).
+    pub fn rigger(&self) -> &Rigger {
+        &self.rigger
     }
 
     /// The rigged body at coordinates `y`, named `name`.
@@ -86,24 +90,7 @@ impl Synthesizer {
     /// # Errors
     /// As [`Synthesizer::synthesize`].
     pub fn rig_body(&self, positions: Vec<Vec3>, name: &str) -> Result<Model> {
-        let rig = self.reference.require_rig()?;
-        let joints = self.regressor.apply(&positions);
-        let mut m = Model {
-            name: name.to_string(),
-            mesh: self.reference.mesh.with_positions(positions)?,
-            rig: Some(Rig::new(
-                rig.skeleton.with_heads(&joints)?,
-                rig.skin.clone(),
-            )?),
-            clips: self.reference.clips.clone(),
-            landmarks: self.reference.landmarks.clone(),
-            morphs: Vec::new(),
-            notes: Vec::new(),
-        };
-        if let Some(lm) = &mut m.landmarks {
-            lm.annotations.clear();
-        }
-        Ok(m)
+        self.rigger.rig(positions, name)
     }
 
     /// The shape space as one rigged model: the mean body with one morph target per component,

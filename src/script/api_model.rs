@@ -154,4 +154,19 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
             Ok(ScriptModel::new(out))
         },
     );
+    let c = ctx.clone();
+    api.func(
+        "rig",
+        ["reference", "body"],
+        "The body (a model with the reference's vertices in the same order, at its rest pose: a MakeHuman export, a morph of the base mesh) rigged like the rigged reference: its skeleton placed at the body's joints by the joint regressor, the reference's skin, clips and landmarks. Fails for a body of another topology (normalize it first).",
+        move |r: ScriptModel, body: ScriptModel| -> ScriptResult<ScriptModel> {
+            c.check()?;
+            let rigger = core(crate::synth::Rigger::new((*r.model).clone()))?;
+            let rigged = core(rigger.rig_model(&body.model))?;
+            Ok(ScriptModel {
+                model: Arc::new(rigged.model),
+                reference: Some(r.model.clone()),
+            })
+        },
+    );
 }

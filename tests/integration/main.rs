@@ -15,6 +15,7 @@ mod measure;
 mod pca;
 mod regressor;
 mod render;
+mod rig;
 mod robust;
 mod samples;
 mod script;

@@ -42,6 +42,11 @@ check(!e.rigged, "examples are not rigged");
 let p = pose(r, "walk", 0.25);
 check(p.vertex_count == r.vertex_count && !p.rigged, "pose");
 check(p.bounds.min != r.bounds.min || p.bounds.max != r.bounds.max, "the walk moves the mesh");
+let rigged = rig(r, p);
+check(rigged.rigged && rigged.bones.len() == 23 && rigged.clips.contains("walk") && rigged.vertex_count == 2600, "rig a body of the reference's topology");
+let msg = "";
+try { rig(r, e); } catch (err) { msg = err; }
+check(msg.contains("not in the reference's topology") && msg.contains("normalize"), msg);
 let q = rename(r, "other");
 check(q.name == "other" && r.name == "reference", "rename copies");
 // Automatic landmarks: the built-in convention, a reference's, one learned from annotated
