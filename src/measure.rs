@@ -11,7 +11,9 @@
 //! a precomputed band of triangles around each contour; [`measure_model`] measures any model
 //! (an example as given, with point landmarks and contours).
 
+mod axis;
 pub mod section;
+pub mod smooth;
 mod tape;
 
 use crate::error::{Error, Result};
@@ -19,9 +21,9 @@ use crate::geom::{Real, Vec3};
 use crate::landmarks::{Anchor, CONTOUR_NAMES, Contour, Landmarks, Plane};
 use crate::mesh::Mesh;
 use crate::model::Model;
+use section::Surface;
 use std::collections::BTreeMap;
 use std::fmt;
-use std::sync::OnceLock;
 
 /// Density of the human body used for mass (kg/m^3).
 pub const BODY_DENSITY: Real = 980.0;
@@ -170,7 +172,38 @@ impl fmt::Display for Measurements {
 trait Source: Sync {
     fn landmark(&self, name: &str) -> Option<Vec3>;
     fn contour(&self, name: &str) -> Option<Vec<Vec3>>;
-    fn pieces(&self, contour: &str, plane: &Plane) -> Vec<Vec<Vec3>>;
+    /// Runs `f` on the surface the contour's tape is cut from (a band around it, or the
+    /// whole mesh).
+    fn surface(&self, contour: &str, f: &mut dyn FnMut(&Surface));
+}
+
+/// The girth (cm) of contour `name` through `pts`, cut from `src`'s surface: the tape's plane
+/// from [`axis::girth_plane`], taken off a joint by [`tape::Tape`]; NaN when it cannot be cut.
+fn girth_of(name: &str, pts: &[Vec3], src: &dyn Source, centres: &[Option<Vec3>]) -> Real {
+    let mut g = Real::NAN;
+    let landmark = |n: &str| src.landmark(n);
+    src.surface(name, &mut |surface| {
+        // Where the tape goes is searched on the flat mesh; its length is read on the smooth
+        // surface through it.
+        let flat = |p: &Plane| section::section_pieces(surface, p, None);
+        let Some(plane) = axis::girth_plane(name, pts, &landmark, &flat) else {
+            return;
+        };
+        let normals = surface.vertex_normals();
+        let pieces = |p: &Plane| section::section_pieces(surface, p, Some(&normals));
+        let tape = tape::Tape {
+            points: pts,
+            plane,
+            axis: axis::axis_line(name, &landmark).map(|(_, a, b)| (a, b)),
+            others: centres
+                .iter()
+                .zip(axis::unjoined(name))
+                .filter_map(|(c, &far)| c.filter(|_| far))
+                .collect(),
+        };
+        g = tape.girth(pieces).map_or(Real::NAN, |g| g * 100.0);
+    });
+    g
 }
 
 fn evaluate(
@@ -235,20 +268,8 @@ fn evaluate(
                     })
                 })),
                 Kind::Girth(names) => mean(names.iter().map(|n| {
-                    let Some(pts) = src.contour(n) else {
-                        return Real::NAN;
-                    };
-                    let Some(plane) = girth_plane(n, &pts, src) else {
-                        return Real::NAN;
-                    };
-                    let tape = tape::Tape {
-                        points: &pts,
-                        plane,
-                        axis: axis_line(n, src),
-                        others: other_centres(n, &centres),
-                    };
-                    tape.girth(|p| src.pieces(n, p))
-                        .map_or(Real::NAN, |g| g * 100.0)
+                    src.contour(n)
+                        .map_or(Real::NAN, |pts| girth_of(n, &pts, src, &centres))
                 })),
                 Kind::Volume => volume_m3 * 1000.0,
                 Kind::Mass => mass,
@@ -271,41 +292,6 @@ fn evaluate(
 /// a hand-off to the pool would not pay).
 const PAR_MEASURE_MIN: usize = 5_000;
 
-/// The body axis a contour's tape runs across, as two sets of landmarks (from the mean of the
-/// first to the mean of the second), for the standard contour names.
-fn contour_axis(name: &str) -> Option<(Vec<String>, Vec<String>)> {
-    let (side, base) = match name.split_once('_') {
-        Some((s @ ("l" | "r"), rest)) => (s, rest),
-        _ => ("", name),
-    };
-    let l = |n: &str| format!("{side}_{n}");
-    let v = |a: &[String]| a.to_vec();
-    Some(match base {
-        "neck" => (
-            v(&["throat".into(), "nape".into()]),
-            v(&["head_top".into()]),
-        ),
-        "chest" | "waist" | "hips" => (v(&["crotch".into()]), v(&["nape".into(), "throat".into()])),
-        "upper_arm" => (v(&[l("shoulder")]), v(&[l("elbow")])),
-        "elbow" => (v(&[l("shoulder")]), v(&[l("wrist")])),
-        "forearm" | "wrist" => (v(&[l("elbow")]), v(&[l("wrist")])),
-        "thigh" | "mid_thigh" => (v(&[l("hip")]), v(&[l("knee")])),
-        "knee" => (v(&[l("hip")]), v(&[l("ankle")])),
-        "calf" | "ankle" => (v(&[l("knee")]), v(&[l("ankle")])),
-        _ => return None,
-    })
-}
-
-/// The two points of a contour's body axis (the means of its landmark sets), if known.
-fn axis_line(name: &str, src: &dyn Source) -> Option<(Vec3, Vec3)> {
-    let (from, to) = contour_axis(name)?;
-    let m = |names: &[String]| -> Option<Vec3> {
-        let p: Option<Vec<Vec3>> = names.iter().map(|n| src.landmark(n)).collect();
-        p.map(|p| p.iter().sum::<Vec3>() / p.len() as Real)
-    };
-    Some((m(&from)?, m(&to)?))
-}
-
 /// The centre of each standard contour ([`CONTOUR_NAMES`] order) the body has.
 fn contour_centres(src: &dyn Source) -> Vec<Option<Vec3>> {
     CONTOUR_NAMES
@@ -315,74 +301,6 @@ fn contour_centres(src: &dyn Source) -> Vec<Option<Vec3>> {
                 .map(|p| p.iter().sum::<Vec3>() / p.len().max(1) as Real)
         })
         .collect()
-}
-
-/// For a limb's contour, the centres (from [`contour_centres`]) of the contours of body parts
-/// not joined to it: those whose body axis shares no landmark with its own (a thigh's tape is
-/// checked against the other leg and the torso, not its own knee). A torso's tape goes around
-/// the tops of the legs by right, so it is not checked.
-fn other_centres(name: &str, centres: &[Option<Vec3>]) -> Vec<Vec3> {
-    static UNJOINED: OnceLock<Vec<Vec<bool>>> = OnceLock::new();
-    let unjoined = UNJOINED.get_or_init(|| {
-        let axes: Vec<_> = CONTOUR_NAMES.iter().map(|n| contour_axis(n)).collect();
-        axes.iter()
-            .map(|a| {
-                axes.iter()
-                    .map(|b| match (a, b) {
-                        (Some((f, t)), Some((g, u))) => {
-                            !g.iter().chain(u).any(|n| f.contains(n) || t.contains(n))
-                        }
-                        _ => false,
-                    })
-                    .collect()
-            })
-            .collect()
-    });
-    let limb = name.starts_with("l_") || name.starts_with("r_");
-    let Some(i) = CONTOUR_NAMES
-        .iter()
-        .position(|n| *n == name)
-        .filter(|_| limb)
-    else {
-        return Vec::new();
-    };
-    centres
-        .iter()
-        .zip(&unjoined[i])
-        .filter_map(|(c, &far)| c.filter(|_| far))
-        .collect()
-}
-
-/// True when contour members outline a plane well: enough of them, spread in two directions.
-fn well_conditioned(pts: &[Vec3]) -> bool {
-    if pts.len() < 8 {
-        return false;
-    }
-    let c: Vec3 = pts.iter().sum::<Vec3>() / pts.len() as Real;
-    let mut cov = crate::geom::Mat3::zeros();
-    for p in pts {
-        let d = p - c;
-        cov += d * d.transpose();
-    }
-    let mut e: Vec<Real> = cov.symmetric_eigen().eigenvalues.iter().copied().collect();
-    e.sort_by(|a, b| b.total_cmp(a));
-    e[1] >= 0.2 * e[0] && e[2] <= 0.1 * e[1]
-}
-
-/// The plane a girth is taken in: the contour's own least-squares plane when its members
-/// outline one well (a full ring, as on the MakeHuman examples), else the plane through their
-/// centre across the body axis given by the landmarks (a sparse arc, as on a low-poly
-/// reference, fixes no plane of its own).
-fn girth_plane(name: &str, pts: &[Vec3], src: &dyn Source) -> Option<Plane> {
-    if well_conditioned(pts) {
-        return Plane::fit(pts);
-    }
-    let (a, b) = axis_line(name, src)?;
-    let normal = (b - a).try_normalize(1e-9)?;
-    Some(Plane {
-        point: pts.iter().sum::<Vec3>() / pts.len() as Real,
-        normal,
-    })
 }
 
 fn mean(it: impl Iterator<Item = Real>) -> Real {
@@ -404,6 +322,7 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
     struct Free<'a> {
         mesh: &'a Mesh,
         lm: &'a Landmarks,
+        normals: &'a [Vec3],
     }
     impl Source for Free<'_> {
         fn landmark(&self, name: &str) -> Option<Vec3> {
@@ -414,17 +333,21 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
                 .contour_points(name, &self.mesh.positions)
                 .filter(|p| p.len() >= 3)
         }
-        fn pieces(&self, _: &str, plane: &Plane) -> Vec<Vec<Vec3>> {
-            section::section_pieces(
-                &self.mesh.positions,
-                self.mesh.triangles.iter().copied(),
-                plane,
-            )
+        fn surface(&self, _: &str, f: &mut dyn FnMut(&Surface)) {
+            f(&Surface {
+                positions: &self.mesh.positions,
+                normals: Some(self.normals),
+                triangles: &self.mesh.triangles,
+                around: &self.mesh.triangles,
+                subdivisions: None,
+            });
         }
     }
+    let normals = model.mesh.vertex_normals();
     let src = Free {
         mesh: &model.mesh,
         lm,
+        normals: &normals,
     };
     Ok(Measurements {
         definitions: defs.to_vec(),
@@ -445,7 +368,58 @@ pub struct Measurer {
     triangles: Vec<[u32; 3]>,
     landmarks: BTreeMap<String, u32>,
     contours: BTreeMap<String, Vec<u32>>,
-    bands: BTreeMap<String, Vec<[u32; 3]>>,
+    bands: BTreeMap<String, Band>,
+}
+
+/// The triangles around a contour that its tape may cut, over their own vertices.
+#[derive(Debug, Clone)]
+struct Band {
+    /// The mesh's vertices the band uses: those of its triangles, then the rest of their
+    /// neighbours' (so every band vertex gets the normal it has on the whole mesh).
+    vertices: Vec<u32>,
+    /// Triangles the tape may cut, indexing `vertices`.
+    triangles: Vec<[u32; 3]>,
+    /// `triangles`, then every other triangle touching one of their vertices: what the
+    /// vertex normals are taken over.
+    around: Vec<[u32; 3]>,
+    /// Each cut triangle's subdivisions, from the rest mesh.
+    subdivisions: Vec<u8>,
+}
+
+impl Band {
+    /// The band of `cut` (mesh indices) in `mesh` at rest, whose vertex normals are `normals`.
+    fn new(mesh: &Mesh, normals: &[Vec3], cut: Vec<[u32; 3]>) -> Band {
+        let mut inner: Vec<u32> = cut.iter().flatten().copied().collect();
+        inner.sort_unstable();
+        inner.dedup();
+        let touches = |t: &[u32; 3]| t.iter().any(|v| inner.binary_search(v).is_ok());
+        let is_cut: std::collections::HashSet<[u32; 3]> = cut.iter().copied().collect();
+        let mut around = cut.clone();
+        around.extend(
+            mesh.triangles
+                .iter()
+                .filter(|t| touches(t) && !is_cut.contains(*t))
+                .copied(),
+        );
+        let mut vertices: Vec<u32> = around.iter().flatten().copied().collect();
+        vertices.sort_unstable();
+        vertices.dedup();
+        let local = |v: u32| vertices.binary_search(&v).unwrap_or(0) as u32;
+        let subdivisions = cut
+            .iter()
+            .map(|t| {
+                let p = t.map(|v| mesh.positions[v as usize]);
+                let n = t.map(|v| normals[v as usize]);
+                smooth::subdivisions(&p, &n) as u8
+            })
+            .collect();
+        Band {
+            triangles: cut.iter().map(|t| t.map(local)).collect(),
+            around: around.iter().map(|t| t.map(local)).collect(),
+            vertices,
+            subdivisions,
+        }
+    }
 }
 
 /// Half-thickness (m) of the slab around a contour's rest plane whose triangles are cut.
@@ -494,10 +468,25 @@ impl Measurer {
         // cuts inside it when the body changes shape: within BAND_SLAB of the plane at rest
         // and BAND_RADIUS times the contour's radius of its centre.
         let mut bands = BTreeMap::new();
+        let normals = mesh.vertex_normals();
+        let whole = Surface {
+            positions: &mesh.positions,
+            normals: Some(&normals),
+            triangles: &mesh.triangles,
+            around: &mesh.triangles,
+            subdivisions: None,
+        };
+        let landmark = |n: &str| {
+            lms.get(n)
+                .and_then(|&v| mesh.positions.get(v as usize).copied())
+        };
+        let pieces = |p: &Plane| section::section_pieces(&whole, p, None);
         for (name, verts) in &contours {
             let pts: Vec<Vec3> = verts.iter().map(|&v| mesh.positions[v as usize]).collect();
-            let rest = RestSource { mesh, lms: &lms };
-            let Some(plane) = girth_plane(name, &pts, &rest) else {
+            if pts.is_empty() {
+                continue;
+            }
+            let Some(plane) = axis::girth_plane(name, &pts, &landmark, &pieces) else {
                 continue;
             };
             let c = pts.iter().sum::<Vec3>() / pts.len() as Real;
@@ -512,7 +501,7 @@ impl Measurer {
                 .filter(|t| t.iter().any(|&v| near(v)))
                 .copied()
                 .collect();
-            bands.insert(name.clone(), band);
+            bands.insert(name.clone(), Band::new(mesh, &normals, band));
         }
         Ok(Measurer {
             defs,
@@ -521,26 +510,6 @@ impl Measurer {
             contours,
             bands,
         })
-    }
-}
-
-/// Landmark positions of the rest mesh while a [`Measurer`] is being prepared.
-struct RestSource<'a> {
-    mesh: &'a Mesh,
-    lms: &'a BTreeMap<String, u32>,
-}
-
-impl Source for RestSource<'_> {
-    fn landmark(&self, name: &str) -> Option<Vec3> {
-        self.lms
-            .get(name)
-            .and_then(|&v| self.mesh.positions.get(v as usize).copied())
-    }
-    fn contour(&self, _: &str) -> Option<Vec<Vec3>> {
-        None
-    }
-    fn pieces(&self, _: &str, _: &Plane) -> Vec<Vec<Vec3>> {
-        Vec::new()
     }
 }
 
@@ -578,10 +547,18 @@ impl Measurer {
                     .get(name)
                     .map(|v| v.iter().map(|&i| self.p[i as usize]).collect())
             }
-            fn pieces(&self, name: &str, plane: &Plane) -> Vec<Vec<Vec3>> {
-                self.m.bands.get(name).map_or_else(Vec::new, |b| {
-                    section::section_pieces(self.p, b.iter().copied(), plane)
-                })
+            fn surface(&self, name: &str, f: &mut dyn FnMut(&Surface)) {
+                let Some(b) = self.m.bands.get(name) else {
+                    return;
+                };
+                let positions: Vec<Vec3> = b.vertices.iter().map(|&v| self.p[v as usize]).collect();
+                f(&Surface {
+                    positions: &positions,
+                    normals: None,
+                    triangles: &b.triangles,
+                    around: &b.around,
+                    subdivisions: Some(&b.subdivisions),
+                });
             }
         }
         let src = Fixed {
@@ -691,6 +668,27 @@ mod tests {
             assert!(
                 (got / ramanujan - 1.0).abs() < 0.005,
                 "{got} vs {ramanujan}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_coarse_cylinder_measures_round_not_as_its_polygon() {
+        // Twelve sides: the polygon's perimeter is 1.1% short of the circle; the tape around
+        // the smooth surface through the vertices is within 0.2%.
+        let c = elliptic_cylinder(0.15, 0.15, 12);
+        let want = std::f64::consts::TAU * 15.0;
+        let polygon = 12.0 * 2.0 * 15.0 * (std::f64::consts::PI / 12.0).sin();
+        assert!(polygon / want < 0.99);
+        let defs = standard();
+        let fixed = Measurer::new(&c.mesh, c.landmarks.as_ref().unwrap(), defs.clone()).unwrap();
+        for got in [
+            measure_model(&c, &defs).unwrap().get("waist").unwrap(),
+            fixed.measure(&c.mesh.positions).get("waist").unwrap(),
+        ] {
+            assert!(
+                (got / want - 1.0).abs() < 0.002,
+                "{got} vs {want} (polygon {polygon})"
             );
         }
     }

@@ -9,7 +9,7 @@ mod normals;
 mod topology;
 mod validate;
 
-pub use normals::{face_normal, triangle_area};
+pub use normals::{face_normal, triangle_area, vertex_normals};
 pub use topology::{Edge, EdgeTopology};
 pub use validate::Validation;
 

@@ -1,46 +1,116 @@
 //! Plane sections of a triangle mesh and the tape-measure girth (convex hull perimeter).
 
+use super::smooth::{Patch, subdivisions};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
 
-/// The cross-section of `triangles` (indices into `positions`) with `plane`, as its
-/// connected pieces: each piece is the set of points where mesh edges cross the plane, joined
-/// through the triangles they share (a torso, an arm and the other arm are three pieces).
+/// The surface a tape is cut from: positions, the triangles that may be cut, and what their
+/// vertex normals (for the smooth surface between them, [`super::smooth`]) are taken over.
+#[derive(Debug, Clone, Copy)]
+pub struct Surface<'a> {
+    /// Vertex positions.
+    pub positions: &'a [Vec3],
+    /// Unit vertex normals when already known (as many as the positions).
+    pub normals: Option<&'a [Vec3]>,
+    /// Triangles that may be cut (indices into the positions).
+    pub triangles: &'a [[u32; 3]],
+    /// Triangles the vertex normals are taken over: `triangles` and every other one around
+    /// their vertices.
+    pub around: &'a [[u32; 3]],
+    /// Subdivisions of each triangle's patch where a tape is cut
+    /// ([`super::smooth::subdivisions`]), fixed for a topology so that a girth changes
+    /// smoothly with the body; `None` picks them from the triangles' current shape.
+    pub subdivisions: Option<&'a [u8]>,
+}
+
+impl Surface<'_> {
+    /// The vertex normals: as given, or computed over [`Surface::around`].
+    pub fn vertex_normals(&self) -> std::borrow::Cow<'_, [Vec3]> {
+        match self.normals {
+            Some(n) => std::borrow::Cow::Borrowed(n),
+            None => {
+                std::borrow::Cow::Owned(crate::mesh::vertex_normals(self.positions, self.around))
+            }
+        }
+    }
+}
+
+/// The cross-section of `surface` with `plane`, as its connected pieces: each piece is the
+/// set of points where the smooth surface through the mesh crosses the plane
+/// ([`super::smooth::Patch`], several per crossed triangle), joined through the edges the
+/// triangles share (a torso, an arm and the other arm are three pieces).
+///
+/// `normals` are the surface's vertex normals ([`Surface::vertex_normals`]); without them, the
+/// flat mesh's section (the edges' crossing points only): cheaper, for searches that look for
+/// a place rather than measure a length.
 pub fn section_pieces(
-    positions: &[Vec3],
-    triangles: impl Iterator<Item = [u32; 3]>,
+    surface: &Surface,
     plane: &Plane,
+    normals: Option<&[Vec3]>,
 ) -> Vec<Vec<Vec3>> {
-    // Each crossing triangle gives a segment between two crossed edges; an edge crossed by two
-    // triangles joins their segments. Edges are matched by sorting their keys (no hashing:
-    // this runs thousands of times per second in the mappings).
-    let mut ends: Vec<((u32, u32), Vec3)> = Vec::new();
+    // Each crossing triangle joins its two crossed edges; an edge crossed by two triangles
+    // joins their pieces. Edges are matched by sorting their keys (no hashing: this runs
+    // thousands of times per second in the mappings).
+    let Surface {
+        positions,
+        triangles,
+        subdivisions: fixed,
+        ..
+    } = *surface;
+    // Each vertex's side of the plane, once (a vertex is in about six triangles).
+    let dist: Vec<Real> = positions.iter().map(|q| plane.distance(q)).collect();
+    let mut keys: Vec<(u32, u32)> = Vec::new();
     let mut segments: Vec<[(u32, u32); 2]> = Vec::new();
-    for t in triangles {
+    // The smooth section's points, each with the key of an edge of its triangle.
+    let mut points: Vec<((u32, u32), Vec3)> = Vec::new();
+    let mut scratch: Vec<Vec3> = Vec::new();
+    for (ti, t) in triangles.iter().enumerate() {
+        let d = t.map(|i| dist[i as usize]);
+        if (d[0] < 0.0) == (d[1] < 0.0) && (d[1] < 0.0) == (d[2] < 0.0) {
+            continue;
+        }
         let p = t.map(|i| positions[i as usize]);
-        let d = p.map(|q| plane.distance(&q));
         let mut seg = [(0u32, 0u32); 2];
+        let mut flat = [Vec3::zeros(); 2];
         let mut k_end = 0;
         for k in 0..3 {
             let (a, b) = (k, (k + 1) % 3);
             // Half-open test so a vertex exactly on the plane counts on one side only.
             if (d[a] < 0.0) != (d[b] < 0.0) && k_end < 2 {
                 let key = (t[a].min(t[b]), t[a].max(t[b]));
-                let s = d[a] / (d[a] - d[b]);
-                ends.push((key, p[a] + (p[b] - p[a]) * s));
+                keys.push(key);
                 seg[k_end] = key;
+                flat[k_end] = p[a] + (p[b] - p[a]) * (d[a] / (d[a] - d[b]));
                 k_end += 1;
             }
         }
         if k_end == 2 {
             segments.push(seg);
+            scratch.clear();
+            if let Some(normals) = normals {
+                let n = t.map(|i| normals.get(i as usize).copied().unwrap_or_else(Vec3::zeros));
+                let k = match fixed {
+                    Some(k) => k.get(ti).map_or(1, |&k| k as usize),
+                    None => subdivisions(&p, &n),
+                };
+                if k > 1 {
+                    Patch::new(p, n).crossings(k, |q| plane.distance(q), &mut scratch);
+                }
+            }
+            if scratch.is_empty() {
+                // Flat enough, or the patch bulges off the plane where the flat triangle
+                // crosses it: keep the flat crossing points.
+                points.extend(seg.iter().copied().zip(flat));
+            } else {
+                points.extend(scratch.iter().map(|q| (seg[0], *q)));
+            }
         }
     }
-    ends.sort_by_key(|e| e.0);
-    ends.dedup_by(|a, b| a.0 == b.0);
-    let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
-    // Union-find over the section points.
-    let mut parent: Vec<usize> = (0..ends.len()).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let id = |key: &(u32, u32)| keys.binary_search(key).unwrap_or(0);
+    // Union-find over the crossed edges.
+    let mut parent: Vec<usize> = (0..keys.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
             p[x] = p[p[x]];
@@ -54,8 +124,11 @@ pub fn section_pieces(
             parent[ra] = rb;
         }
     }
-    let mut roots: Vec<(usize, usize)> =
-        (0..ends.len()).map(|i| (find(&mut parent, i), i)).collect();
+    let mut roots: Vec<(usize, usize)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, (key, _))| (find(&mut parent, id(key)), i))
+        .collect();
     roots.sort_unstable();
     let mut out: Vec<Vec<Vec3>> = Vec::new();
     let mut last = usize::MAX;
@@ -65,7 +138,7 @@ pub fn section_pieces(
             last = r;
         }
         if let Some(piece) = out.last_mut() {
-            piece.push(ends[i].1);
+            piece.push(points[i].1);
         }
     }
     // Deterministic order: by size, then by first coordinate.

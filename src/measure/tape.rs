@@ -114,7 +114,7 @@ fn crossing(a: Vec3, b: Vec3, plane: &Plane) -> Option<Vec3> {
 /// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
 /// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
 /// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
-fn choose(
+pub(super) fn choose(
     pieces: &[Vec<Vec3>],
     points: &[Vec3],
     plane: &Plane,

@@ -16,6 +16,30 @@ pub fn face_normal(a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {
     n.try_normalize(0.0).unwrap_or_else(Vec3::zeros)
 }
 
+/// Area-weighted unit vertex normals of `positions` over `triangles` (zero for vertices in no
+/// non-degenerate triangle; triangles naming a vertex out of range are skipped).
+///
+/// # Performance
+/// O(V + F), one pass over the triangles.
+pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::zeros(); positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if a >= n.len() || b >= n.len() || c >= n.len() {
+            continue;
+        }
+        // The unnormalized cross product is twice the area times the unit normal.
+        let w = (positions[b] - positions[a]).cross(&(positions[c] - positions[a]));
+        n[a] += w;
+        n[b] += w;
+        n[c] += w;
+    }
+    for v in &mut n {
+        *v = v.try_normalize(0.0).unwrap_or_else(Vec3::zeros);
+    }
+    n
+}
+
 impl Mesh {
     /// Area-weighted vertex normals computed from the current positions (unit length; zero for
     /// vertices in no non-degenerate triangle).
@@ -23,23 +47,7 @@ impl Mesh {
     /// # Performance
     /// O(V + F), one pass over the triangles.
     pub fn vertex_normals(&self) -> Vec<Vec3> {
-        let mut n = vec![Vec3::zeros(); self.positions.len()];
-        for t in &self.triangles {
-            let [a, b, c] = t.map(|i| i as usize);
-            if a >= n.len() || b >= n.len() || c >= n.len() {
-                continue;
-            }
-            // The unnormalized cross product is twice the area times the unit normal.
-            let w = (self.positions[b] - self.positions[a])
-                .cross(&(self.positions[c] - self.positions[a]));
-            n[a] += w;
-            n[b] += w;
-            n[c] += w;
-        }
-        for v in &mut n {
-            *v = v.try_normalize(0.0).unwrap_or_else(Vec3::zeros);
-        }
-        n
+        vertex_normals(&self.positions, &self.triangles)
     }
 
     /// Unit normal of every triangle (zero for degenerate ones).
