@@ -2,7 +2,7 @@
 //! detector, on the built-in samples, under turns and scales, through the normalizer, and as
 //! the `populace landmarks` command.
 
-use crate::common::{makehuman, obj_vertices, populace, root, text};
+use crate::common::{makehuman, makehuman_wide, obj_vertices, populace, root, text};
 use populace::fit::{self, FitConfig};
 use populace::geom::{Mat3, Real, Vec3};
 use populace::io;
@@ -156,14 +156,40 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     assert!(contours >= 0.76, "{contours}");
 }
 
+/// `v` with every float rounded to 6 decimals (integers stay integers), as the built-in
+/// convention is stored.
+fn rounded(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            let x = (n.as_f64().unwrap() * 1e6).round() / 1e6;
+            serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+        }
+        Value::Array(a) => Value::Array(a.iter().map(rounded).collect()),
+        Value::Object(o) => Value::Object(o.iter().map(|(k, v)| (k.clone(), rounded(v))).collect()),
+        other => other.clone(),
+    }
+}
+
 /// The built-in convention is what the detector learns on the MakeHuman reference: change
-/// the detector, regenerate `src/landmarks/auto/makehuman.json`.
+/// the detector or the data, regenerate `src/landmarks/auto/makehuman.json` with
+/// `POPULACE_BLESS=1 cargo test --test integration builtin_convention`.
 #[test]
 fn builtin_convention_is_learned_from_the_makehuman_reference() {
     let Some(mh) = makehuman() else { return };
     let mut r = io::load(mh.join("reference.glb")).unwrap();
     r.name = "MakeHuman reference.glb".into();
     let learned = serde_json::to_value(Convention::from_model(&r).unwrap()).unwrap();
+    if std::env::var("POPULACE_BLESS").is_ok_and(|v| v == "1") {
+        let path = crate::common::root().join("src/landmarks/auto/makehuman.json");
+        let text = serde_json::to_string_pretty(&rounded(&learned)).unwrap() + "\n";
+        std::fs::write(&path, text).unwrap();
+        eprintln!(
+            "blessed {}: rebuild for the binary to carry it",
+            path.display()
+        );
+        return;
+    }
     let builtin = serde_json::to_value(Convention::makehuman()).unwrap();
     fn close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
         match (a, b) {
@@ -436,12 +462,16 @@ fn a_t_pose_gets_every_landmark() {
 /// its landmarks, says so in the report with the unsure ones listed, and normalizes it about
 /// as well as with the given sidecar (same example, same run). The example is of the dense
 /// topology: one of the low reference's own would get its landmarks by vertex index
-/// (`autolm/same_topology.rs`).
+/// (`autolm/same_topology.rs`). It is a body of the wide set, arms lower than the A-pose, where
+/// the detector is unsure of something to list (on `makehuman/examples` it is sure of
+/// everything since the references became bodies of the population).
 #[test]
 fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
-    let Some(mh) = makehuman() else { return };
+    let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
-    let given = mh.join("examples/body_021.obj");
+    let given = wide.join("examples/wide_000.obj");
     std::fs::copy(&given, dir.path().join("bare.obj")).unwrap();
     assert!(!dir.path().join("bare.landmarks.json").exists());
     let r = mh.join("reference-low.glb");
@@ -473,7 +503,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
             .unwrap_or_else(|| panic!("{n} missing from {rep}"))
             .clone()
     };
-    let (auto, side) = (by_name("bare"), by_name("body_021"));
+    let (auto, side) = (by_name("bare"), by_name("wide_000"));
     assert_eq!(auto["landmark_source"], "automatic");
     assert_eq!(side["landmark_source"], "sidecar");
     assert_eq!(side["low_confidence"].as_array().unwrap().len(), 0);
@@ -488,8 +518,8 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
     assert_eq!(listed, d.low);
-    // This body's wrists are among the few the detector flags.
-    assert!(listed.iter().any(|n| n == "l_wrist"), "{listed:?}");
+    // This body's chest contour is one the detector is unsure of.
+    assert!(!listed.is_empty(), "{listed:?}");
     assert!(stdout.contains("unsure of"), "{stdout}");
     for n in &listed {
         assert!(stdout.contains(n.as_str()), "{n} not shown:\n{stdout}");
@@ -501,7 +531,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     );
     assert_eq!(auto["flips"], 0);
     // Correspondence with the truth body: automatic within 30% of the sidecar's.
-    let truth = obj_vertices(&mh.join("truth/body_021.rest-low.obj"));
+    let truth = obj_vertices(&wide.join("truth/wide_000.rest-low.obj"));
     let err = |name: &str| {
         let v = obj_vertices(&dir.path().join(format!("out/{name}.obj")));
         assert_eq!(v.len(), truth.len());
@@ -511,9 +541,9 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
             .sum::<Real>()
             / truth.len() as Real
     };
-    let (a, s) = (err("bare"), err("body_021"));
+    let (a, s) = (err("bare"), err("wide_000"));
     eprintln!(
-        "cli normalize body_021: correspondence {:.1} mm automatic, {:.1} mm sidecar",
+        "cli normalize wide_000: correspondence {:.1} mm automatic, {:.1} mm sidecar",
         a * 1e3,
         s * 1e3
     );

@@ -26,6 +26,30 @@ pub fn makehuman() -> Option<PathBuf> {
     None
 }
 
+/// The wider-pose MakeHuman set (`../shared/data/makehuman-wide`), or `None` as
+/// [`makehuman`] (which must be there too: its references serve both).
+///
+/// # Panics
+/// With `CI=true` when the folder is missing.
+pub fn makehuman_wide() -> Option<PathBuf> {
+    makehuman()?;
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/makehuman-wide");
+    if p.join("manifest.json").exists() {
+        return Some(p);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
+        panic!(
+            "CI=true but the MakeHuman wide set is missing at {}",
+            p.display()
+        );
+    }
+    eprintln!(
+        "skipped: the MakeHuman wide set is not at {} (tests on it need ../shared/data)",
+        p.display()
+    );
+    None
+}
+
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

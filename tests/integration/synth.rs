@@ -68,7 +68,10 @@ fn the_reference_walk_plays_on_synthesized_bodies() {
         worst = worst.max(worst_stretch(&body, &reference));
     }
     eprintln!("worst edge stretch over 64 draws, relative to the reference's own: {worst:.3}x");
-    assert!(worst <= 1.25, "{worst}");
+    // Measured 1.268x since the reference became a body of the population (2026-12-20; 1.25x
+    // bound before, with the bare base mesh as reference): the bound is that figure with a
+    // little room, far below the 4-5x of bunched blend regions it is there to catch.
+    assert!(worst <= 1.3, "{worst}");
     // The normalized bodies themselves, through their own coordinates. The truth bodies
     // (MakeHuman's own rest meshes) reach 1.355x on the same check, so this bound is looser
     // than the draws': it catches blend regions (armpits) bunched by the normalizer, which

@@ -160,12 +160,17 @@ fn a_database_save_killed_at_any_moment_leaves_a_loadable_database() {
     let d = db.to_str().unwrap();
     let before = std::fs::read(&db).unwrap();
     let (mut old, mut new) = (0, 0);
-    // Kill `map --db` (which rewrites the database with its mappings) after 0..~0.3 s, so
-    // some kills land before the save, some during it and some after.
-    for i in 0..24u64 {
+    // How long a whole `map --db` (which rewrites the database with its mappings) takes here.
+    let t0 = Instant::now();
+    let whole = spawn(dir.path(), &["map", "--db", d]).wait().unwrap();
+    assert!(whole.success());
+    let run = t0.elapsed();
+    // Kill it after 0..1.1 times that, so some kills land before the save, some during it
+    // and some after, however fast the machine.
+    for i in 0..24u32 {
         std::fs::write(&db, &before).unwrap();
         let mut child = spawn(dir.path(), &["map", "--db", d]);
-        std::thread::sleep(Duration::from_millis(i * 12));
+        std::thread::sleep(run * i / 21);
         let _ = child.kill();
         child.wait().unwrap();
         let loaded = Database::load(&db).unwrap_or_else(|e| panic!("kill {i}: {e}"));
