@@ -23,8 +23,9 @@ for r in n.reports {
 }
 print(`normalized ${n.models.len()} examples; worst landmark RMS ${worst.to_string()} mm`);
 
-// 2. Analyze: PCA keeping 99% of the variance.
-let db = analyze(n.models, #{energy: 0.99});
+// 2. Analyze: PCA keeping every component that moves the surface by at least 1 mm (the
+//    thesis's 99% energy is one flag away: #{energy: 0.99}).
+let db = analyze(n.models);
 print(db);
 db.save(`${out}/demo.db`);
 plot_energy(db, `${out}/energy.png`);

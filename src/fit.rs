@@ -15,6 +15,7 @@ pub mod blends;
 pub mod markers;
 pub mod mesh_fit;
 pub mod powell;
+pub mod refine;
 pub mod relax;
 pub mod report;
 pub mod rings;
@@ -43,6 +44,8 @@ pub struct FitConfig {
     pub skeleton: SkeletonFitConfig,
     /// Mesh fit settings.
     pub mesh: MeshFitConfig,
+    /// The pose fitted again to the whole fitted surface, bones turning only, before unposing.
+    pub refine: refine::RefineConfig,
     /// Blend-region relaxation after unposing.
     pub blends: blends::BlendConfig,
 }
@@ -234,17 +237,27 @@ pub fn normalize(
     let mf = mesh_fit::fit(&input, &cfg.mesh, job)?;
     let t2 = Instant::now();
 
-    // Back to rest, on the reference's ground.
-    let pose = pf.pose.clone();
-    let mut rest = unpose::unpose(rig, &mf.positions, &pose);
+    // The pose again, from every fitted vertex; then back to rest, on the reference's ground.
+    let pose = refine::refine(
+        rig,
+        &reference.mesh.positions,
+        &mf.positions,
+        &pf.pose,
+        &pf.markers,
+        &cfg.refine,
+        &cfg.skeleton,
+        job,
+    )?;
     let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
+    let mut rest = unpose::unpose(rig, &mf.positions, &pose);
     blends::relax(rig, &rest_ref, &edges, &mut rest, &cfg.blends);
     let feet = feet_vertices(rl);
     let ground = unpose::ground_height(&rest_ref, &feet);
     unpose::stand_on(&mut rest, &feet, ground);
     // The normalized body's own joints, from the regressor learned on the reference (the
     // fitted skeleton's stretches only approximate where its joints are).
-    let joints = crate::rig::JointRegressor::learn(rig, &rest_ref).apply(&rest);
+    let joints = regressor.apply(&rest);
 
     // Quality.
     let to_ex: Vec<Real> = bvh

@@ -36,7 +36,7 @@ use crate::job::Job;
 /// How to fit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PcaConfig {
-    /// The selection rule (default: the m-method at 99% energy).
+    /// The selection rule (default: every component of at least [`DEFAULT_MIN_STD_MM`]).
     pub rule: Rule,
     /// Keep at most this many components.
     pub max_components: Option<usize>,
@@ -45,10 +45,19 @@ pub struct PcaConfig {
     pub alternatives: bool,
 }
 
+/// The default selection: every component that moves the surface by at least this much
+/// (per-vertex RMS standard deviation, mm). The thesis's 99% energy keeps a single component on
+/// real bodies (overall size holds 99.2% of the variance of the 24 MakeHuman bodies), which
+/// makes a database of one slider; a component that moves the body by under a millimetre is
+/// one no artist can see. On the MakeHuman set this keeps 9.
+pub const DEFAULT_MIN_STD_MM: f64 = 1.0;
+
 impl Default for PcaConfig {
     fn default() -> Self {
         PcaConfig {
-            rule: Rule::Energy { threshold: 0.99 },
+            rule: Rule::MinStd {
+                mm: DEFAULT_MIN_STD_MM,
+            },
             max_components: None,
             alternatives: false,
         }

@@ -22,15 +22,17 @@ pub struct AnalyzeArgs {
     /// landmarks go into the database.
     #[arg(long)]
     reference: PathBuf,
-    /// Keep the fewest components holding this fraction of the variance (the thesis's m-method).
-    #[arg(long, default_value_t = 0.99)]
-    energy: f64,
-    /// Apply --energy to the standardized data (every coordinate scaled to unit variance),
-    /// so that overall size does not decide alone.
+    /// The thesis's m-method instead: keep the fewest components holding this fraction of the
+    /// variance (0.99 in the thesis; on real bodies it keeps one, overall size).
+    #[arg(long, conflicts_with = "min_std_mm")]
+    energy: Option<f64>,
+    /// Apply the energy rule to the standardized data (every coordinate scaled to unit
+    /// variance), so that overall size does not decide alone (--energy, else 0.99).
     #[arg(long, conflicts_with = "min_std_mm")]
     standardized: bool,
-    /// Instead of --energy: keep every component whose per-vertex RMS standard deviation is at
-    /// least this many millimetres.
+    /// Keep every component whose per-vertex RMS standard deviation is at least this many
+    /// millimetres: the default, at 1 mm (a component that moves the body by less is one nobody
+    /// sees; it keeps 9 on the 24 MakeHuman bodies).
     #[arg(long)]
     min_std_mm: Option<f64>,
     /// Keep at most this many components.
@@ -139,14 +141,13 @@ fn load_models(
 }
 
 fn rule_of(args: &AnalyzeArgs) -> Rule {
-    match args.min_std_mm {
-        Some(mm) => Rule::MinStd { mm },
-        None if args.standardized => Rule::Standardized {
-            threshold: args.energy,
+    match (args.min_std_mm, args.energy) {
+        (Some(mm), _) => Rule::MinStd { mm },
+        (None, e) if args.standardized => Rule::Standardized {
+            threshold: e.unwrap_or(0.99),
         },
-        None => Rule::Energy {
-            threshold: args.energy,
-        },
+        (None, Some(threshold)) => Rule::Energy { threshold },
+        (None, None) => populace::pca::PcaConfig::default().rule,
     }
 }
 

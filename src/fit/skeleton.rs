@@ -38,6 +38,9 @@ pub struct SkeletonFitConfig {
     pub stretch_penalty: Real,
     /// Largest stretch factor (and smallest, as its inverse) a bone may take.
     pub max_stretch: Real,
+    /// Fit each bone's stretch (thesis eqs. 3.15-3.16). Off, the bones keep the stretch they
+    /// start with and only turn (the root also moves and scales).
+    pub fit_stretch: bool,
     /// Weight, in a bone's error, of markers that only its descendants' vertices carry (its
     /// own markers weigh 1): descendants still steer a bone, but cannot drag its pivot away.
     pub descendant_weight: Real,
@@ -58,6 +61,7 @@ impl Default for SkeletonFitConfig {
             twist_penalty: 2e-2,
             stretch_penalty: 2e-3,
             max_stretch: 1.6,
+            fit_stretch: true,
             descendant_weight: 0.3,
             root_other_weight: 0.1,
             powell: PowellConfig {
@@ -134,7 +138,7 @@ impl Fitter<'_> {
             let (rot, ls, t) = if is_root {
                 (&p[3..6], p[6], Some(Vec3::new(p[0], p[1], p[2])))
             } else {
-                (&p[0..3], p[3], None)
+                (&p[0..3], p.get(3).copied().unwrap_or(0.0), None)
             };
             let r = Quat::from_rotation_matrix(&na::Rotation3::from_matrix_unchecked(euler_xyz(
                 rot[0], rot[1], rot[2],
@@ -150,14 +154,18 @@ impl Fitter<'_> {
         };
         // The bone's axis in its parent's frame, where the trial rotation applies.
         let axis = base.rotation * sk.axes()[b];
-        let n = if is_root { 7 } else { 4 };
+        let n = match (is_root, self.cfg.fit_stretch) {
+            (true, _) => 7,
+            (false, true) => 4,
+            (false, false) => 3,
+        };
         let mut f = |p: &[f64]| {
             apply(p, &mut trial);
             sk.repose(&trial, b, &mut scratch);
             let (rot, ls) = if is_root {
                 (&p[3..6], p[6])
             } else {
-                (&p[0..3], p[3])
+                (&p[0..3], p.get(3).copied().unwrap_or(0.0))
             };
             let r2 = rot.iter().map(|x| x * x).sum::<f64>();
             let twist = if is_root {
@@ -175,11 +183,12 @@ impl Fitter<'_> {
                 + self.cfg.stretch_penalty * ls * ls
                 + 1e3 * over * over
         };
-        let steps: Vec<f64> = if is_root {
+        let mut steps: Vec<f64> = if is_root {
             vec![0.05, 0.05, 0.05, 0.2, 0.2, 0.2, 0.05]
         } else {
             vec![0.2, 0.2, 0.2, 0.05]
         };
+        steps.truncate(n);
         let m = powell::minimize(&mut f, &vec![0.0; n], &steps, &self.cfg.powell);
         apply(&m.x, pose);
         sk.repose(pose, b, posed);

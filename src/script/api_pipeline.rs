@@ -102,8 +102,9 @@ fn analyze(c: &Ctx, models: Array, opts: Map) -> ScriptResult<ScriptDb> {
         (None, None) if standardized => Rule::Standardized {
             threshold: energy.unwrap_or(0.99),
         },
-        (None, None) => Rule::Energy {
-            threshold: energy.unwrap_or(0.99),
+        (None, None) => match energy {
+            Some(threshold) => Rule::Energy { threshold },
+            None => crate::pca::PcaConfig::default().rule,
         },
     };
     core(rule.check())?;
@@ -185,14 +186,14 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "analyze",
         ["models", "options"],
-        "PCA over normalized models into a database. Options: `energy` (0.99), `standardized`, `min_std_mm`, `components` (an exact count), `max_components`, `curves` (quality curves up to K), `draws`, `seed`, `reference` (needed when the models were not normalized by this script).",
+        "PCA over normalized models into a database. Options: `min_std_mm` (the default, 1: every component that moves the surface by at least 1 mm RMS), `energy` (the thesis's rule, e.g. 0.99), `standardized`, `components` (an exact count), `max_components`, `curves` (quality curves up to K), `draws`, `seed`, `reference` (needed when the models were not normalized by this script).",
         move |m: Array, o: Map| analyze(&c, m, o),
     );
     let c = ctx.clone();
     api.func(
         "analyze",
         ["models"],
-        "`analyze` at 99% energy.",
+        "`analyze` keeping every component of at least 1 mm (per-vertex RMS).",
         move |m: Array| analyze(&c, m, Map::new()),
     );
     let c = ctx.clone();
