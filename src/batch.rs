@@ -101,11 +101,18 @@ pub enum Spec {
     Grid {
         /// The axes.
         ranges: Vec<Range>,
+        /// Measurements held at the starting body's values while the ranges are reached
+        /// (none: the rest follow the data).
+        #[serde(default)]
+        pins: Vec<String>,
     },
     /// Explicit members, each a map of parameter values.
     List {
         /// The members' parameters.
         members: Vec<BTreeMap<String, Real>>,
+        /// Measurements held, as in a grid.
+        #[serde(default)]
+        pins: Vec<String>,
     },
 }
 
@@ -134,9 +141,17 @@ impl Spec {
             Error::invalid(
                 "batch spec",
                 format!("line {}: {e}", e.line()),
-                "write {\"kind\": \"random\", \"count\": 100, \"seed\": 7}, {\"kind\": \"grid\", \"ranges\": [{\"name\": \"stature\", \"start\": 150, \"end\": 190, \"step\": 10}]} or {\"kind\": \"list\", \"members\": [{\"weight\": 0.3}]}",
+                "write {\"kind\": \"random\", \"count\": 100, \"seed\": 7}, {\"kind\": \"grid\", \"ranges\": [{\"name\": \"stature\", \"start\": 150, \"end\": 190, \"step\": 10}]} or {\"kind\": \"list\", \"members\": [{\"weight\": 0.3}]}; grids and lists may add \"pins\": [\"waist\"]",
             )
         })
+    }
+
+    /// The measurements the spec pins (none for random draws).
+    pub fn pins(&self) -> &[String] {
+        match self {
+            Spec::Random { .. } => &[],
+            Spec::Grid { pins, .. } | Spec::List { pins, .. } => pins,
+        }
     }
 
     /// The members, in order.
@@ -152,7 +167,7 @@ impl Spec {
                     })
                     .collect()
             }
-            Spec::Grid { ranges } => {
+            Spec::Grid { ranges, .. } => {
                 let axes: Vec<Vec<Real>> = ranges.iter().map(Range::values).collect();
                 let total: usize = axes.iter().map(Vec::len).product();
                 (0..total)
@@ -175,7 +190,7 @@ impl Spec {
                     })
                     .collect()
             }
-            Spec::List { members } => {
+            Spec::List { members, .. } => {
                 let w = members.len().max(1).to_string().len().max(4);
                 members
                     .iter()
@@ -251,7 +266,11 @@ mod tests {
         assert!(Range::parse("stature=195..150:5").is_err());
         assert!(Range::parse("stature").is_err());
         assert!(Range::parse("x=1..2:0").is_err());
-        let g = Spec::Grid { ranges: vec![r, w] }.members();
+        let g = Spec::Grid {
+            ranges: vec![r, w],
+            pins: Vec::new(),
+        }
+        .members();
         assert_eq!(g.len(), 30);
         assert_eq!(g[0].name, "stature_150_weight_0.2");
         assert_eq!(g[1].name, "stature_150_weight_0.5");

@@ -223,13 +223,22 @@ pub fn place_members(
                     y: ys[m.index].clone(),
                     solution: None,
                     clamped_annotations: Vec::new(),
+                    why: None,
                 })
             })
             .collect());
     }
     Ok(members
         .par_iter()
-        .map(|m| maps.coords(synth.space(), &m.params, method, &SolveConfig::default()))
+        .map(|m| {
+            maps.coords(
+                synth.space(),
+                &m.params,
+                spec.pins(),
+                method,
+                &SolveConfig::default(),
+            )
+        })
         .collect())
 }
 

@@ -36,6 +36,10 @@ pub struct BatchArgs {
     /// A grid axis `name=start..end:step` (repeatable): a measurement in cm or an annotation.
     #[arg(long = "param")]
     params: Vec<String>,
+    /// A measurement held at the starting body's value while each member's parameters are
+    /// reached (repeatable; added to a spec's own `pins`).
+    #[arg(long = "pin")]
+    pins: Vec<String>,
     /// A JSON batch spec ({"kind": "random" | "grid" | "list", ...}) instead of the flags.
     #[arg(long, conflicts_with = "params")]
     spec: Option<PathBuf>,
@@ -100,7 +104,7 @@ fn remove_stale_temps(out: &Path, own: &std::collections::HashSet<String>) {
 
 /// Runs `populace batch`.
 pub fn run(args: &BatchArgs) -> Outcome {
-    let spec = match (&args.spec, args.params.is_empty()) {
+    let mut spec = match (&args.spec, args.params.is_empty()) {
         (Some(p), _) => {
             Spec::from_json(&std::fs::read_to_string(p).map_err(|e| populace::Error::io(p, e))?)
                 .map_err(|e| e.in_file(p))?
@@ -111,6 +115,7 @@ pub fn run(args: &BatchArgs) -> Outcome {
                 .iter()
                 .map(|s| Range::parse(s))
                 .collect::<Result<_, _>>()?,
+            pins: Vec::new(),
         },
         (None, true) => Spec::Random {
             count: args.count,
@@ -119,6 +124,17 @@ pub fn run(args: &BatchArgs) -> Outcome {
             min_distance: args.min_distance,
         },
     };
+    match &mut spec {
+        Spec::Grid { pins, .. } | Spec::List { pins, .. } => pins.extend(args.pins.iter().cloned()),
+        Spec::Random { .. } if !args.pins.is_empty() => {
+            anyhow::bail!(populace::Error::invalid(
+                "--pin",
+                "random draws have no parameters to reach, so nothing to hold",
+                "pin with --param grids or a grid or list spec",
+            ));
+        }
+        Spec::Random { .. } => {}
+    }
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let db = Database::load(&args.db)?;
     let synth = pipeline::synthesizer(&db)?;
@@ -168,6 +184,7 @@ pub fn run(args: &BatchArgs) -> Outcome {
                             "name": m.name, "file": file, "params": m.params, "y": p.y, "status": s,
                             "measurements": pipeline::measurement_map(&synth, &p.y),
                             "reached": p.solution.as_ref().map(|s| s.converged),
+                            "why": p.why,
                         }),
                         Err(e) => json!({ "name": m.name, "params": m.params, "status": "failed", "error": e.to_string() }),
                     }

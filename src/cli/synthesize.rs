@@ -22,6 +22,15 @@ pub struct SynthArgs {
     /// annotation (`muscle=0.7`).
     #[arg(long = "param")]
     params: Vec<String>,
+    /// A measurement to hold at the starting body's value while the parameters are reached
+    /// (repeatable: `--pin waist --pin hips`). Unpinned measurements follow the data: the
+    /// least unusual body that meets the request.
+    #[arg(long = "pin")]
+    pins: Vec<String>,
+    /// The plausibility bound, in standard deviations (as of one dimension: 3 holds 99.73% of
+    /// a Gaussian population), on the body's Mahalanobis distance from the mean.
+    #[arg(long, default_value_t = SolveConfig::default().bound)]
+    bound: f64,
     /// Coordinates instead of parameters, comma-separated (missing ones are 0).
     #[arg(long, value_delimiter = ',', conflicts_with = "params")]
     y: Vec<f64>,
@@ -66,18 +75,21 @@ pub fn run(args: &SynthArgs) -> Outcome {
         } else {
             Method::Linear
         };
-        let placed = maps.coords(synth.space(), &params, method, &SolveConfig::default())?;
+        let cfg = SolveConfig {
+            bound: args.bound,
+            ..SolveConfig::default()
+        };
+        let placed = maps.coords(synth.space(), &params, &args.pins, method, &cfg)?;
         if let Some(s) = &placed.solution {
             for (n, t, got) in &s.targets {
                 let _ = writeln!(text, "  {n:<15} target {t:.1}, reached {got:.2}");
             }
-            if !s.converged {
-                let _ = writeln!(
-                    text,
-                    "  note: the request is not fully reachable within the plausible range (components held at the bound: {:?})",
-                    s.clamped
-                );
+            for (n, was, got) in &s.pinned {
+                let _ = writeln!(text, "  {n:<15} pinned at {was:.1}, holds {got:.2}");
             }
+        }
+        if let Some(why) = &placed.why {
+            let _ = writeln!(text, "  note: {why}");
         }
         if !placed.clamped_annotations.is_empty() {
             let _ = writeln!(

@@ -22,15 +22,19 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
+mod expected;
 mod staged;
 mod step;
 pub use step::Warm;
-use step::{add_clamped, damped_step, finite, stalled};
+use step::{add_bounded, damped_step, finite, stalled};
+pub use step::{bounded, mahalanobis_radius};
 
 /// Settings of a solve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolveConfig {
-    /// Largest `|y_i / sigma_i|` allowed.
+    /// The plausibility bound, in standard deviations as of one dimension (3: the share of a
+    /// Gaussian population within 3 sigma, 99.73%), on the body's Mahalanobis distance from
+    /// the mean ([`mahalanobis_radius`]): the data's own measure of how unusual a body is.
     pub bound: Real,
     /// Most Gauss-Newton steps. A solve that pushes components to the bound can crawl (each
     /// step cut to the trust region gains about 1%) and still converge: on the MakeHuman
@@ -43,7 +47,12 @@ pub struct SolveConfig {
 impl Default for SolveConfig {
     fn default() -> Self {
         SolveConfig {
-            bound: 3.0,
+            // Five standard deviations as of one dimension (6.6 in whitened units for seven
+            // components): on the MakeHuman bodies, the heaviest, left out of a database of
+            // the other 23, lies beyond their 4-sigma radius (chosen looking at that
+            // leave-one-out). The bound is a guard against absurd bodies (a 10 m stature),
+            // not a model of who exists: 24 examples do not tell where the population ends.
+            bound: 5.0,
             max_steps: 60,
             tolerance_cm: 0.02,
         }
@@ -82,8 +91,10 @@ pub struct Solution {
     pub pinned: Vec<(String, Real, Real)>,
     /// Every measurement before and after: (name, before, after).
     pub measurements: Vec<(String, Real, Real)>,
-    /// Components held at the plausibility bound.
-    pub clamped: Vec<usize>,
+    /// True when the body ended on (or within 2% of) the plausibility bound.
+    pub at_bound: bool,
+    /// The body's Mahalanobis distance from the mean (whitened units), and the bound's.
+    pub distance: (Real, Real),
     /// Steps taken.
     pub steps: usize,
     /// True when every target and pin is met within the tolerance.
@@ -130,6 +141,24 @@ pub fn default_pins(space: &ShapeSpace, targets: &BTreeMap<String, Real>) -> Vec
         .map(|d| d.name.clone())
         .collect()
 }
+
+/// Coordinates `y` brought within the plausibility bound of `bound` standard deviations
+/// ([`SolveConfig::bound`]), scaled towards the mean if they lie outside.
+pub fn within_bound(space: &ShapeSpace, y: Vec<Real>, bound: Real) -> Vec<Real> {
+    let sigma = space.sigma();
+    let z: Vec<Real> = y.iter().zip(sigma).map(|(a, s)| a / s).collect();
+    let radius = mahalanobis_radius(bound, sigma.len());
+    bounded(z, radius)
+        .iter()
+        .zip(sigma)
+        .map(|(a, s)| a * s)
+        .collect()
+}
+
+/// A body this close to the bound (as a fraction of its radius) is held by it: a step that
+/// leaves the ball is brought back onto it, which disturbs what the step had met, so a solve
+/// against the bound stalls just inside it.
+const AT_BOUND: Real = 0.98;
 
 /// Relative finite-difference step in whitened units.
 const FD_STEP: Real = 0.05;
@@ -229,9 +258,13 @@ impl ConstrainedMapping {
                 rows.push((i, before[i]));
             }
         }
-        let mut z: Vec<Real> = (0..k)
-            .map(|i| (y0.get(i).copied().unwrap_or(0.0) / sigma[i]).clamp(-cfg.bound, cfg.bound))
-            .collect();
+        let radius = mahalanobis_radius(cfg.bound, k);
+        let mut z: Vec<Real> = bounded(
+            (0..k)
+                .map(|i| y0.get(i).copied().unwrap_or(0.0) / sigma[i])
+                .collect(),
+            radius,
+        );
         let mut which = vec![false; defs.len()];
         for &(i, _) in &rows {
             which[i] = true;
@@ -246,7 +279,10 @@ impl ConstrainedMapping {
             && y0
                 .iter()
                 .zip(sigma)
-                .all(|(y, s)| (y / s).abs() <= cfg.bound);
+                .map(|(y, s)| (y / s).powi(2))
+                .sum::<Real>()
+                .sqrt()
+                <= radius;
         let mut m = if unclamped {
             start.to_vec()
         } else {
@@ -258,8 +294,8 @@ impl ConstrainedMapping {
         // The regression's step first (Allen et al.'s linear model of the examples): it also
         // helps after a warm start, the examples' correlations being a good first guess.
         let reg = DMatrix::from_fn(rows.len(), k, |a, b| self.regression.gradient(rows[a].0)[b]);
-        if let Some(dz) = damped_step(&reg, &r, &z, cfg, 1e-6) {
-            let z_new = add_clamped(&z, &dz, cfg.bound);
+        if let Some(dz) = damped_step(&reg, &r, &z, radius, 1e-6) {
+            let z_new = add_bounded(&z, &dz, radius);
             let m_new = measure_z(&z_new);
             let r_new = resid(&m_new);
             if r_new.norm() < r.norm() {
@@ -311,11 +347,11 @@ impl ConstrainedMapping {
             let mut accepted = false;
             let mut limited = false;
             for _ in 0..8 {
-                let Some(dz) = damped_step(&jac, &r, &z, cfg, mu) else {
+                let Some(dz) = damped_step(&jac, &r, &z, radius, mu) else {
                     break;
                 };
                 limited = dz.norm() >= step::MAX_STEP * (1.0 - 1e-9);
-                let z_new = add_clamped(&z, &dz, cfg.bound);
+                let z_new = add_bounded(&z, &dz, radius);
                 let m_new = measure_z(&z_new);
                 let r_new = resid(&m_new);
                 if r_new.norm() < r.norm() {
@@ -358,9 +394,7 @@ impl ConstrainedMapping {
             rows: row_ids,
             jac: Some(jac),
         };
-        let clamped: Vec<usize> = (0..k)
-            .filter(|&i| z[i].abs() >= cfg.bound - 1e-12)
-            .collect();
+        let distance = z.iter().map(|x| x * x).sum::<Real>().sqrt();
         let y: Vec<Real> = (0..k).map(|i| z[i] * sigma[i]).collect();
         let m = space.measure(&y).values;
         let name = |i: usize| defs[i].name.clone();
@@ -377,7 +411,8 @@ impl ConstrainedMapping {
                 .map(|i| (name(i), before[i], m[i]))
                 .collect(),
             y,
-            clamped,
+            at_bound: distance >= radius * AT_BOUND,
+            distance: (distance, radius),
             steps,
             converged,
         })

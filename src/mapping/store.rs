@@ -165,14 +165,17 @@ impl Mappings {
 
     /// Coordinates for intuitive parameters: annotations (via the artistic mapping, `method`)
     /// set the starting body, then measurements (cm, kg) are reached by the constrained
-    /// mapping with every other length and girth pinned.
+    /// mapping, holding the measurements named in `pins` at the starting body's values and
+    /// letting every other follow the data: the least unusual body (smallest Mahalanobis
+    /// distance from the start) that meets the request.
     ///
     /// # Errors
-    /// [`Error::Invalid`] naming an unknown parameter and listing the known ones.
+    /// [`Error::Invalid`] naming an unknown parameter or pin and listing the known ones.
     pub fn coords(
         &self,
         space: &ShapeSpace,
         params: &BTreeMap<String, Real>,
+        pins: &[String],
         method: Method,
         cfg: &SolveConfig,
     ) -> Result<Placement> {
@@ -196,29 +199,51 @@ impl Mappings {
                 ));
             }
         }
+        for p in pins {
+            if !self.measurements.iter().any(|d| &d.name == p) {
+                return Err(Error::invalid(
+                    format!("pin {p:?}"),
+                    "is not a measurement of this database (only measurements can be held)",
+                    format!(
+                        "pin one of: {}",
+                        self.measurements
+                            .iter()
+                            .map(|d| d.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+            if targets.contains_key(p) {
+                return Err(Error::invalid(
+                    format!("pin {p:?}"),
+                    "is also requested: a measurement is either moved to a value or held",
+                    format!("drop --pin {p} or --param {p}=..."),
+                ));
+            }
+        }
         let k = space.dim();
         let (mut y, clamped_annotations) = match (&self.artistic, ann.is_empty()) {
             (Some(a), false) => a.coords(&ann, method),
             _ => (vec![0.0; k], Vec::new()),
         };
         y.resize(k, 0.0);
-        // Start the solve inside the plausible box.
-        for (v, s) in y.iter_mut().zip(space.sigma()) {
-            *v = v.clamp(-cfg.bound * s, cfg.bound * s);
-        }
-        let solution = if targets.is_empty() {
+        // Start the solve inside the plausible region.
+        let mut y = constrained::within_bound(space, y, cfg.bound);
+        let request = Request {
+            targets,
+            pinned: pins.to_vec(),
+        };
+        let solution = if request.targets.is_empty() {
             None
+        } else if ann.is_empty() {
+            Some(self.constrained.solve_from_mean(space, &request, cfg)?)
         } else {
-            let pins = constrained::default_pins(space, &targets);
-            Some(self.constrained.solve(
-                space,
-                &y,
-                &Request {
-                    targets,
-                    pinned: pins,
-                },
-                cfg,
-            )?)
+            Some(self.constrained.solve(space, &y, &request, cfg)?)
+        };
+        let why = match &solution {
+            Some(s) if !s.converged => Some(self.explain(space, &y, &request, s, cfg)?),
+            _ => None,
         };
         if let Some(s) = &solution {
             y = s.y.clone();
@@ -227,7 +252,85 @@ impl Mappings {
             y,
             solution,
             clamped_annotations,
+            why,
         })
+    }
+
+    /// Why a request was not met, and what would meet it: the targets missed and the pins that
+    /// drifted, with the nearest values reached; whether the body is held at the plausibility
+    /// bound (a wider bound would go further) or the pins conflict with the targets (solved
+    /// again without them, the request is met: fewer pins would do).
+    fn explain(
+        &self,
+        space: &ShapeSpace,
+        y0: &[Real],
+        request: &Request,
+        s: &constrained::Solution,
+        cfg: &SolveConfig,
+    ) -> Result<String> {
+        use std::fmt::Write as _;
+        let mut t = String::from("the request is not fully met:");
+        for (n, want, got) in &s.targets {
+            if (want - got).abs() > cfg.tolerance_cm {
+                let _ = write!(t, " {n} {got:.2} of {want:.2} asked;");
+            }
+        }
+        for (n, was, got) in &s.pinned {
+            if (was - got).abs() > cfg.tolerance_cm {
+                let _ = write!(t, " pinned {n} drifted {was:.2} -> {got:.2};");
+            }
+        }
+        let (d, r) = s.distance;
+        if s.at_bound {
+            let _ = write!(
+                t,
+                " the body is at the plausibility bound ({:.1} sigma: Mahalanobis distance {d:.2} of {r:.2}), so these are the nearest values the data makes plausible;",
+                cfg.bound
+            );
+        }
+        if !request.pinned.is_empty() {
+            let free = Request {
+                targets: request.targets.clone(),
+                pinned: Vec::new(),
+            };
+            let f = self.constrained.solve(space, y0, &free, cfg)?;
+            if f.converged {
+                let mut moved: Vec<(String, Real)> = request
+                    .pinned
+                    .iter()
+                    .filter_map(|p| {
+                        let i = space.measurement_index(p).ok()?;
+                        let (_, before, after) = &f.measurements[i];
+                        Some((p.clone(), (after - before).abs()))
+                    })
+                    .collect();
+                moved.sort_by(|a, b| b.1.total_cmp(&a.1));
+                let list: Vec<String> = moved
+                    .iter()
+                    .take(3)
+                    .map(|(n, m)| format!("{n} (moves {m:.1})"))
+                    .collect();
+                let _ = write!(
+                    t,
+                    " without the pins it is met: the pins conflict with the targets; unpin {}",
+                    list.join(", ")
+                );
+                return Ok(t);
+            }
+        }
+        if s.at_bound {
+            let _ = write!(
+                t,
+                " what it would take: a wider bound (--bound {:.1} or more)",
+                cfg.bound + 1.0
+            );
+        } else {
+            let _ = write!(
+                t,
+                " the solve stalled off the bound: the space does not make these values together; ask for fewer at once or add examples like the body wanted"
+            );
+        }
+        Ok(t)
     }
 }
 
@@ -240,4 +343,6 @@ pub struct Placement {
     pub solution: Option<constrained::Solution>,
     /// Annotations outside the examples' range, clamped.
     pub clamped_annotations: Vec<String>,
+    /// Why the request was not met and what would meet it (see [`Mappings::coords`]).
+    pub why: Option<String>,
 }

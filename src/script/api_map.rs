@@ -6,7 +6,7 @@ use super::convert::{self, Opts, ScriptResult, core, invalid};
 use super::registry::Api;
 use super::types::{ScriptDb, ScriptModel};
 use crate::mapping::artistic::Method;
-use crate::mapping::constrained::{self, Request, Solution, SolveConfig};
+use crate::mapping::constrained::{Request, Solution, SolveConfig};
 use crate::mapping::ga::{self, GaConfig};
 use crate::mapping::store::{GaRecord, Placement};
 use crate::synth::{self, DrawConfig};
@@ -41,6 +41,10 @@ fn placement_map(p: &Placement) -> Map {
     if let Some(s) = &p.solution {
         solution_into(s, &mut m);
     }
+    m.insert(
+        "why".into(),
+        p.why.clone().map_or(Dynamic::UNIT, Dynamic::from),
+    );
     m
 }
 
@@ -55,12 +59,8 @@ fn solution_into(s: &Solution, m: &mut Map) {
     m.insert("steps".into(), Dynamic::from_int(s.steps as i64));
     m.insert("target_error".into(), Dynamic::from_float(s.target_error()));
     m.insert("pinned_drift".into(), Dynamic::from_float(s.pinned_drift()));
-    let clamped: Array = s
-        .clamped
-        .iter()
-        .map(|&i| Dynamic::from_int(i as i64))
-        .collect();
-    m.insert("clamped".into(), Dynamic::from_array(clamped));
+    m.insert("at_bound".into(), Dynamic::from_bool(s.at_bound));
+    m.insert("distance".into(), Dynamic::from_float(s.distance.0));
 }
 
 fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> {
@@ -68,6 +68,23 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
     let mut o = Opts::new(opts, "solve");
     let from = o.value("from").cloned();
     let method = o.string("method")?;
+    let pins: Vec<String> = match o.value("pin") {
+        None => Vec::new(),
+        Some(v) if v.is_string() => vec![v.clone().into_string().unwrap_or_default()],
+        Some(v) => v
+            .clone()
+            .into_array()
+            .map_err(|_| {
+                invalid(
+                    "solve option \"pin\"",
+                    "is neither a name nor an array of names",
+                    "write pin: \"waist\" or pin: [\"waist\", \"hips\"]",
+                )
+            })?
+            .into_iter()
+            .map(|d| d.into_string().unwrap_or_default())
+            .collect(),
+    };
     let defaults = SolveConfig::default();
     let cfg = SolveConfig {
         bound: o.f64("bound")?.unwrap_or(defaults.bound),
@@ -92,7 +109,7 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
         }
     };
     let placement = match from {
-        None => core(maps.coords(space, &params, method, &cfg))?,
+        None => core(maps.coords(space, &params, &pins, method, &cfg))?,
         Some(y0) => {
             let y0 = y0.into_array().map_err(|_| {
                 invalid(
@@ -103,7 +120,7 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
             })?;
             let y0 = convert::floats(&y0, "solve option \"from\"")?;
             let req = Request {
-                pinned: constrained::default_pins(space, &params),
+                pinned: pins,
                 targets: params,
             };
             let s = core(maps.constrained.solve(space, &y0, &req, &cfg))?;
@@ -111,6 +128,7 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
                 y: s.y.clone(),
                 solution: Some(s),
                 clamped_annotations: Vec::new(),
+                why: None,
             }
         }
     };
@@ -281,14 +299,14 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "solve",
         ["db", "params"],
-        "The constrained mapping: coordinates for measurements in cm (`stature`, `waist`, ...) and annotations (`weight`, `muscle`, ...), the other lengths or girths pinned. Returns `#{y, targets, pinned, measurements, converged, steps, target_error, pinned_drift, clamped, clamped_annotations}`.",
+        "The constrained mapping: coordinates for measurements in cm (`stature`, `waist`, ...) and annotations (`weight`, `muscle`, ...); the other measurements follow the data (the least unusual body that meets the request). Returns `#{y, targets, pinned, measurements, converged, steps, target_error, pinned_drift, at_bound, distance, clamped_annotations, why}` (`why`: what was missed and what would meet it, when not converged).",
         move |d: &mut ScriptDb, p: Map| solve(&c, d, &p, &Map::new()),
     );
     let c = ctx.clone();
     api.func(
         "solve",
         ["db", "params", "options"],
-        "`solve` with options: `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (|y/sigma| limit, 3), `max_steps` (60), `tolerance_cm` (0.02).",
+        "`solve` with options: `pin` (a measurement name or an array of them, held at the starting body's values), `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (plausibility bound in standard deviations on the Mahalanobis distance, 3), `max_steps` (60), `tolerance_cm` (0.02).",
         move |d: &mut ScriptDb, p: Map, o: Map| solve(&c, d, &p, &o),
     );
     api.getter(

@@ -56,8 +56,8 @@ pub struct SolveSummary {
     pub target_error: Real,
     /// Largest drift of a pinned measurement.
     pub pinned_drift: Real,
-    /// Components held at the plausibility bound.
-    pub clamped: usize,
+    /// The body ended on the plausibility bound.
+    pub at_bound: bool,
 }
 
 /// The editable part of a body (what undo restores).
@@ -261,11 +261,8 @@ impl Session {
         };
         let (mut y, _clamped) = a.coords(&self.body.state.annotations, a.best());
         y.resize(k, 0.0);
-        let bound = SolveConfig::default().bound;
-        for (v, s) in y.iter_mut().zip(sp.synth.space().sigma()) {
-            *v = v.clamp(-bound * s, bound * s);
-        }
-        self.body.state.y = y;
+        self.body.state.y =
+            constrained::within_bound(sp.synth.space(), y, SolveConfig::default().bound);
         Ok(())
     }
 
@@ -306,7 +303,7 @@ impl Session {
             converged: sol.converged,
             target_error: sol.target_error(),
             pinned_drift: sol.pinned_drift(),
-            clamped: sol.clamped.len(),
+            at_bound: sol.at_bound,
         });
         self.body.state.y = sol.y;
         Ok(())

@@ -162,10 +162,10 @@ pub fn summary(app: &App) -> String {
             if v.converged { "met" } else { "not met" },
             v.target_error,
             v.pinned_drift,
-            if v.clamped > 0 {
-                format!(" · {} at bound", v.clamped)
+            if v.at_bound {
+                " · at the plausibility bound"
             } else {
-                String::new()
+                ""
             }
         ),
         None => {

@@ -1,5 +1,7 @@
 //! Mappings on a database of the 24 normalized MakeHuman bodies.
 
+mod requests;
+
 use crate::common::database_low;
 use populace::job::Job;
 use populace::mapping::artistic::Method;
@@ -9,10 +11,12 @@ use populace::mapping::store::{self, Mappings};
 use std::collections::BTreeMap;
 
 /// Each request on each of the 24 bodies: (reached within the ISO 20685-1 allowance with every
-/// pinned measurement within 2 mm, worst miss cm, worst drift cm).
-type RequestRow = (&'static str, f64, usize, f64, f64);
+/// pinned measurement within 2 mm, worst miss cm, worst drift cm, missed at the bound).
+type RequestRow = (&'static str, f64, usize, f64, f64, usize);
 
-fn requests() -> Option<Vec<RequestRow>> {
+/// The workstation slider's requests (one measurement moved from each example, every measurement
+/// of the other kind pinned) under the plausibility bound `bound`.
+fn requests(bound: f64) -> Option<Vec<RequestRow>> {
     let db = database_low()?;
     let maps = Mappings::learn(&db).unwrap();
     let space = store::space(&db, maps.measurements.clone()).unwrap();
@@ -24,7 +28,7 @@ fn requests() -> Option<Vec<RequestRow>> {
         ("waist", 8.0, 0.9),
         ("arm_length", -3.0, 0.4),
     ] {
-        let (mut ok, mut miss, mut drift) = (0, 0.0f64, 0.0f64);
+        let (mut ok, mut miss, mut drift, mut at_bound) = (0, 0.0f64, 0.0f64, 0);
         for y in &ys {
             let now = space.measure(y).get(name).unwrap();
             let targets = BTreeMap::from([(name.to_string(), now + delta)]);
@@ -34,18 +38,28 @@ fn requests() -> Option<Vec<RequestRow>> {
             };
             let s = maps
                 .constrained
-                .solve(&space, y, &req, &SolveConfig::default())
+                .solve(
+                    &space,
+                    y,
+                    &req,
+                    &SolveConfig {
+                        bound,
+                        ..SolveConfig::default()
+                    },
+                )
                 .unwrap();
             if s.target_error() <= allowance && s.pinned_drift() <= 0.2 {
                 ok += 1;
+            } else if s.at_bound {
+                at_bound += 1;
             }
             miss = miss.max(s.target_error());
             drift = drift.max(s.pinned_drift());
         }
         eprintln!(
-            "{name} {delta:+} cm: {ok}/24 within {allowance} cm with pins within 2 mm; worst miss {miss:.3} cm, worst drift {drift:.3} cm"
+            "bound {bound}: {name} {delta:+} cm: {ok}/24 within {allowance} cm with pins within 2 mm, {at_bound} missed at the bound; worst miss {miss:.3} cm, worst drift {drift:.3} cm"
         );
-        rows.push((name, delta, ok, miss, drift));
+        rows.push((name, delta, ok, miss, drift, at_bound));
     }
     Some(rows)
 }
@@ -85,11 +99,24 @@ fn a_dragged_slider_carries_its_jacobian_and_still_lands_on_each_target() {
 
 #[test]
 fn constrained_requests_reach_targets_and_hold_pins() {
-    let Some(rows) = requests() else { return };
-    for (name, _, ok, _, _) in rows {
+    // Pinning every measurement of the other kind makes unusual bodies: the solver must still
+    // meet them when the bound lets it (8 sigma, about the old box of 3 per component at its
+    // corners), and at the default bound each miss must be one the bound explains.
+    let Some(rows) = requests(8.0) else { return };
+    for (name, _, ok, _, _, _) in rows {
         // Arm length reached 22 of 24 while a thigh's tape could jump to both legs when its
         // plane passed the crotch (+43 cm): the solves stalled at that step.
         assert_eq!(ok, 24, "{name}: only {ok}/24");
+    }
+    let Some(rows) = requests(SolveConfig::default().bound) else {
+        return;
+    };
+    for (name, _, ok, _, _, at_bound) in rows {
+        assert_eq!(
+            ok + at_bound,
+            24,
+            "{name}: {ok}/24 met, {at_bound} at the bound"
+        );
     }
 }
 
@@ -162,20 +189,22 @@ fn artistic_mapping_learns_makehuman_annotations() {
         .coords(
             &space,
             &BTreeMap::from([("muscle".to_string(), 0.8), ("stature".to_string(), 180.0)]),
+            &[],
             Method::Linear,
             &SolveConfig::default(),
         )
         .unwrap();
     let s = p.solution.as_ref().unwrap();
     eprintln!(
-        "muscle 0.8 + stature 180: {:?} clamped {:?} steps {} conv {}",
-        s.targets, s.clamped, s.steps, s.converged
+        "muscle 0.8 + stature 180: {:?} at bound {} steps {} conv {}",
+        s.targets, s.at_bound, s.steps, s.converged
     );
     assert!((space.measure(&p.y).get("stature").unwrap() - 180.0).abs() < 0.4);
     let e = maps
         .coords(
             &space,
             &BTreeMap::from([("hat".to_string(), 1.0)]),
+            &[],
             Method::Linear,
             &SolveConfig::default(),
         )

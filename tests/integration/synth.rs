@@ -246,3 +246,80 @@ fn cli_synthesize_batch_shards_and_resumes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("--shard 2/2"));
 }
+
+/// `--pin` holds what it names and nothing else; a pin that is not a measurement, or that is
+/// also requested, is refused with exit 2; a grid's pins are in its manifest.
+#[test]
+fn cli_pins_hold_only_what_the_user_pins() {
+    let Some(db) = database_low() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let dbp = dir.path().join("mh.safetensors");
+    db.save(&dbp).unwrap();
+    let d = dbp.to_str().unwrap();
+    let run = |args: &[&str]| populace(dir.path(), args);
+    // Nothing pinned: a taller body's waist follows the data (it moves).
+    let free = run(&[
+        "synthesize",
+        "--db",
+        d,
+        "--param",
+        "stature=185",
+        "free.glb",
+    ]);
+    let (out, err) = text(&free);
+    assert!(free.status.success(), "{out}{err}");
+    assert!(!out.contains("pinned at"), "{out}");
+    // The waist pinned: held within 2 mm.
+    let held = run(&[
+        "synthesize",
+        "--db",
+        d,
+        "--param",
+        "stature=185",
+        "--pin",
+        "waist",
+        "held.glb",
+    ]);
+    let (out, err) = text(&held);
+    assert!(held.status.success(), "{out}{err}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("waist") && l.contains("pinned at"))
+        .unwrap();
+    let nums: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    assert!((nums[0] - nums[1]).abs() <= 0.2, "{line}");
+    for (bad, want) in [
+        (&["--pin", "hat"][..], "not a measurement"),
+        (&["--pin", "stature"][..], "either moved to a value or held"),
+    ] {
+        let mut a = vec!["synthesize", "--db", d, "--param", "stature=185"];
+        a.extend_from_slice(bad);
+        a.push("x.glb");
+        let o = run(&a);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "{err}");
+    }
+    assert!(!dir.path().join("x.glb").exists());
+    let grid = run(&[
+        "batch",
+        "--db",
+        d,
+        "--out",
+        "g",
+        "--param",
+        "stature=160..180:20",
+        "--pin",
+        "hips",
+        "--no-sheet",
+    ]);
+    assert!(grid.status.success(), "{:?}", text(&grid));
+    let man: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("g/manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(man["spec"]["pins"][0], "hips");
+    assert_eq!(man["members"].as_array().unwrap().len(), 2);
+}

@@ -23,7 +23,7 @@ impl ConstrainedMapping {
         let before = space.measure(y0).values;
         let sol = self.solve_from(space, y0, &before, &before, request, cfg, warm)?;
         let material = sol.target_error() > RETRY_MISS || sol.pinned_drift() > RETRY_MISS;
-        if sol.converged || !material || !sol.clamped.is_empty() || sol.targets.is_empty() {
+        if sol.converged || !material || sol.at_bound || sol.targets.is_empty() {
             return Ok(sol);
         }
         // A solve that stalled well short of its targets with no component at the bound met a

@@ -1,7 +1,6 @@
 //! One step of the constrained solve: the damped minimum-norm step, the stall test, and the
 //! Jacobian a solve hands to the next.
 
-use super::SolveConfig;
 use crate::geom::Real;
 use nalgebra::{DMatrix, DVector};
 
@@ -57,50 +56,86 @@ pub(super) fn stalled(history: &[Real]) -> bool {
 /// linear in the coordinates).
 pub(super) const MAX_STEP: Real = 1.0;
 
-/// The damped minimum-norm step `dz = J^T (J J^T + mu I)^-1 r` over the components that are not
-/// held at the bound by it, scaled into the trust region.
+/// `erfc(x)` for `x >= 0` (Abramowitz and Stegun 7.1.26, error under 1.5e-7).
+fn erfc(x: Real) -> Real {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    poly * (-x * x).exp()
+}
+
+/// The standard normal quantile `z` with `P(Z > z) = q`, for `0 < q < 0.5` (Abramowitz and
+/// Stegun 26.2.23, error under 4.5e-4).
+fn upper_quantile(q: Real) -> Real {
+    let t = (-2.0 * q.ln()).sqrt();
+    t - (2.515_517 + t * (0.802_853 + t * 0.010_328))
+        / (1.0 + t * (1.432_788 + t * (0.189_269 + t * 0.001_308)))
+}
+
+/// The whitened radius of the plausible region of a space of `k` components: the Mahalanobis
+/// distance within which a Gaussian population holds the share that lies within `sigmas`
+/// standard deviations of the mean in one dimension (3: 99.73%), by the Wilson-Hilferty
+/// approximation of the chi-square quantile. A box of `sigmas` per component would admit
+/// bodies at `sigmas * sqrt(k)`, further from the data than any example; a ball of radius
+/// `sigmas` would refuse most real bodies, whose distance grows like `sqrt(k)`.
+pub fn mahalanobis_radius(sigmas: Real, k: usize) -> Real {
+    if k == 0 || sigmas <= 0.0 {
+        return 0.0;
+    }
+    // The share outside +-sigmas in one dimension is the chi-square's upper tail.
+    let q = erfc(sigmas / std::f64::consts::SQRT_2).clamp(1e-300, 0.5 - 1e-12);
+    let z = upper_quantile(q);
+    let a = 2.0 / (9.0 * k as Real);
+    let c = (1.0 - a + z * a.sqrt()).max(0.0);
+    (k as Real * c * c * c).sqrt()
+}
+
+/// The damped minimum-norm step `dz = J^T (J J^T + mu I)^-1 r`, scaled into the trust region.
+/// On the plausibility bound (`|z| = radius`), a step that would leave it is taken along the
+/// bound instead (the Jacobian's outward part removed).
 pub(super) fn damped_step(
     jac: &DMatrix<Real>,
     r: &DVector<Real>,
     z: &[Real],
-    cfg: &SolveConfig,
+    radius: Real,
     mu: Real,
 ) -> Option<DVector<Real>> {
-    let k = z.len();
-    let mut free = vec![true; k];
-    for _ in 0..3 {
-        let jf = DMatrix::from_fn(
-            jac.nrows(),
-            k,
-            |a, b| if free[b] { jac[(a, b)] } else { 0.0 },
-        );
-        let gram = &jf * jf.transpose() + DMatrix::identity(jac.nrows(), jac.nrows()) * mu;
-        let dz = jf.transpose() * gram.cholesky()?.solve(r);
-        // Components at the bound that the step pushes further out are held.
-        let mut changed = false;
-        for i in 0..k {
-            if free[i] && z[i].abs() >= cfg.bound - 1e-12 && dz[i] * z[i] > 0.0 {
-                free[i] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            let n = dz.norm();
-            return Some(if n > MAX_STEP {
-                dz * (MAX_STEP / n)
-            } else {
-                dz
-            });
-        }
+    let step = |j: &DMatrix<Real>| -> Option<DVector<Real>> {
+        let gram = j * j.transpose() + DMatrix::identity(j.nrows(), j.nrows()) * mu;
+        Some(j.transpose() * gram.cholesky()?.solve(r))
+    };
+    let mut dz = step(jac)?;
+    let zv = DVector::from_column_slice(z);
+    let norm = zv.norm();
+    if norm >= radius * (1.0 - 1e-9) && norm > 0.0 && dz.dot(&zv) > 0.0 {
+        let n = zv / norm;
+        let tangent = jac - (jac * &n) * n.transpose();
+        dz = step(&tangent)?;
     }
-    None
+    let len = dz.norm();
+    Some(if len > MAX_STEP {
+        dz * (MAX_STEP / len)
+    } else {
+        dz
+    })
 }
 
-pub(super) fn add_clamped(z: &[Real], dz: &DVector<Real>, bound: Real) -> Vec<Real> {
-    z.iter()
-        .zip(dz.iter())
-        .map(|(a, d)| (a + d).clamp(-bound, bound))
-        .collect()
+/// `z + dz`, brought back onto the plausibility bound (`|z| <= radius`) if it left it.
+pub(super) fn add_bounded(z: &[Real], dz: &DVector<Real>, radius: Real) -> Vec<Real> {
+    let v: Vec<Real> = z.iter().zip(dz.iter()).map(|(a, d)| a + d).collect();
+    bounded(v, radius)
+}
+
+/// `z` scaled onto the ball `|z| <= radius` if it lies outside.
+pub fn bounded(z: Vec<Real>, radius: Real) -> Vec<Real> {
+    let n = z.iter().map(|x| x * x).sum::<Real>().sqrt();
+    if n > radius && n > 0.0 {
+        z.into_iter().map(|x| x * radius / n).collect()
+    } else {
+        z
+    }
 }
 
 /// NaN (a measurement missing its landmarks) becomes 0 so regressions stay defined; such a
@@ -114,6 +149,32 @@ pub(super) fn finite(v: Vec<Real>) -> Vec<Real> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_plausible_radius_holds_a_gaussian_populations_share() {
+        // One dimension: the radius is the sigmas themselves. The others against scipy's
+        // chi2.ppf(erf(s / sqrt 2), k) ** 0.5: 3 sigma, 4 and 9 dof 4.031 and 5.026; 5 sigma,
+        // 7 and 23 dof 6.464 and 8.491 (the approximation is 2% high that far in the tail).
+        assert!((mahalanobis_radius(3.0, 1) - 3.0).abs() < 0.03);
+        assert!((mahalanobis_radius(3.0, 4) - 4.031).abs() < 0.03);
+        assert!((mahalanobis_radius(3.0, 9) - 5.026).abs() < 0.03);
+        assert!((mahalanobis_radius(5.0, 7) - 6.464).abs() < 0.15);
+        assert!((mahalanobis_radius(5.0, 23) - 8.491).abs() < 0.15);
+        assert!(mahalanobis_radius(2.0, 9) < mahalanobis_radius(3.0, 9));
+        assert_eq!(mahalanobis_radius(3.0, 0), 0.0);
+    }
+
+    #[test]
+    fn a_step_on_the_bound_goes_along_it() {
+        let jac = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+        let r = DVector::from_vec(vec![1.0]);
+        // At the bound along x, the step that wants +x is refused; inside it is taken.
+        let on = damped_step(&jac, &r, &[2.0, 0.0], 2.0, 1e-9).unwrap();
+        assert!(on.norm() < 1e-6, "{on}");
+        let inside = damped_step(&jac, &r, &[1.0, 0.0], 2.0, 1e-9).unwrap();
+        assert!((inside[0] - 1.0).abs() < 1e-6);
+        assert_eq!(bounded(vec![3.0, 4.0], 1.0), vec![0.6, 0.8]);
+    }
 
     #[test]
     fn a_residual_that_stops_falling_stalls() {

@@ -116,26 +116,39 @@ fn a_mapping_request_outside_the_range_is_clamped_and_reported() {
     let space = store::space(&db, maps.measurements.clone()).unwrap();
     let cfg = SolveConfig::default();
     let params = BTreeMap::from([("stature".to_string(), 1000.0)]);
-    let placed = maps.coords(&space, &params, Method::Linear, &cfg).unwrap();
+    let placed = maps
+        .coords(&space, &params, &[], Method::Linear, &cfg)
+        .unwrap();
     let s = placed.solution.as_ref().unwrap();
     assert!(!s.converged, "a 10 m body cannot be reached");
-    assert!(!s.clamped.is_empty(), "no component reported clamped");
-    for (y, sigma) in placed.y.iter().zip(space.sigma()) {
-        assert!(
-            y.is_finite() && y.abs() <= cfg.bound * sigma * (1.0 + 1e-9),
-            "{y} vs {sigma}"
-        );
-    }
+    assert!(s.at_bound, "not reported at the bound");
+    let why = placed.why.as_deref().unwrap_or_default();
+    assert!(
+        why.contains("stature") && why.contains("plausibility bound") && why.contains("--bound"),
+        "{why}"
+    );
+    let inside = |y: &[f64]| {
+        let d = y
+            .iter()
+            .zip(space.sigma())
+            .map(|(a, s)| (a / s).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        y.iter().all(|v| v.is_finite())
+            && d <= populace::mapping::constrained::mahalanobis_radius(cfg.bound, space.dim())
+                * (1.0 + 1e-9)
+    };
+    assert!(inside(&placed.y), "{:?}", placed.y);
     let (_, target, reached) = &s.targets[0];
     assert_eq!(*target, 1000.0);
     assert!(*reached < 400.0, "reached {reached} cm");
     // A negative stature: not reached, reported, and the body stays inside the bound.
     let params = BTreeMap::from([("stature".to_string(), -50.0)]);
-    let placed = maps.coords(&space, &params, Method::Linear, &cfg).unwrap();
-    let s = placed.solution.unwrap();
+    let placed = maps
+        .coords(&space, &params, &[], Method::Linear, &cfg)
+        .unwrap();
+    let s = placed.solution.as_ref().unwrap();
     assert!(!s.converged, "{:?}", s.targets);
     assert!(s.targets[0].2 > 0.0, "{:?}", s.targets);
-    for (y, sigma) in placed.y.iter().zip(space.sigma()) {
-        assert!(y.abs() <= cfg.bound * sigma * (1.0 + 1e-9));
-    }
+    assert!(inside(&placed.y));
 }
