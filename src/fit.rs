@@ -12,6 +12,7 @@
 //!    regions, where inverse skinning is not exact, re-shaped after the reference ([`blends`]).
 
 pub mod blends;
+pub mod confidence;
 pub mod markers;
 pub mod mesh_fit;
 pub mod powell;
@@ -250,6 +251,13 @@ pub fn normalize(
     )?;
     let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
     let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
+    let (pose_bones, pose_rms) = confidence::pose_confidence(
+        rig,
+        &reference.mesh.positions,
+        &mf.positions,
+        &pose,
+        &pf.markers,
+    );
     let mut rest = unpose::unpose(rig, &mf.positions, &pose);
     blends::relax(rig, &rest_ref, &edges, &mut rest, &cfg.blends);
     let feet = feet_vertices(rl);
@@ -302,6 +310,8 @@ pub fn normalize(
             (t2 - t1).as_secs_f64(),
             t0.elapsed().as_secs_f64(),
         ],
+        pose_surface_rms_mm: pose_rms,
+        pose: pose_bones,
     };
     Ok(Normalized {
         name: example.name.clone(),

@@ -185,12 +185,14 @@ fn girth_of(name: &str, pts: &[Vec3], src: &dyn Source, centres: &[Option<Vec3>]
     src.surface(name, &mut |surface| {
         // Where the tape goes is searched on the flat mesh; its length is read on the smooth
         // surface through it.
-        let flat = |p: &Plane| section::section_pieces(surface, p, None);
+        let flat = |p: &Plane| section::section_pieces(surface, p);
         let Some(plane) = axis::girth_plane(name, pts, &landmark, &flat) else {
             return;
         };
         let normals = surface.vertex_normals();
-        let pieces = |p: &Plane| section::section_pieces(surface, p, Some(&normals));
+        let smooth = |p: &Plane, piece: &section::Piece| {
+            section::smooth_crossings(surface, &normals, &piece.triangles, p)
+        };
         let tape = tape::Tape {
             points: pts,
             plane,
@@ -201,7 +203,9 @@ fn girth_of(name: &str, pts: &[Vec3], src: &dyn Source, centres: &[Option<Vec3>]
                 .filter_map(|(c, &far)| c.filter(|_| far))
                 .collect(),
         };
-        g = tape.girth(pieces).map_or(Real::NAN, |g| g * 100.0);
+        g = tape
+            .girth(|p: &Plane| section::section(surface, p), Some(&smooth))
+            .map_or(Real::NAN, |g| g * 100.0);
     });
     g
 }
@@ -480,7 +484,7 @@ impl Measurer {
             lms.get(n)
                 .and_then(|&v| mesh.positions.get(v as usize).copied())
         };
-        let pieces = |p: &Plane| section::section_pieces(&whole, p, None);
+        let pieces = |p: &Plane| section::section_pieces(&whole, p);
         for (name, verts) in &contours {
             let pts: Vec<Vec3> = verts.iter().map(|&v| mesh.positions[v as usize]).collect();
             if pts.is_empty() {

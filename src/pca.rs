@@ -20,6 +20,7 @@
 pub mod data;
 pub mod expand;
 mod gram;
+pub mod leak;
 pub mod quality;
 pub mod select;
 pub mod thesis;

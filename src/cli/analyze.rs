@@ -175,6 +175,23 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
     bar.finish_and_clear();
     db.save(&args.out)?;
     let mut text = summary(&db, args);
+    let leaks = pose_leaks_of(&db, &args.models);
+    for l in leaks.iter().take(MAX_LEAKS_SHOWN) {
+        let _ = writeln!(
+            text,
+            "  warning      component {} follows {}'s fitted pose (r = {:+.2}): pose is leaking into shape; check that bone's landmarks, or add examples posed otherwise",
+            l.component + 1,
+            l.bone,
+            l.r
+        );
+    }
+    if leaks.len() > MAX_LEAKS_SHOWN {
+        let _ = writeln!(
+            text,
+            "  warning      {} more component-bone pairs correlate (see --json)",
+            leaks.len() - MAX_LEAKS_SHOWN
+        );
+    }
     if args.report {
         let q = db.quality().expect("quality was measured");
         let (jp, cp) = report_paths(&args.out);
@@ -196,10 +213,72 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
         );
     }
     if args.json {
-        out(&(serde_json::to_string_pretty(&summary_json(&db, args))? + "\n"))
+        let mut j = summary_json(&db, args);
+        j["pose_leaks"] = serde_json::to_value(&leaks)?;
+        out(&(serde_json::to_string_pretty(&j)? + "\n"))
     } else {
         out(&text)
     }
+}
+
+/// Most pose-leak warnings printed (all are in `--json`).
+const MAX_LEAKS_SHOWN: usize = 5;
+
+/// The fitted pose angles of each analyzed example, from the reports `populace normalize`
+/// wrote beside the models (`NAME.report.json`, else `report*.json`), and the components that
+/// follow them ([`populace::pca::leak::pose_leaks`]).
+fn pose_leaks_of(
+    db: &populace::io::db::Database,
+    models: &[PathBuf],
+) -> Vec<populace::pca::leak::PoseLeak> {
+    use std::collections::BTreeMap;
+    let angles_of = |r: &serde_json::Value| -> Option<BTreeMap<String, f64>> {
+        let pose = r["pose"].as_array()?;
+        Some(
+            pose.iter()
+                .filter_map(|b| Some((b["bone"].as_str()?.to_string(), b["angle_deg"].as_f64()?)))
+                .collect(),
+        )
+    };
+    let mut by_name: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
+    let mut dirs: Vec<PathBuf> = models
+        .iter()
+        .map(|m| m.parent().map(Path::to_path_buf).unwrap_or_default())
+        .collect();
+    dirs.sort();
+    dirs.dedup();
+    for dir in dirs {
+        let Ok(rd) = std::fs::read_dir(if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            &dir
+        }) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !name.ends_with(".json") || !name.contains("report") {
+                continue;
+            }
+            let Ok(v) = serde_json::from_slice::<serde_json::Value>(
+                &std::fs::read(e.path()).unwrap_or_default(),
+            ) else {
+                continue;
+            };
+            let reports: Vec<&serde_json::Value> = match v["examples"].as_array() {
+                Some(a) => a.iter().collect(),
+                None => vec![&v],
+            };
+            for r in reports {
+                if let (Some(n), Some(a)) = (r["name"].as_str(), angles_of(r)) {
+                    by_name.insert(n.to_string(), a);
+                }
+            }
+        }
+    }
+    let angles: Vec<Option<BTreeMap<String, f64>>> =
+        db.names().iter().map(|n| by_name.get(n).cloned()).collect();
+    populace::pca::leak::pose_leaks(db.pca(), &angles)
 }
 
 /// `DB.energy.png` and `DB.quality.png` beside the database.

@@ -62,7 +62,7 @@ const SHEET_MAX: usize = 48;
 
 /// True when `path` holds a complete output (outputs are written atomically, so a file that
 /// exists is whole unless something else wrote it; a GLB's declared length is checked too).
-fn complete(path: &Path) -> bool {
+pub(super) fn complete(path: &Path) -> bool {
     let Ok(meta) = std::fs::metadata(path) else {
         return false;
     };

@@ -38,6 +38,15 @@ pub struct NormalizeArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Normalize only shard I of N of the examples, in the order given (`--shard 3/16`; SLURM:
+    /// `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`); its report is
+    /// `report-I-of-N.json`. Shards may share the output folder.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Normalize again even the examples whose output is complete (by default a re-run keeps
+    /// them, so a killed job just runs again).
+    #[arg(long)]
+    redo: bool,
 }
 
 /// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
@@ -48,6 +57,18 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
             .build_global()
             .ok();
     }
+    let shard = args
+        .shard
+        .as_deref()
+        .map(populace::batch::Shard::parse)
+        .transpose()?;
+    let examples: Vec<&PathBuf> = args
+        .examples
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| s.owns(*i)))
+        .map(|(_, p)| p)
+        .collect();
     let reference = io::load(&args.reference)?;
     reference
         .require_rig()
@@ -56,7 +77,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
         .require_landmarks()
         .map_err(|e| e.in_file(&args.reference))?;
     std::fs::create_dir_all(&args.out).map_err(|e| populace::Error::io(&args.out, e))?;
-    let bar = ProgressBar::new(args.examples.len() as u64);
+    let bar = ProgressBar::new(examples.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -65,14 +86,15 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let cfg = FitConfig::default();
     let fallback = Fallback::new(&reference);
-    let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = args
-        .examples
+    let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
         .par_iter()
         .map(|path| {
-            let r = one(&fallback, &reference, path, args, &cfg);
+            let r = kept(path, args)
+                .map(Ok)
+                .unwrap_or_else(|| one(&fallback, &reference, path, args, &cfg));
             bar.inc(1);
             bar.set_message(io::model_name(path));
-            (path.clone(), r)
+            ((*path).clone(), r)
         })
         .collect();
     bar.finish_and_clear();
@@ -87,10 +109,14 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     }
     let report = json!({
         "reference": args.reference.display().to_string(),
+        "shard": shard.map(|s| json!({ "index": s.index, "count": s.count })),
         "examples": reports,
         "failures": failures,
     });
-    let report_path = args.out.join("report.json");
+    let report_path = args.out.join(match shard {
+        Some(s) => format!("report-{}-of-{}.json", s.index, s.count),
+        None => "report.json".to_string(),
+    });
     io::write_atomic(
         &report_path,
         serde_json::to_string_pretty(&report)?.as_bytes(),
@@ -112,7 +138,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
         text.push_str(&format!(
             "normalized {} of {} examples into {} (report: {})\n",
             reports.len(),
-            args.examples.len(),
+            examples.len(),
             args.out.display(),
             report_path.display()
         ));
@@ -124,13 +150,30 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
             format!(
                 "{} of {} examples failed (see above and report.json)",
                 failures.len(),
-                args.examples.len()
+                examples.len()
             ),
             "fix or remove the failed examples; the others were written",
         )
         .into());
     }
     Ok(())
+}
+
+/// The report of an example a previous run normalized completely (its GLB whole, its report
+/// written after it), unless `--redo`.
+fn kept(path: &Path, args: &NormalizeArgs) -> Option<fit::report::FitReport> {
+    if args.redo {
+        return None;
+    }
+    let name = io::model_name(path);
+    let glb = args.out.join(format!("{name}.glb"));
+    let rep = args.out.join(format!("{name}.report.json"));
+    let extra_ok = (!args.obj || args.out.join(format!("{name}.obj")).is_file())
+        && (!args.fitted || args.out.join(format!("{name}.fitted.obj")).is_file());
+    if !super::batch::complete(&glb) || !extra_ok {
+        return None;
+    }
+    serde_json::from_slice(&std::fs::read(rep).ok()?).ok()
 }
 
 fn one(
@@ -158,5 +201,10 @@ fn one(
         );
         io::save(&m, args.out.join(format!("{}.fitted.obj", n.name)))?;
     }
+    // Written last: its presence says every output of this example is complete.
+    io::write_atomic(
+        &args.out.join(format!("{}.report.json", n.name)),
+        serde_json::to_string_pretty(&n.report)?.as_bytes(),
+    )?;
     Ok(n.report)
 }

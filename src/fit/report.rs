@@ -4,7 +4,7 @@ use crate::geom::Real;
 use std::fmt;
 
 /// Distribution of distances, in millimetres.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DistanceStats {
     /// Mean.
     pub mean_mm: Real,
@@ -42,7 +42,7 @@ impl fmt::Display for DistanceStats {
 }
 
 /// How one example normalized.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitReport {
     /// Example name.
     pub name: String,
@@ -78,6 +78,26 @@ pub struct FitReport {
     pub mesh_errors: Vec<Real>,
     /// Seconds spent: skeleton fit, mesh fit, total.
     pub seconds: [Real; 3],
+    /// RMS distance (mm) between the reference posed by the final pose and the fitted surface:
+    /// what the pose leaves for the mesh fit to explain (shape, and any pose it missed).
+    #[serde(default)]
+    pub pose_surface_rms_mm: Real,
+    /// How sure the fit is of each posed bone, least sure first.
+    #[serde(default)]
+    pub pose: Vec<BoneConfidence>,
+}
+
+/// How sure the fit is of one bone's pose.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BoneConfidence {
+    /// The bone.
+    pub bone: String,
+    /// Its fitted rotation away from the reference's rest (degrees): the example's pose.
+    pub angle_deg: Real,
+    /// RMS distance (mm) of its vertices, posed, from the fitted surface.
+    pub surface_mm: Real,
+    /// RMS landmark residual (mm) of the landmarks on it, if any.
+    pub landmark_mm: Option<Real>,
 }
 
 impl fmt::Display for FitReport {
@@ -99,6 +119,23 @@ impl fmt::Display for FitReport {
         writeln!(f, "  to example   {}", self.to_example)?;
         writeln!(f, "  from example {}", self.from_example)?;
         writeln!(f, "  flips        {}", self.flips)?;
+        if !self.pose.is_empty() {
+            let least: Vec<String> = self
+                .pose
+                .iter()
+                .take(3)
+                .map(|b| match b.landmark_mm {
+                    Some(l) => format!("{} {:.1} mm (landmarks {:.1})", b.bone, b.surface_mm, l),
+                    None => format!("{} {:.1} mm", b.bone, b.surface_mm),
+                })
+                .collect();
+            writeln!(
+                f,
+                "  pose         surface {:.1} mm RMS from the posed reference; least sure: {}",
+                self.pose_surface_rms_mm,
+                least.join(", ")
+            )?;
+        }
         writeln!(
             f,
             "  iterations   skeleton {} sweeps ({:.1} -> {:.1} mm), mesh {}",

@@ -34,7 +34,7 @@ const AXIS_ITERATIONS: usize = 1;
 /// sections have left the limb (a hand, the torso) and the landmarks' line is kept.
 const MAX_AXIS_TILT: Real = 35.0;
 /// Steps of the search for a largest girth (see [`largest_within`]).
-const LARGEST_STEPS: usize = 6;
+const LARGEST_STEPS: usize = 4;
 
 /// The girths that ISO 8559-1 defines as the largest around their part and that are measured
 /// so, and how far (m) either side of its contour the tape looks for it: the calf. Where a

@@ -36,81 +36,72 @@ impl Surface<'_> {
 }
 
 /// The cross-section of `surface` with `plane`, as its connected pieces: each piece is the
-/// set of points where the smooth surface through the mesh crosses the plane
-/// ([`super::smooth::Patch`], several per crossed triangle), joined through the edges the
-/// triangles share (a torso, an arm and the other arm are three pieces).
-///
-/// `normals` are the surface's vertex normals ([`Surface::vertex_normals`]); without them, the
-/// flat mesh's section (the edges' crossing points only): cheaper, for searches that look for
-/// a place rather than measure a length.
-pub fn section_pieces(
-    surface: &Surface,
-    plane: &Plane,
-    normals: Option<&[Vec3]>,
-) -> Vec<Vec<Vec3>> {
+/// set of points where the mesh's edges cross the plane, joined through the triangles they
+/// share (a torso, an arm and the other arm are three pieces).
+pub fn section_pieces(surface: &Surface, plane: &Plane) -> Vec<Vec<Vec3>> {
+    section(surface, plane)
+        .into_iter()
+        .map(|p| p.points)
+        .collect()
+}
+
+/// One connected piece of a section: its flat crossing points and the triangles (indices
+/// into the surface's) it crosses.
+#[derive(Debug, Clone, Default)]
+pub struct Piece {
+    /// Where the mesh's edges cross the plane.
+    pub points: Vec<Vec3>,
+    /// The crossed triangles.
+    pub triangles: Vec<u32>,
+}
+
+impl AsRef<[Vec3]> for Piece {
+    fn as_ref(&self) -> &[Vec3] {
+        &self.points
+    }
+}
+
+/// [`section_pieces`] with each piece's triangles, in the same order.
+pub fn section(surface: &Surface, plane: &Plane) -> Vec<Piece> {
     // Each crossing triangle joins its two crossed edges; an edge crossed by two triangles
     // joins their pieces. Edges are matched by sorting their keys (no hashing: this runs
     // thousands of times per second in the mappings).
     let Surface {
         positions,
         triangles,
-        subdivisions: fixed,
         ..
     } = *surface;
     // Each vertex's side of the plane, once (a vertex is in about six triangles).
     let dist: Vec<Real> = positions.iter().map(|q| plane.distance(q)).collect();
-    let mut keys: Vec<(u32, u32)> = Vec::new();
-    let mut segments: Vec<[(u32, u32); 2]> = Vec::new();
-    // The smooth section's points, each with the key of an edge of its triangle.
-    let mut points: Vec<((u32, u32), Vec3)> = Vec::new();
-    let mut scratch: Vec<Vec3> = Vec::new();
+    let mut ends: Vec<((u32, u32), Vec3)> = Vec::new();
+    let mut segments: Vec<([(u32, u32); 2], u32)> = Vec::new();
     for (ti, t) in triangles.iter().enumerate() {
         let d = t.map(|i| dist[i as usize]);
         if (d[0] < 0.0) == (d[1] < 0.0) && (d[1] < 0.0) == (d[2] < 0.0) {
             continue;
         }
-        let p = t.map(|i| positions[i as usize]);
         let mut seg = [(0u32, 0u32); 2];
-        let mut flat = [Vec3::zeros(); 2];
         let mut k_end = 0;
         for k in 0..3 {
             let (a, b) = (k, (k + 1) % 3);
             // Half-open test so a vertex exactly on the plane counts on one side only.
             if (d[a] < 0.0) != (d[b] < 0.0) && k_end < 2 {
                 let key = (t[a].min(t[b]), t[a].max(t[b]));
-                keys.push(key);
+                let (pa, pb) = (positions[t[a] as usize], positions[t[b] as usize]);
+                ends.push((key, pa + (pb - pa) * (d[a] / (d[a] - d[b]))));
                 seg[k_end] = key;
-                flat[k_end] = p[a] + (p[b] - p[a]) * (d[a] / (d[a] - d[b]));
                 k_end += 1;
             }
         }
         if k_end == 2 {
-            segments.push(seg);
-            scratch.clear();
-            if let Some(normals) = normals {
-                let n = t.map(|i| normals.get(i as usize).copied().unwrap_or_else(Vec3::zeros));
-                let k = match fixed {
-                    Some(k) => k.get(ti).map_or(1, |&k| k as usize),
-                    None => subdivisions(&p, &n),
-                };
-                if k > 1 {
-                    Patch::new(p, n).crossings(k, |q| plane.distance(q), &mut scratch);
-                }
-            }
-            if scratch.is_empty() {
-                // Flat enough, or the patch bulges off the plane where the flat triangle
-                // crosses it: keep the flat crossing points.
-                points.extend(seg.iter().copied().zip(flat));
-            } else {
-                points.extend(scratch.iter().map(|q| (seg[0], *q)));
-            }
+            segments.push((seg, ti as u32));
         }
     }
-    keys.sort_unstable();
-    keys.dedup();
-    let id = |key: &(u32, u32)| keys.binary_search(key).unwrap_or(0);
+    ends.sort_by_key(|e| e.0);
+    ends.dedup_by(|a, b| a.0 == b.0);
+    let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
     // Union-find over the crossed edges.
-    let mut parent: Vec<usize> = (0..keys.len()).collect();
+    let mut parent: Vec<usize> = (0..ends.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
             p[x] = p[p[x]];
@@ -118,31 +109,71 @@ pub fn section_pieces(
         }
         x
     }
-    for s in &segments {
+    for (s, _) in &segments {
         let (ra, rb) = (find(&mut parent, id(&s[0])), find(&mut parent, id(&s[1])));
         if ra != rb {
             parent[ra] = rb;
         }
     }
-    let mut roots: Vec<(usize, usize)> = points
-        .iter()
-        .enumerate()
-        .map(|(i, (key, _))| (find(&mut parent, id(key)), i))
-        .collect();
-    roots.sort_unstable();
-    let mut out: Vec<Vec<Vec3>> = Vec::new();
-    let mut last = usize::MAX;
-    for (r, i) in roots {
-        if r != last {
-            out.push(Vec::new());
-            last = r;
+    // Pieces by root, in the order their roots first appear.
+    let mut slot = vec![usize::MAX; ends.len()];
+    let mut out: Vec<Piece> = Vec::new();
+    for (i, end) in ends.iter().enumerate() {
+        let r = find(&mut parent, i);
+        if slot[r] == usize::MAX {
+            slot[r] = out.len();
+            out.push(Piece::default());
         }
-        if let Some(piece) = out.last_mut() {
-            piece.push(points[i].1);
-        }
+        out[slot[r]].points.push(end.1);
+    }
+    for (s, t) in &segments {
+        let r = find(&mut parent, id(&s[0]));
+        out[slot[r]].triangles.push(*t);
     }
     // Deterministic order: by size, then by first coordinate.
-    out.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].x.total_cmp(&b[0].x)));
+    out.sort_by(|a, b| {
+        b.points
+            .len()
+            .cmp(&a.points.len())
+            .then(a.points[0].x.total_cmp(&b.points[0].x))
+    });
+    out
+}
+
+/// Where the smooth surface through the mesh ([`super::smooth::Patch`]) crosses `plane` over
+/// `triangles` (a piece's, from [`section`]): several points per triangle, as many as its
+/// subdivision gives. `normals` are the surface's vertex normals.
+pub fn smooth_crossings(
+    surface: &Surface,
+    normals: &[Vec3],
+    triangles: &[u32],
+    plane: &Plane,
+) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for &ti in triangles {
+        let t = surface.triangles[ti as usize];
+        let p = t.map(|i| surface.positions[i as usize]);
+        let n = t.map(|i| normals.get(i as usize).copied().unwrap_or_else(Vec3::zeros));
+        let k = match surface.subdivisions {
+            Some(k) => k.get(ti as usize).map_or(1, |&k| k as usize),
+            None => subdivisions(&p, &n),
+        };
+        let before = out.len();
+        if k > 1 {
+            Patch::new(p, n).crossings(k, |q| plane.distance(q), &mut out);
+        }
+        if out.len() == before {
+            // Flat enough, or the patch bulges off the plane where the flat triangle crosses
+            // it: the flat crossing points.
+            let d = p.map(|q| plane.distance(&q));
+            for k in 0..3 {
+                let (a, b) = (k, (k + 1) % 3);
+                if (d[a] < 0.0) != (d[b] < 0.0) {
+                    out.push(p[a] + (p[b] - p[a]) * (d[a] / (d[a] - d[b])));
+                }
+            }
+        }
+    }
     out
 }
 

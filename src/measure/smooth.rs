@@ -12,14 +12,14 @@
 
 use crate::geom::{Real, Vec3};
 
-/// Most subdivisions of a triangle's edge where its patch is evaluated: a chord of a patch an
-/// eighth the triangle's size sags a sixty-fourth as much.
-pub const MAX_SUBDIVISIONS: usize = 8;
+/// Most subdivisions of a triangle's edge where its patch is evaluated: a chord of a patch a
+/// sixth the triangle's size sags a thirty-sixth as much.
+pub const MAX_SUBDIVISIONS: usize = 6;
 
 /// How far (m) a subdivided chord may sag from the patch: [`subdivisions`] picks the fewest
 /// that keep under it, so a dense mesh, whose edges already follow the skin, costs little more
 /// than its flat section.
-const SAG: Real = 5e-5;
+const SAG: Real = 2e-4;
 
 /// The subdivisions a triangle `p` with vertex normals `n` needs: an edge of length `L` between
 /// normals `theta` radians apart sags about `L theta / 8` from its arc, and `k` subdivisions

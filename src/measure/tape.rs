@@ -2,9 +2,12 @@
 //! the tape off a place where the plane cuts two body parts as one (a thigh plane passing
 //! above the crotch goes around both legs).
 
-use super::section::{closed_length, convex_hull, in_plane, inside_hull};
+use super::section::{Piece, closed_length, convex_hull, in_plane, inside_hull, plane_axes};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
+
+/// Where the smooth surface through the mesh crosses a plane over one piece of its section.
+pub type SmoothCrossings<'a> = dyn Fn(&Plane, &Piece) -> Vec<Vec3> + 'a;
 
 /// How much farther (m) than the nearest piece another piece may pass from a contour and
 /// still be the one the tape goes around.
@@ -43,33 +46,65 @@ impl Tape<'_> {
     /// where the parts separate (as a tailor measures a thigh just below the crotch). With no
     /// such place within the band, the girth is taken where the contour is.
     ///
-    /// `pieces` cuts the body with a plane.
-    pub fn girth(&self, pieces: impl Fn(&Plane) -> Vec<Vec<Vec3>>) -> Option<Real> {
-        let (g, merged) = self.at(0.0, &pieces);
+    /// `pieces` cuts the body with a plane (the mesh's own section, for finding the piece and
+    /// where the parts separate); `smooth` gives the points where the smooth surface through
+    /// the mesh crosses the plane over one of those pieces, whose hull is the girth. Without
+    /// it, the girth is the hull of the flat section.
+    pub fn girth(
+        &self,
+        pieces: impl Fn(&Plane) -> Vec<Piece>,
+        smooth: Option<&SmoothCrossings<'_>>,
+    ) -> Option<Real> {
+        let flat =
+            |p: &Plane| -> Vec<Vec<Vec3>> { pieces(p).into_iter().map(|q| q.points).collect() };
+        let shift = self.shift(&flat);
+        let Some(smooth) = smooth else {
+            return self.at(shift, &flat).0;
+        };
+        let plane = Plane {
+            point: self.plane.point + self.plane.normal * shift,
+            normal: self.plane.normal,
+        };
+        let ps = pieces(&plane);
+        let points: Vec<Vec3> = self
+            .points
+            .iter()
+            .map(|p| p + plane.normal * shift)
+            .collect();
+        let inside = self.axis.and_then(|(a, b)| crossing(a, b, &plane));
+        let i = choose_index(&ps, &points, &plane, inside.as_ref())?;
+        let around = smooth(&plane, &ps[i]);
+        Some(closed_length(&convex_hull(&in_plane(&around, &plane))))
+    }
+
+    /// How far along the plane's normal the tape must move to go around this part alone (0
+    /// when it does where it is, or when no place within the band does).
+    fn shift(&self, pieces: &impl Fn(&Plane) -> Vec<Vec<Vec3>>) -> Real {
+        let (_, merged) = self.at(0.0, pieces);
         if !merged {
-            return g;
+            return 0.0;
         }
         let mut inner = 0.0;
         for step in SHIFTS {
             for dir in [1.0, -1.0] {
-                let (gs, m) = self.at(dir * step, &pieces);
+                let (gs, m) = self.at(dir * step, pieces);
                 if m || gs.is_none() {
                     continue;
                 }
                 // The parts separate between `a` (joined) and `b` (apart).
-                let (mut a, mut b, mut gb) = (dir * inner, dir * step, gs);
+                let (mut a, mut b) = (dir * inner, dir * step);
                 for _ in 0..BISECTIONS {
                     let mid = 0.5 * (a + b);
-                    match self.at(mid, &pieces) {
-                        (Some(gm), false) => (b, gb) = (mid, Some(gm)),
+                    match self.at(mid, pieces) {
+                        (Some(_), false) => b = mid,
                         _ => a = mid,
                     }
                 }
-                return gb;
+                return b;
             }
             inner = step;
         }
-        g
+        0.0
     }
 
     /// The girth with the plane shifted by `s` along its normal, and whether the tape then
@@ -114,46 +149,76 @@ fn crossing(a: Vec3, b: Vec3, plane: &Plane) -> Option<Vec3> {
 /// piece whose hull contains it: the neck, not a fold under the chin nor the head and shoulders
 /// cut together. Otherwise, among the pieces passing near the points (the nearest one, and any
 /// within [`PIECE_SLACK`] more), the largest; an arm beside the waist stays out either way.
-pub(super) fn choose(
-    pieces: &[Vec<Vec3>],
+pub(super) fn choose<P: AsRef<[Vec3]>>(
+    pieces: &[P],
     points: &[Vec3],
     plane: &Plane,
     inside: Option<&Vec3>,
 ) -> Option<Vec<[Real; 2]>> {
-    let hulls: Vec<Vec<[Real; 2]>> = pieces
-        .iter()
-        .map(|p| convex_hull(&in_plane(p, plane)))
-        .collect();
-    // The hull of the largest (or, with `smallest`, the smallest) of the pieces `it` yields.
+    let i = choose_index(pieces, points, plane, inside)?;
+    Some(convex_hull(&in_plane(pieces[i].as_ref(), plane)))
+}
+
+/// Which of `pieces` [`choose`] picks.
+pub(super) fn choose_index<P: AsRef<[Vec3]>>(
+    pieces: &[P],
+    points: &[Vec3],
+    plane: &Plane,
+    inside: Option<&Vec3>,
+) -> Option<usize> {
+    // Hulls are made only for the pieces a choice looks at (a band holds other limbs too).
+    let hulls: Vec<std::cell::OnceCell<Vec<[Real; 2]>>> =
+        pieces.iter().map(|_| std::cell::OnceCell::new()).collect();
+    let hull =
+        |i: usize| hulls[i].get_or_init(|| convex_hull(&in_plane(pieces[i].as_ref(), plane)));
+    // The largest (or, with `smallest`, the smallest) of the pieces `it` yields.
     let pick = |it: &mut dyn Iterator<Item = usize>, smallest: bool| {
-        it.map(|i| (closed_length(&hulls[i]), i))
+        it.map(|i| (closed_length(hull(i)), i))
             .reduce(|a, b| if (b.0 < a.0) == smallest { b } else { a })
-            .map(|(_, i)| hulls[i].clone())
+            .map(|(_, i)| i)
     };
     if let Some(c) = inside {
         let c2 = in_plane(&[*c], plane)[0];
+        let (u, v) = plane_axes(plane);
         let around = pick(
-            &mut (0..pieces.len()).filter(|&i| inside_hull(&hulls[i], c2)),
+            &mut (0..pieces.len()).filter(|&i| {
+                // A piece whose extent does not hold the point cannot go around it.
+                let (mut lo, mut hi) = ([Real::INFINITY; 2], [Real::NEG_INFINITY; 2]);
+                for q in pieces[i].as_ref() {
+                    let d = q - plane.point;
+                    let x = [d.dot(&u), d.dot(&v)];
+                    for k in 0..2 {
+                        lo[k] = lo[k].min(x[k]);
+                        hi[k] = hi[k].max(x[k]);
+                    }
+                }
+                (0..2).all(|k| lo[k] <= c2[k] && c2[k] <= hi[k]) && inside_hull(hull(i), c2)
+            }),
             true,
         );
         if around.is_some() {
             return around;
         }
     }
+    // Distance of a piece from the contour: the mean over (at most SAMPLE of) its points of
+    // the nearest point of the piece.
+    let stride = points.len().div_ceil(SAMPLE).max(1);
+    let sample: Vec<&Vec3> = points.iter().step_by(stride).collect();
     let dist: Vec<Real> = pieces
         .iter()
         .map(|piece| {
-            points
+            sample
                 .iter()
                 .map(|c| {
                     piece
+                        .as_ref()
                         .iter()
-                        .map(|q| (q - c).norm_squared())
+                        .map(|q| (q - *c).norm_squared())
                         .fold(Real::INFINITY, Real::min)
                         .sqrt()
                 })
                 .sum::<Real>()
-                / points.len().max(1) as Real
+                / sample.len().max(1) as Real
         })
         .collect();
     let best = dist.iter().copied().fold(Real::INFINITY, Real::min);
@@ -162,6 +227,9 @@ pub(super) fn choose(
         false,
     )
 }
+
+/// Most contour points whose distance to a piece is averaged (evenly spaced through them).
+const SAMPLE: usize = 8;
 
 #[cfg(test)]
 mod tests {
@@ -191,6 +259,18 @@ mod tests {
         }
     }
 
+    /// Sections as pieces without triangles.
+    fn pieces(f: impl Fn(&Plane) -> Vec<Vec<Vec3>>) -> impl Fn(&Plane) -> Vec<Piece> {
+        move |p: &Plane| {
+            f(p).into_iter()
+                .map(|points| Piece {
+                    points,
+                    triangles: Vec::new(),
+                })
+                .collect()
+        }
+    }
+
     fn left_thigh(y: Real) -> Tape<'static> {
         Tape {
             points: &[],
@@ -206,23 +286,25 @@ mod tests {
     #[test]
     fn a_thigh_cut_above_the_crotch_is_measured_just_below_it() {
         let leg = TAU * 0.08;
-        let below = left_thigh(-0.01).girth(trousers(0.0)).unwrap();
+        let below = left_thigh(-0.01)
+            .girth(pieces(trousers(0.0)), None)
+            .unwrap();
         assert!((below - leg).abs() < 1e-3 * leg, "{below} vs {leg}");
         // Cut 1 cm above the crotch: the plane alone goes around both legs (0.9 m).
         let joined = Tape {
             others: Vec::new(),
             ..left_thigh(0.01)
         }
-        .girth(trousers(0.0))
+        .girth(pieces(trousers(0.0)), None)
         .unwrap();
         assert!(joined > 1.5 * leg, "{joined}");
         // The tape moves down to where the legs part: one leg, continuously.
         for y in [0.001, 0.01, 0.03] {
-            let g = left_thigh(y).girth(trousers(0.0)).unwrap();
+            let g = left_thigh(y).girth(pieces(trousers(0.0)), None).unwrap();
             assert!((g - leg).abs() < 1e-3 * leg, "at {y}: {g} vs {leg}");
         }
         // Beyond the search (no place apart within 4 cm), the girth stays where it was cut.
-        let far = left_thigh(0.2).girth(trousers(0.0)).unwrap();
+        let far = left_thigh(0.2).girth(pieces(trousers(0.0)), None).unwrap();
         assert!(far > 1.5 * leg, "{far}");
     }
 
@@ -231,7 +313,7 @@ mod tests {
         let mut t = left_thigh(-0.05);
         t.others.push(Vec3::new(0.5, -0.05, 0.0));
         t.others.push(Vec3::new(0.1, -0.5, 0.0));
-        let g = t.girth(trousers(0.0)).unwrap();
+        let g = t.girth(pieces(trousers(0.0)), None).unwrap();
         assert!((g - TAU * 0.08).abs() < 1e-3);
     }
 }

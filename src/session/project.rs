@@ -89,6 +89,8 @@ fn report_from_json(v: &Value) -> FitReport {
         skeleton_errors_mm: list("/skeleton_errors_mm"),
         mesh_errors: list("/mesh_errors"),
         mesh_iterations: v["mesh_iterations"].as_u64().unwrap_or(0) as usize,
+        pose_surface_rms_mm: f("/pose_surface_rms_mm"),
+        pose: serde_json::from_value(v["pose"].clone()).unwrap_or_default(),
         ..FitReport::default()
     }
 }

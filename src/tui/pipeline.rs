@@ -154,9 +154,17 @@ fn example_lines(app: &App, height: usize, width: usize) -> Vec<Line<'static>> {
                 ExampleStatus::Pending => ("pending".to_string(), th.dim()),
                 ExampleStatus::Normalized(f) => {
                     let r = &f.report;
+                    // The pose's residual and its least sure bone, when the report has them.
+                    let pose = match r.pose.first() {
+                        Some(b) if r.pose_surface_rms_mm.is_finite() => format!(
+                            "  pose {:.1} mm ({} {:.0})",
+                            r.pose_surface_rms_mm, b.bone, b.surface_mm
+                        ),
+                        _ => String::new(),
+                    };
                     (
                         format!(
-                            "fit {:.1}/{:.1} mm  lm {:.1} mm",
+                            "fit {:.1}/{:.1} mm  lm {:.1} mm{pose}",
                             r.to_example.mean_mm, r.to_example.p95_mm, r.landmark_rms_mm
                         ),
                         th.ok(),

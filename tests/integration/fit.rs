@@ -228,3 +228,66 @@ fn built_in_samples_normalize_with_landmarks_under_5_mm() {
     }
     assert!(worst < 5.0, "worst landmark RMS {worst} mm");
 }
+
+#[test]
+fn cli_normalize_shards_resume_and_report_the_pose() {
+    let Some(mh) = makehuman() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let r = mh.join("reference-low.glb");
+    let ex: Vec<String> = (0..3)
+        .map(|i| {
+            mh.join(format!("examples-low/body_00{i}.obj"))
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    let run = |shard: &str| {
+        let mut args = vec![
+            "normalize",
+            "--reference",
+            r.to_str().unwrap(),
+            "--out",
+            "out",
+            "--shard",
+            shard,
+        ];
+        args.extend(ex.iter().map(String::as_str));
+        let o = crate::common::populace(dir.path(), &args);
+        let (stdout, stderr) = crate::common::text(&o);
+        assert!(o.status.success(), "{stdout}\n{stderr}");
+        stdout
+    };
+    // Shards count from 0: shard 0/2 owns examples 0 and 2 (round robin), 1/2 example 1.
+    run("0/2");
+    let out = dir.path().join("out");
+    assert!(out.join("body_000.glb").exists() && out.join("body_002.glb").exists());
+    assert!(!out.join("body_001.glb").exists());
+    run("1/2");
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report-1-of-2.json")).unwrap()).unwrap();
+    assert_eq!(rep["examples"].as_array().unwrap().len(), 1);
+    assert_eq!(rep["shard"]["count"], 2);
+    // Each example's report says how sure the pose is: the posed reference's distance from
+    // the fitted surface, and per bone its angle and residuals.
+    let one: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("body_001.report.json")).unwrap()).unwrap();
+    let rms = one["pose_surface_rms_mm"].as_f64().unwrap();
+    assert!(rms > 0.1 && rms < 60.0, "pose surface rms {rms}");
+    let bones = one["pose"].as_array().unwrap();
+    assert!(bones.len() > 10, "{} bones", bones.len());
+    assert!(bones.iter().any(|b| b["landmark_mm"].is_number()));
+    // A re-run keeps what is complete: the GLB is not written again.
+    let before = std::fs::metadata(out.join("body_000.glb"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    std::fs::remove_file(out.join("body_002.report.json")).unwrap();
+    run("0/2");
+    let after = std::fs::metadata(out.join("body_000.glb"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after, "a complete example was normalized again");
+    // The one whose report was missing was redone.
+    assert!(out.join("body_002.report.json").exists());
+}
