@@ -33,7 +33,16 @@ pub struct ShapeSpace {
     components: Vec<Real>,
     sigma: Vec<Real>,
     measurer: Measurer,
+    /// The support ([`Measurer::support`]) of each selection measured so far.
+    supports: Supports,
 }
+
+/// Supports by selection; a search asks for one or two selections thousands of times.
+type Supports =
+    std::sync::Arc<std::sync::Mutex<Vec<(Vec<bool>, Option<std::sync::Arc<Vec<u32>>>)>>>;
+
+/// Selections whose support is remembered.
+const SUPPORTS_KEPT: usize = 8;
 
 impl ShapeSpace {
     /// A space of `mean` (M = 3V values), `components` (k x M, row-major), component standard
@@ -64,6 +73,7 @@ impl ShapeSpace {
             components,
             sigma,
             measurer,
+            supports: Supports::default(),
         })
     }
 
@@ -109,9 +119,58 @@ impl ShapeSpace {
     }
 
     /// Only the measurements marked in `which` (the others NaN).
+    ///
+    /// # Performance
+    /// Synthesizes only the vertices those measurements read ([`Measurer::support`]): on the
+    /// 13k-vertex MakeHuman database, stature with the arm length and the waist reads a tenth
+    /// of the body.
     pub fn measure_selected(&self, y: &[Real], which: &[bool]) -> Measurements {
-        self.measurer
-            .measure_selected(&self.synthesize(y), Some(which))
+        match self.support(which) {
+            Some(s) => self
+                .measurer
+                .measure_support(&self.synthesize_at(y, &s), Some(which)),
+            None => self
+                .measurer
+                .measure_selected(&self.synthesize(y), Some(which)),
+        }
+    }
+
+    fn support(&self, which: &[bool]) -> Option<std::sync::Arc<Vec<u32>>> {
+        let mut cache = self.supports.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, s)) = cache.iter().find(|(w, _)| w == which) {
+            return s.clone();
+        }
+        let s = self.measurer.support(Some(which)).map(std::sync::Arc::new);
+        if cache.len() >= SUPPORTS_KEPT {
+            cache.remove(0);
+        }
+        cache.push((which.to_vec(), s.clone()));
+        s
+    }
+
+    /// The body at `y` at the vertices `at` only; the other positions are zero.
+    fn synthesize_at(&self, y: &[Real], at: &[u32]) -> Vec<Vec3> {
+        let m = self.mean.len();
+        let used: Vec<(usize, Real)> = y
+            .iter()
+            .copied()
+            .enumerate()
+            .take(self.dim())
+            .filter(|(_, v)| *v != 0.0)
+            .collect();
+        let mut x = vec![Vec3::zeros(); m / 3];
+        for &v in at {
+            let o = 3 * v as usize;
+            let mut p = [self.mean[o], self.mean[o + 1], self.mean[o + 2]];
+            for &(i, yi) in &used {
+                let c = &self.components[i * m + o..i * m + o + 3];
+                for (a, b) in p.iter_mut().zip(c) {
+                    *a += yi * b;
+                }
+            }
+            x[v as usize] = Vec3::new(p[0], p[1], p[2]);
+        }
+        x
     }
 
     /// Index of the measurement named `name`.

@@ -14,6 +14,7 @@
 mod axis;
 pub mod section;
 pub mod smooth;
+mod sparse;
 mod tape;
 
 use crate::error::{Error, Result};
@@ -210,18 +211,27 @@ fn girth_of(name: &str, pts: &[Vec3], src: &dyn Source, centres: &[Option<Vec3>]
     g
 }
 
+/// Measures `defs` (those marked in `which`) on `positions`; the floor is the lowest of
+/// `floor_vertices` when given (a sparse body: [`Measurer::support`]), else of every vertex.
 fn evaluate(
     defs: &[Definition],
     src: &dyn Source,
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     which: Option<&[bool]>,
+    floor_vertices: Option<&[u32]>,
 ) -> Vec<Real> {
     let wanted = |i: usize| which.is_none_or(|w| w.get(i).copied().unwrap_or(false));
-    let floor = positions
-        .iter()
-        .map(|p| p.y)
-        .fold(Real::INFINITY, Real::min);
+    let floor = match floor_vertices {
+        Some(f) => f
+            .iter()
+            .map(|&v| positions[v as usize].y)
+            .fold(Real::INFINITY, Real::min),
+        None => positions
+            .iter()
+            .map(|p| p.y)
+            .fold(Real::INFINITY, Real::min),
+    };
     let top = src.landmark("head_top").map_or_else(
         || {
             positions
@@ -361,6 +371,7 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
             &model.mesh.positions,
             &model.mesh.triangles,
             None,
+            None,
         ),
     })
 }
@@ -373,6 +384,8 @@ pub struct Measurer {
     landmarks: BTreeMap<String, u32>,
     contours: BTreeMap<String, Vec<u32>>,
     bands: BTreeMap<String, Band>,
+    /// Vertices that can be the lowest of a body in the rest pose ([`sparse::FLOOR_BAND`]).
+    floor: Vec<u32>,
 }
 
 /// The triangles around a contour that its tape may cut, over their own vertices.
@@ -513,6 +526,7 @@ impl Measurer {
             landmarks: lms,
             contours,
             bands,
+            floor: sparse::floor_vertices(&mesh.positions),
         })
     }
 }
@@ -534,6 +548,15 @@ impl Measurer {
     /// Measures only the definitions marked in `which` (others are NaN); the mappings'
     /// searches measure only what they compare.
     pub fn measure_selected(&self, positions: &[Vec3], which: Option<&[bool]>) -> Measurements {
+        self.measure_with(positions, which, None)
+    }
+
+    fn measure_with(
+        &self,
+        positions: &[Vec3],
+        which: Option<&[bool]>,
+        floor: Option<&[u32]>,
+    ) -> Measurements {
         struct Fixed<'a> {
             m: &'a Measurer,
             p: &'a [Vec3],
@@ -571,7 +594,7 @@ impl Measurer {
         };
         Measurements {
             definitions: self.defs.clone(),
-            values: evaluate(&self.defs, &src, positions, &self.triangles, which),
+            values: evaluate(&self.defs, &src, positions, &self.triangles, which, floor),
         }
     }
 }

@@ -55,8 +55,15 @@ impl Tape<'_> {
         pieces: impl Fn(&Plane) -> Vec<Piece>,
         smooth: Option<&SmoothCrossings<'_>>,
     ) -> Option<Real> {
-        let flat =
-            |p: &Plane| -> Vec<Vec<Vec3>> { pieces(p).into_iter().map(|q| q.points).collect() };
+        // The section at the contour's own plane is where most tapes stay: cut it once.
+        let here = pieces(&self.plane);
+        let flat = |p: &Plane| -> Vec<Vec<Vec3>> {
+            if *p == self.plane {
+                here.iter().map(|q| q.points.clone()).collect()
+            } else {
+                pieces(p).into_iter().map(|q| q.points).collect()
+            }
+        };
         let shift = self.shift(&flat);
         let Some(smooth) = smooth else {
             return self.at(shift, &flat).0;
@@ -65,7 +72,7 @@ impl Tape<'_> {
             point: self.plane.point + self.plane.normal * shift,
             normal: self.plane.normal,
         };
-        let ps = pieces(&plane);
+        let ps = if shift == 0.0 { here } else { pieces(&plane) };
         let points: Vec<Vec3> = self
             .points
             .iter()

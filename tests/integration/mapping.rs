@@ -223,3 +223,47 @@ fn mappings_persist_in_the_database() {
     let back = populace::io::db::Database::load(&p).unwrap();
     assert_eq!(Mappings::load(&back).unwrap().unwrap(), maps);
 }
+
+#[test]
+fn a_selection_measured_from_its_support_alone_equals_the_whole_body() {
+    // The searches synthesize only the vertices a selection reads; every measurement that can
+    // be measured so must come out as on the whole body, at the examples and far from them.
+    let Some(db) = database_low() else { return };
+    let maps = Mappings::learn(&db).unwrap();
+    let space = store::space(&db, maps.measurements.clone()).unwrap();
+    let defs = space.measurer().definitions().to_vec();
+    let mut ys: Vec<Vec<f64>> = store::example_coords(&db).into_iter().step_by(6).collect();
+    ys.push(space.sigma().iter().map(|s| 3.0 * s).collect());
+    ys.push(space.sigma().iter().map(|s| -2.5 * s).collect());
+    let mut sparse = 0;
+    for (i, d) in defs.iter().enumerate() {
+        let mut which = vec![false; defs.len()];
+        which[i] = true;
+        // With a girth, as the GA asks (stature, arm length and one more).
+        for j in ["stature", "arm_length"] {
+            which[space.measurement_index(j).unwrap()] = true;
+        }
+        if space.measurer().support(Some(&which)).is_some() {
+            sparse += 1;
+        }
+        for y in &ys {
+            let whole = space.measure(y);
+            let part = space.measure_selected(y, &which);
+            for k in (0..defs.len()).filter(|&k| which[k]) {
+                let (a, b) = (whole.values[k], part.values[k]);
+                assert!(
+                    (a - b).abs() <= 1e-9 || (a.is_nan() && b.is_nan()),
+                    "{} with {}: whole {a}, from the support {b}",
+                    defs[k].name,
+                    d.name
+                );
+            }
+        }
+    }
+    // Only volume, mass and BMI need the whole mesh.
+    assert!(
+        sparse + 3 >= defs.len(),
+        "{sparse} of {} sparse",
+        defs.len()
+    );
+}
