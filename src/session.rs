@@ -209,6 +209,29 @@ impl Session {
         self.space.as_ref().map(|s| s.db.as_ref())
     }
 
+    /// The database's components that follow a bone's fitted pose across the examples
+    /// normalized in this session ([`crate::pca::leak::pose_leaks`]), strongest first.
+    pub fn pose_leaks(&self) -> Vec<crate::pca::leak::PoseLeak> {
+        let Some(db) = self.database() else {
+            return Vec::new();
+        };
+        let angles: Vec<_> = db
+            .names()
+            .iter()
+            .map(|n| {
+                let f = self.examples.iter().find(|e| &e.name == n)?.fit()?;
+                Some(
+                    f.report
+                        .pose
+                        .iter()
+                        .map(|b| (b.bone.clone(), b.angle_deg))
+                        .collect(),
+                )
+            })
+            .collect();
+        crate::pca::leak::pose_leaks(db.pca(), &angles)
+    }
+
     /// Where `save` writes the database, and whether the database there is up to date.
     pub fn database_file(&self) -> (&Path, bool) {
         (&self.db_path, self.db_saved)

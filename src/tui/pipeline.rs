@@ -86,6 +86,27 @@ fn summary(app: &App, wide: bool) -> Vec<Line<'static>> {
             Span::styled("none yet: N normalizes, a analyzes", th.dim()),
         ])),
     }
+    // Pose leaking into shape: the strongest component-bone correlation, as analyze warns.
+    let leaks = s.pose_leaks();
+    if let Some(l) = leaks.first() {
+        out.push(Line::from(vec![
+            Span::styled("Pose leak ", th.title()),
+            Span::styled(
+                format!(
+                    "component {} follows {}'s pose (r {:+.2}){}",
+                    l.component + 1,
+                    l.bone,
+                    l.r,
+                    if leaks.len() > 1 {
+                        format!(", {} more pairs", leaks.len() - 1)
+                    } else {
+                        String::new()
+                    }
+                ),
+                th.warn(),
+            ),
+        ]));
+    }
     let kept = s
         .kept_at_threshold()
         .map_or(String::new(), |k| format!(" -> keeps {k}"));
