@@ -150,16 +150,31 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Which files a load may open: given each path before it is opened (the model, the files its
+/// glTF buffers name, its sidecar), returns the path to open or refuses it. [`load`] opens
+/// any; the script sandbox passes its jail, so a file inside it cannot name one outside.
+pub type Confine<'a> = &'a dyn Fn(&Path) -> Result<PathBuf>;
+
 /// Loads a model (OBJ, GLB or glTF) and, when present, its `NAME.landmarks.json` sidecar.
 /// The mesh is validated and the landmarks are checked against it.
 ///
 /// # Errors
 /// Any read, format, validation or sidecar error, naming the file.
 pub fn load(path: impl AsRef<Path>) -> Result<Model> {
-    let path = path.as_ref();
+    load_confined(path, &|p| Ok(p.to_path_buf()))
+}
+
+/// [`load`], opening only the files `confine` allows. (OBJ material libraries and glTF
+/// images are never read, so buffers and the sidecar are all a model can name.)
+///
+/// # Errors
+/// As [`load`], and `confine`'s refusal of the model, of a buffer's file (as
+/// [`Error::Format`] naming the buffer) or of the sidecar.
+pub fn load_confined(path: impl AsRef<Path>, confine: Confine) -> Result<Model> {
+    let path = &confine(path.as_ref())?;
     let mut model = match format_of(path)? {
         Format::Obj => obj::read(path)?,
-        Format::Glb | Format::Gltf => glb::read(path)?,
+        Format::Glb | Format::Gltf => glb::read_confined(path, confine)?,
         Format::X3d => {
             return Err(Error::format(
                 path,
@@ -175,6 +190,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model> {
     }
     let side = sidecar_path(path);
     if side.exists() {
+        let side = confine(&side)?;
         let lm = sidecar::read(&side)?;
         lm.check(model.mesh.vertex_count())
             .map_err(|e| e.in_file(&side))?;

@@ -18,6 +18,6 @@ mod nodes;
 mod read;
 mod write;
 
-pub(crate) use read::parse_embedded;
 pub use read::{parse, read};
+pub(crate) use read::{parse_embedded, read_confined};
 pub use write::to_bytes;

@@ -18,7 +18,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         "Loads a model (OBJ, GLB or glTF) and its `NAME.landmarks.json` sidecar when present.",
         move |path: &str| -> ScriptResult<ScriptModel> {
             c.check()?;
-            Ok(ScriptModel::new(core(io::load(c.path(path)?))?))
+            Ok(ScriptModel::new(c.load(&c.path(path)?)?))
         },
     );
     let c = ctx.clone();
@@ -28,7 +28,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
         "Loads the rigged reference (GLB with skin) and checks it has a rig and landmarks, as `normalize` needs.",
         move |path: &str| -> ScriptResult<ScriptModel> {
             let p = c.path(path)?;
-            let m = core(io::load(&p))?;
+            let m = c.load(&p)?;
             core(m.require_rig().map_err(|e| e.in_file(&p)).map(|_| ()))?;
             core(m.require_landmarks().map_err(|e| e.in_file(&p)).map(|_| ()))?;
             Ok(ScriptModel::new(m))
@@ -43,7 +43,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
             let mut out = Array::new();
             for p in list(&c, folder, &["obj", "glb", "gltf"])? {
                 c.check()?;
-                out.push(Dynamic::from(ScriptModel::new(core(io::load(&p))?)));
+                out.push(Dynamic::from(ScriptModel::new(c.load(&p)?)));
             }
             Ok(out)
         },

@@ -5,7 +5,6 @@ use super::convert::{self, Opts, ScriptResult, core, invalid};
 use super::registry::Api;
 use super::types::{ScriptDb, ScriptModel};
 use crate::fit::FitConfig;
-use crate::io;
 use crate::model::Model;
 use crate::pca::{PcaConfig, Rule};
 use crate::pipeline::{self, AnalyzeConfig};
@@ -21,7 +20,7 @@ pub(super) fn models_of(c: &Ctx, items: &Array, what: &str) -> ScriptResult<Vec<
             if let Some(m) = v.clone().try_cast::<ScriptModel>() {
                 Ok(m)
             } else if let Ok(p) = v.clone().into_string() {
-                Ok(ScriptModel::new(core(io::load(c.path(&p)?))?))
+                Ok(ScriptModel::new(c.load(&c.path(&p)?)?))
             } else {
                 Err(invalid(
                     format!("{what} element {i}"),

@@ -3,8 +3,10 @@
 use super::ProgressSink;
 use super::convert::{ScriptResult, core};
 use super::sandbox::Jail;
+use crate::io;
 use crate::job::{Cancel, Job};
-use std::path::PathBuf;
+use crate::model::Model;
+use std::path::{Path, PathBuf};
 
 /// The engine's shared state.
 pub struct Ctx {
@@ -34,6 +36,15 @@ impl Ctx {
     /// The jail's refusal, as a catchable script error.
     pub fn path(&self, p: &str) -> ScriptResult<PathBuf> {
         core(self.jail.resolve(p))
+    }
+
+    /// Loads the model at `p`, opening only files inside the jail: the model itself (a folder's
+    /// entry may be a link out of it), the files its glTF buffers name and its sidecar.
+    ///
+    /// # Errors
+    /// The load's error or the jail's refusal, as a catchable script error.
+    pub fn load(&self, p: &Path) -> ScriptResult<Model> {
+        core(io::load_confined(p, &|f| self.jail.confine(f)))
     }
 
     /// Stops with the cancellation when the token is set.

@@ -44,7 +44,15 @@ impl Jail {
     /// # Errors
     /// [`Error::Invalid`] naming the path and the allowed folders when it lies outside.
     pub fn resolve(&self, path: &str) -> Result<PathBuf> {
-        let given = Path::new(path);
+        self.confine(Path::new(path))
+    }
+
+    /// [`Jail::resolve`] for a path that is not a script's string: a file that a loaded file
+    /// names (a glTF buffer, a sidecar), or a folder's entry, checked before it is opened.
+    ///
+    /// # Errors
+    /// As [`Jail::resolve`].
+    pub fn confine(&self, given: &Path) -> Result<PathBuf> {
         let joined = if given.is_absolute() {
             given.to_path_buf()
         } else {
@@ -56,7 +64,7 @@ impl Jail {
             Ok(lexical)
         } else {
             Err(Error::invalid(
-                format!("path {path:?}"),
+                format!("path {:?}", given.display().to_string()),
                 format!(
                     "is outside the folders this script may use ({})",
                     self.roots

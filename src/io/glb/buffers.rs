@@ -6,22 +6,24 @@
 //! URI of `/dev/zero` never returns).
 
 use crate::error::{Error, Location, Result};
-use crate::io::{MAX_MODEL_BYTES, open_bounded};
+use crate::io::{Confine, MAX_MODEL_BYTES, open_bounded};
 use base64::Engine as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Every buffer of `doc`, each at least its declared length (padded to 4 bytes as glTF
-/// aligns). External files resolve against `base`; `None` refuses them (a GLB embedded in
-/// another file must be self-contained). All buffers together may hold at most
+/// aligns). External files resolve against `base`'s folder and are opened only when its
+/// check allows them; `None` refuses them (a GLB embedded in another file must be
+/// self-contained). All buffers together may hold at most
 /// [`MAX_MODEL_BYTES`].
 ///
 /// # Errors
 /// [`Error::Limit`] for a buffer declaring more than the limit; [`Error::Format`] naming the
 /// buffer for a missing binary chunk, a malformed `data:` URI, an unsupported scheme, or data
-/// shorter than declared; [`Error::Io`] for an external file that cannot be read.
+/// shorter than declared, or an external file the check refuses; [`Error::Io`] for an external
+/// file that cannot be read.
 pub(super) fn load(
     doc: &gltf::Document,
-    base: Option<&Path>,
+    base: Option<(&Path, Confine)>,
     mut blob: Option<Vec<u8>>,
     path: &Path,
 ) -> Result<Vec<Vec<u8>>> {
@@ -74,7 +76,7 @@ pub(super) fn load(
 /// buffer needs.
 fn from_uri(
     uri: &str,
-    base: Option<&Path>,
+    base: Option<(&Path, Confine)>,
     declared: u64,
     path: &Path,
     at: &dyn Fn() -> Location,
@@ -125,7 +127,7 @@ fn from_uri(
             "the file is corrupt; export it again",
         ));
     };
-    let Some(base) = base else {
+    let Some((base, confine)) = base else {
         return Err(Error::format(
             path,
             at(),
@@ -136,7 +138,15 @@ fn from_uri(
             "an embedded model must keep its buffers inside; write it again with populace",
         ));
     };
-    let file: PathBuf = base.join(name);
+    let file = confine(&base.join(&name)).map_err(|e| match e {
+        Error::Invalid { msg, hint, .. } => Error::format(
+            path,
+            at(),
+            format!("the buffer's file {:?} {msg}", short(&name)),
+            hint,
+        ),
+        other => other,
+    })?;
     read_prefix(&file, declared)
 }
 

@@ -4,7 +4,7 @@ use super::checks::{self, Want};
 use super::{buffers, nodes};
 use crate::error::{Error, Location, Result};
 use crate::geom::{Mat4, Quat, Real, Vec3};
-use crate::io::{MAX_FACES, MAX_MODEL_BYTES, MAX_VERTICES, model_name, read_bounded};
+use crate::io::{Confine, MAX_FACES, MAX_MODEL_BYTES, MAX_VERTICES, model_name, read_bounded};
 use crate::mesh::{Mesh, Normals};
 use crate::model::{Model, MorphTarget};
 use crate::rig::{
@@ -21,8 +21,17 @@ use std::path::Path;
 /// container, invalid JSON, a file with no mesh, data outside its buffer, or a vertex whose
 /// skin weights are all zero.
 pub fn read(path: &Path) -> Result<Model> {
+    read_confined(path, &|p| Ok(p.to_path_buf()))
+}
+
+/// [`read`], opening an external buffer's file only when `confine` allows it.
+///
+/// # Errors
+/// As [`read`], and [`Error::Format`] naming the buffer that `confine` refuses.
+pub(crate) fn read_confined(path: &Path, confine: Confine) -> Result<Model> {
     let bytes = read_bounded(path, MAX_MODEL_BYTES)?;
-    let mut model = parse(&bytes, path)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut model = parse_from(&bytes, path, Some((base, confine)))?;
     model.name = model_name(path);
     Ok(model)
 }
@@ -93,7 +102,8 @@ fn check_glb_header(bytes: &[u8], path: &Path) -> Result<()> {
 /// # Errors
 /// As [`read`].
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Model> {
-    parse_from(bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
+    let base = path.parent().unwrap_or(Path::new("."));
+    parse_from(bytes, path, Some((base, &|p| Ok(p.to_path_buf()))))
 }
 
 /// Parses a GLB stored inside another file (the database's reference): buffers must be in
@@ -129,7 +139,9 @@ fn want(
     }
 }
 
-fn parse_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Model> {
+/// `base`: the folder external buffers resolve against and the check their files pass, or
+/// `None` to refuse them.
+fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Result<Model> {
     use gltf::accessor::Dimensions::{Mat4 as M4, Scalar, Vec3 as V3, Vec4 as V4};
     check_glb_header(bytes, path)?;
     // Validated in two steps: gltf-json's validation indexes the POSITION accessor before it

@@ -185,3 +185,128 @@ fn long_calls_and_the_script_report_progress() {
     );
     assert_eq!(seen.last().unwrap(), &(4, 4, "script".to_string()));
 }
+
+/// `tests/fixtures/bad/sandbox/`: glTFs inside the working folder whose buffer names a file
+/// outside it, with the message `populace run` gives for `load` of each.
+const NAMED_OUTSIDE: &[(&str, &str)] = &[
+    (
+        "buffer_absolute.gltf",
+        "buffer_absolute.gltf (at /buffers/0): the buffer's file \"/dev/zero\" is outside the folders this script may use",
+    ),
+    (
+        "buffer_file_uri.gltf",
+        "buffer_file_uri.gltf (at /buffers/0): the buffer's file \"/dev/zero\" is outside the folders this script may use",
+    ),
+    (
+        "buffer_parent.gltf",
+        "buffer_parent.gltf (at /buffers/0): the buffer's file \"../outside/triangle.bin\" is outside the folders this script may use",
+    ),
+    (
+        "buffer_encoded_parent.gltf",
+        "buffer_encoded_parent.gltf (at /buffers/0): the buffer's file \"../outside/triangle.bin\" is outside the folders this script may use",
+    ),
+];
+
+#[test]
+fn a_loaded_file_cannot_name_a_file_outside_the_jail() {
+    use crate::common::{fixture, populace, text};
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("work");
+    let outside = dir.path().join("outside");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    // The triangle the control's data: URI holds, as a .bin outside the jail.
+    let tri: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    std::fs::write(outside.join("triangle.bin"), &tri).unwrap();
+    let fixtures = fixture("bad/sandbox");
+    for e in std::fs::read_dir(&fixtures).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(
+            NAMED_OUTSIDE.iter().any(|(f, _)| *f == name),
+            "fixture {name} has no asserted message"
+        );
+    }
+    for (file, want) in NAMED_OUTSIDE {
+        std::fs::copy(fixtures.join(file), work.join(file)).unwrap();
+        std::fs::write(work.join("evil.rhai"), format!("load(\"{file}\");\n")).unwrap();
+        let o = populace(&work, &["run", "evil.rhai"]);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+        assert!(err.contains("--allow-path"), "{file}: {err}");
+        // Outside a script the same file loads (the CLI reads what the user names).
+        if *file != "buffer_absolute.gltf" && *file != "buffer_file_uri.gltf" {
+            let m = populace::io::load(work.join(file)).unwrap();
+            assert_eq!(m.mesh.vertex_count(), 3, "{file}");
+        }
+    }
+    // Allowed explicitly, the buffer beside it is read.
+    std::fs::write(
+        work.join("ok.rhai"),
+        "print(load(\"buffer_parent.gltf\").vertex_count);\n",
+    )
+    .unwrap();
+    let o = populace(&work, &["run", "--allow-path", "../outside", "ok.rhai"]);
+    assert_eq!(text(&o).0, "3\n", "{}", text(&o).1);
+    // data: URIs are fine.
+    std::fs::copy(
+        fixture("bad/hostile/control_triangle.gltf"),
+        work.join("control.gltf"),
+    )
+    .unwrap();
+    std::fs::write(
+        work.join("ok.rhai"),
+        "print(load(\"control.gltf\").vertex_count);\n",
+    )
+    .unwrap();
+    let o = populace(&work, &["run", "ok.rhai"]);
+    assert_eq!(text(&o).0, "3\n", "{}", text(&o).1);
+    // A link inside the jail to a model or a sidecar outside it is refused, in load and
+    // load_all (a folder's entries are checked too).
+    #[cfg(unix)]
+    {
+        std::fs::copy(
+            fixture("bad/hostile/control_triangle.gltf"),
+            outside.join("secret.gltf"),
+        )
+        .unwrap();
+        std::fs::write(
+            outside.join("secret.landmarks.json"),
+            r#"{"format": "landmarks/1", "landmarks": {}}"#,
+        )
+        .unwrap();
+        let sub = work.join("linked");
+        std::fs::create_dir_all(&sub).unwrap();
+        std::os::unix::fs::symlink(outside.join("secret.gltf"), sub.join("secret.gltf")).unwrap();
+        std::fs::write(
+            work.join("links.rhai"),
+            "try { load_all(\"linked\"); print(\"loaded\"); } catch (e) { print(e); }\n\
+             try { load(\"side.gltf\"); print(\"loaded\"); } catch (e) { print(e); }\n",
+        )
+        .unwrap();
+        std::fs::copy(
+            fixture("bad/hostile/control_triangle.gltf"),
+            work.join("side.gltf"),
+        )
+        .unwrap();
+        std::os::unix::fs::symlink(
+            outside.join("secret.landmarks.json"),
+            work.join("side.landmarks.json"),
+        )
+        .unwrap();
+        let o = populace(&work, &["run", "links.rhai"]);
+        let (out, err) = text(&o);
+        assert!(!out.contains("loaded"), "{out}{err}");
+        assert!(
+            out.contains("linked/secret.gltf\": is outside the folders"),
+            "{out}"
+        );
+        assert!(
+            out.contains("side.landmarks.json\": is outside the folders"),
+            "{out}"
+        );
+    }
+}
