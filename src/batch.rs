@@ -67,18 +67,75 @@ impl Range {
                 }
             }
         };
-        if r.name.is_empty() || r.step <= 0.0 || r.end < r.start {
-            return Err(bad());
+        if let Some((_, msg, hint)) = r.problem() {
+            return Err(Error::invalid(format!("--param {s}"), msg, hint));
         }
         Ok(r)
     }
 
-    /// The values of the range.
-    pub fn values(&self) -> Vec<Real> {
-        let n = ((self.end - self.start) / self.step + 1e-9).floor() as usize + 1;
+    /// What makes the range unusable, if anything: the field (for a JSON pointer), what is
+    /// wrong and what to do.
+    fn problem(&self) -> Option<(&'static str, String, String)> {
+        let example = "e.g. stature=150..195:5, or {\"name\": \"stature\", \"start\": 150, \"end\": 195, \"step\": 5}";
+        if self.name.trim().is_empty() {
+            return Some((
+                "name",
+                "the range has no parameter name".into(),
+                format!("name a measurement or an annotation, {example}"),
+            ));
+        }
+        for (field, v) in [
+            ("start", self.start),
+            ("end", self.end),
+            ("step", self.step),
+        ] {
+            if !v.is_finite() {
+                return Some((
+                    field,
+                    format!("{field} {v} is not a finite number"),
+                    format!("give numbers, {example}"),
+                ));
+            }
+        }
+        if self.step <= 0.0 {
+            return Some((
+                "step",
+                format!(
+                    "the step of {:?} is {}; a range needs a step > 0",
+                    self.name, self.step
+                ),
+                format!("give a positive step, {example}"),
+            ));
+        }
+        if self.end < self.start {
+            return Some((
+                "end",
+                format!(
+                    "the range of {:?} ends ({}) below its start ({})",
+                    self.name, self.end, self.start
+                ),
+                "write the range from its low value to its high value".into(),
+            ));
+        }
+        None
+    }
+
+    /// How many values the range has (as a float, so a tiny step cannot overflow a count).
+    fn len(&self) -> Real {
+        ((self.end - self.start) / self.step + 1e-9).floor() + 1.0
+    }
+
+    /// The values of a range that [`Spec::check`] accepted (its length is within the cap).
+    fn values(&self) -> Vec<Real> {
+        let n = self.len() as usize;
         (0..n).map(|i| self.start + i as Real * self.step).collect()
     }
 }
+
+/// Most members a batch makes unless the caller raises the cap (`populace batch
+/// --max-bodies N`): the members are listed before anything runs, so a mistaken step
+/// (`stature=150..190:1e-10`) is refused at once instead of filling memory.
+pub const MAX_MEMBERS: usize = 100_000;
 
 /// What a batch makes.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -154,9 +211,67 @@ impl Spec {
         }
     }
 
-    /// The members, in order.
-    pub fn members(&self) -> Vec<Member> {
-        match self {
+    /// Checks the spec and counts its members: every range usable (a name, step > 0, end
+    /// >= start), no parameter twice in a grid, at least one member and at most `max`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] with the JSON pointer of what is wrong as its context (so
+    /// [`Error::in_file`] names the spec file and the place); [`Error::Limit`] for more than
+    /// `max` members, with the count.
+    pub fn check(&self, max: usize) -> Result<usize> {
+        let empty = |at: &str, msg: &str| {
+            Err(Error::invalid(
+                at,
+                format!("the batch is empty: {msg}"),
+                "give at least one member: a count > 0, a range, or a member in the list",
+            ))
+        };
+        let total: Real = match self {
+            Spec::Random { count: 0, .. } => return empty("/count", "count is 0"),
+            Spec::Random { count, .. } => *count as Real,
+            Spec::Grid { ranges, .. } if ranges.is_empty() => {
+                return empty("/ranges", "the grid has no ranges");
+            }
+            Spec::Grid { ranges, .. } => {
+                for (i, r) in ranges.iter().enumerate() {
+                    if let Some((field, msg, hint)) = r.problem() {
+                        return Err(Error::invalid(format!("/ranges/{i}/{field}"), msg, hint));
+                    }
+                    if ranges[..i].iter().any(|q| q.name == r.name) {
+                        return Err(Error::invalid(
+                            format!("/ranges/{i}/name"),
+                            format!("{:?} has two ranges", r.name),
+                            "give each parameter one range",
+                        ));
+                    }
+                }
+                ranges.iter().map(Range::len).product()
+            }
+            Spec::List { members, .. } if members.is_empty() => {
+                return empty("/members", "the list has no members");
+            }
+            Spec::List { members, .. } => members.len() as Real,
+        };
+        if total > max as Real {
+            return Err(Error::limit(
+                "batch",
+                format!("the spec makes {total:.0} bodies"),
+                max,
+                format!(
+                    "check the counts and steps (a step of 1e-10 makes billions); to make that many, raise the cap with --max-bodies {total:.0}"
+                ),
+            ));
+        }
+        Ok(total as usize)
+    }
+
+    /// The members, in order, after [`Spec::check`] with the cap `max`.
+    ///
+    /// # Errors
+    /// As [`Spec::check`].
+    pub fn members(&self, max: usize) -> Result<Vec<Member>> {
+        self.check(max)?;
+        Ok(match self {
             Spec::Random { count, .. } => {
                 let w = count.max(&1).to_string().len().max(4);
                 (0..*count)
@@ -202,7 +317,7 @@ impl Spec {
                     })
                     .collect()
             }
-        }
+        })
     }
 }
 
@@ -270,7 +385,8 @@ mod tests {
             ranges: vec![r, w],
             pins: Vec::new(),
         }
-        .members();
+        .members(MAX_MEMBERS)
+        .unwrap();
         assert_eq!(g.len(), 30);
         assert_eq!(g[0].name, "stature_150_weight_0.2");
         assert_eq!(g[1].name, "stature_150_weight_0.5");
@@ -287,7 +403,8 @@ mod tests {
             truncate: 2.5,
             min_distance: 0.0,
         }
-        .members();
+        .members(MAX_MEMBERS)
+        .unwrap();
         let shards: Vec<Shard> = (0..4)
             .map(|i| Shard::parse(&format!("{i}/4")).unwrap())
             .collect();
@@ -301,14 +418,105 @@ mod tests {
     #[test]
     fn json_specs() {
         let s = Spec::from_json(r#"{"kind": "random", "count": 3, "seed": 9}"#).unwrap();
-        assert_eq!(s.members().len(), 3);
+        assert_eq!(s.members(MAX_MEMBERS).unwrap().len(), 3);
         let s =
             Spec::from_json(r#"{"kind": "list", "members": [{"weight": 0.3}, {"muscle": 0.9}]}"#)
                 .unwrap();
-        assert_eq!(s.members()[1].params["muscle"], 0.9);
+        assert_eq!(s.members(MAX_MEMBERS).unwrap()[1].params["muscle"], 0.9);
         let e = Spec::from_json(r#"{"kind": "spiral"}"#)
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 1") && e.contains("kind"), "{e}");
+    }
+
+    #[test]
+    fn unusable_ranges_empty_and_huge_batches_are_refused() {
+        let grid = |step: Real, end: Real| Spec::Grid {
+            ranges: vec![Range {
+                name: "stature".into(),
+                start: 150.0,
+                end,
+                step,
+            }],
+            pins: Vec::new(),
+        };
+        let e = grid(0.0, 190.0)
+            .members(MAX_MEMBERS)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "/ranges/0/step: the step of \"stature\" is 0; a range needs a step > 0\n  what to do: give a positive step, e.g. stature=150..195:5, or {\"name\": \"stature\", \"start\": 150, \"end\": 195, \"step\": 5}"
+        );
+        assert!(grid(-1.0, 190.0).check(MAX_MEMBERS).is_err());
+        let e = grid(1.0, 140.0).check(MAX_MEMBERS).unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "/ranges/0/end: the range of \"stature\" ends (140) below its start (150)"
+            ),
+            "{e}"
+        );
+        // A tiny step is refused before anything is allocated, and the cap can be raised.
+        let t = std::time::Instant::now();
+        let e = grid(1e-10, 190.0)
+            .members(MAX_MEMBERS)
+            .unwrap_err()
+            .to_string();
+        assert!(t.elapsed() < std::time::Duration::from_secs(1));
+        assert!(
+            e.starts_with("batch: the spec makes 4000000000")
+                && e.contains(" bodies (limit 100000)")
+                && e.contains("raise the cap with --max-bodies 4000000000"),
+            "{e}"
+        );
+        assert_eq!(grid(1.0, 190.0).check(40).unwrap_err().exit_code(), 2);
+        assert_eq!(grid(1.0, 190.0).members(41).unwrap().len(), 41);
+        // Empty batches.
+        let random = Spec::Random {
+            count: 0,
+            seed: 1,
+            truncate: 2.5,
+            min_distance: 0.0,
+        };
+        let e = random.check(MAX_MEMBERS).unwrap_err().to_string();
+        assert!(
+            e.starts_with("/count: the batch is empty: count is 0"),
+            "{e}"
+        );
+        let none = Spec::Grid {
+            ranges: Vec::new(),
+            pins: Vec::new(),
+        };
+        assert!(
+            none.check(MAX_MEMBERS)
+                .unwrap_err()
+                .to_string()
+                .contains("no ranges")
+        );
+        let list = Spec::List {
+            members: Vec::new(),
+            pins: Vec::new(),
+        };
+        assert!(
+            list.check(MAX_MEMBERS)
+                .unwrap_err()
+                .to_string()
+                .contains("no members")
+        );
+        // A parameter twice, and --param's own checks.
+        let mut twice = grid(10.0, 190.0);
+        if let Spec::Grid { ranges, .. } = &mut twice {
+            ranges.push(ranges[0].clone());
+        }
+        let e = twice.check(MAX_MEMBERS).unwrap_err().to_string();
+        assert!(
+            e.starts_with("/ranges/1/name: \"stature\" has two ranges"),
+            "{e}"
+        );
+        let e = Range::parse("stature=150..190:0").unwrap_err().to_string();
+        assert!(
+            e.starts_with("--param stature=150..190:0: the step of \"stature\" is 0"),
+            "{e}"
+        );
     }
 }

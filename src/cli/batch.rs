@@ -55,6 +55,9 @@ pub struct BatchArgs {
     /// Skip the contact sheet.
     #[arg(long)]
     no_sheet: bool,
+    /// Most bodies the batch may make (a guard against a mistaken step or count).
+    #[arg(long, default_value_t = populace::batch::MAX_MEMBERS)]
+    max_bodies: usize,
 }
 
 /// Most bodies drawn on the contact sheet.
@@ -102,6 +105,28 @@ fn remove_stale_temps(out: &Path, own: &std::collections::HashSet<String>) {
     }
 }
 
+/// Refuses a parameter the database has no mapping for, before anything is made (as
+/// `synthesize --param` does), naming the spec file when there is one.
+fn known_names(all: &[Member], maps: &Mappings, spec: Option<&Path>) -> Outcome {
+    let known = maps.parameter_names();
+    if let Some(name) = all
+        .iter()
+        .flat_map(|m| m.params.keys())
+        .find(|n| !known.contains(n))
+    {
+        let context = spec.map_or_else(
+            || format!("--param {name}"),
+            |p| format!("{}: parameter {name:?}", p.display()),
+        );
+        anyhow::bail!(populace::Error::invalid(
+            context,
+            "is neither a measurement nor an annotation of this database",
+            format!("use one of: {}", known.join(", ")),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs `populace batch`.
 pub fn run(args: &BatchArgs) -> Outcome {
     let mut spec = match (&args.spec, args.params.is_empty()) {
@@ -136,12 +161,26 @@ pub fn run(args: &BatchArgs) -> Outcome {
         Spec::Random { .. } => {}
     }
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    if args.spec.is_none() && args.params.is_empty() && args.count == 0 {
+        anyhow::bail!(populace::Error::invalid(
+            "--count 0",
+            "the batch is empty",
+            "give --count 1 or more",
+        ));
+    }
+    // Checked before the database is read: an unusable spec fails at once.
+    let all = spec
+        .members(args.max_bodies)
+        .map_err(|e| match &args.spec {
+            Some(p) => e.in_file(p),
+            None => e,
+        })?;
     let db = Database::load(&args.db)?;
     let synth = pipeline::synthesizer(&db)?;
     let maps = Mappings::of(&db)?;
+    known_names(&all, &maps, args.spec.as_deref())?;
     std::fs::create_dir_all(&args.out).map_err(|e| populace::Error::io(&args.out, e))?;
-    let members: Vec<Member> = spec
-        .members()
+    let members: Vec<Member> = all
         .into_iter()
         .filter(|m| shard.is_none_or(|s| s.owns(m.index)))
         .collect();

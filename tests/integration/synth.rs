@@ -323,3 +323,101 @@ fn cli_pins_hold_only_what_the_user_pins() {
     assert_eq!(man["spec"]["pins"][0], "hips");
     assert_eq!(man["members"].as_array().unwrap().len(), 2);
 }
+
+/// `tests/fixtures/bad/batch/`: specs that make nothing or too much, each refused with exit 2
+/// and its message before the database is read (the database named does not exist).
+const BAD_SPECS: &[(&str, &str)] = &[
+    (
+        "step_zero.json",
+        "step_zero.json (at /ranges/0/step): the step of \"stature\" is 0; a range needs a step > 0",
+    ),
+    (
+        "end_below_start.json",
+        "end_below_start.json (at /ranges/0/end): the range of \"stature\" ends (150) below its start (190)",
+    ),
+    (
+        "tiny_step.json",
+        "bodies (limit 100000)\n  what to do: check the counts and steps (a step of 1e-10 makes billions); to make that many, raise the cap with --max-bodies",
+    ),
+    (
+        "empty_list.json",
+        "empty_list.json (at /members): the batch is empty: the list has no members",
+    ),
+    (
+        "zero_count.json",
+        "zero_count.json (at /count): the batch is empty: count is 0",
+    ),
+];
+
+#[test]
+fn cli_batch_refuses_unusable_specs_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let t = std::time::Instant::now();
+        let mut a = vec!["batch", "--db", "missing.safetensors", "--out", "o"];
+        a.extend_from_slice(args);
+        let o = populace(dir.path(), &a);
+        assert!(t.elapsed() < std::time::Duration::from_secs(20), "{args:?}");
+        o
+    };
+    let folder = crate::common::fixture("bad/batch");
+    for (file, want) in BAD_SPECS {
+        let o = run(&["--spec", folder.join(file).to_str().unwrap()]);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+    }
+    for e in std::fs::read_dir(&folder).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(
+            BAD_SPECS.iter().any(|(f, _)| *f == name) || name == "unknown_name.json",
+            "fixture {name} has no asserted message"
+        );
+    }
+    for (args, want) in [
+        (
+            &["--param", "stature=150..190:0"][..],
+            "--param stature=150..190:0: the step of \"stature\" is 0; a range needs a step > 0",
+        ),
+        (
+            &["--param", "stature=150..190:1e-10"][..],
+            "batch: the spec makes 4000000000",
+        ),
+        (
+            &["--param", "stature=150..190:1", "--max-bodies", "10"][..],
+            "batch: the spec makes 41 bodies (limit 10)",
+        ),
+        (&["--count", "0"][..], "--count 0: the batch is empty"),
+    ] {
+        let o = run(args);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: expected {want:?} in {err:?}");
+    }
+    assert!(!dir.path().join("o").exists());
+    // A name the database does not know is refused before anything is made.
+    let Some(db) = database_low() else { return };
+    let dbp = dir.path().join("mh.safetensors");
+    db.save(&dbp).unwrap();
+    let d = dbp.to_str().unwrap();
+    for args in [
+        &["--spec", folder.join("unknown_name.json").to_str().unwrap()][..],
+        &["--param", "hat=1..2:1"][..],
+    ] {
+        let mut a = vec!["batch", "--db", d, "--out", "o"];
+        a.extend_from_slice(args);
+        let o = populace(dir.path(), &a);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(
+                "parameter \"hat\": is neither a measurement nor an annotation of this database"
+            ) || err.contains(
+                "--param hat: is neither a measurement nor an annotation of this database"
+            ),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains("use one of: stature"), "{err}");
+    }
+    assert!(!dir.path().join("o").exists());
+}
