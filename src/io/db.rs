@@ -22,7 +22,7 @@ pub use meta::{FORMAT, VERSION};
 
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
-use crate::io::{read_bounded, write_atomic};
+use crate::io::{open_bounded, read_bounded, write_atomic};
 use crate::model::Model;
 use crate::pca::expand::{self, Expansion, Regions};
 use crate::pca::{PcaModel, Quality};
@@ -178,10 +178,69 @@ impl Database {
     /// [`Error::Io`]; as [`Database::from_bytes`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
+        check_before_reading(path, available_memory())?;
         let bytes = read_bounded(path, MAX_DB_BYTES)?;
         decode::from_bytes(&bytes, path)
     }
 }
+
+/// Reads only the header of the database at `path` and checks it against the file's size,
+/// then that the file would fit in `available` bytes of memory (when known): a damaged or
+/// mistaken file is refused before gigabytes are read.
+///
+/// # Errors
+/// [`Error::Io`]; [`Error::Limit`] for a file over [`MAX_DB_BYTES`] or one that would not fit
+/// in memory, with its size; [`Error::Format`] as [`decode::header`].
+fn check_before_reading(path: &Path, available: Option<u64>) -> Result<()> {
+    use std::io::Read;
+    let mut file = open_bounded(path, MAX_DB_BYTES)?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    let len = meta.len();
+    if !meta.is_file() || len == 0 {
+        return Ok(()); // A pipe or a device (read_bounded bounds it), or an empty file.
+    }
+    let mut head = vec![0u8; 8.min(len) as usize];
+    file.read_exact(&mut head).map_err(|e| Error::io(path, e))?;
+    let n = decode::header_len(&head, len, path)?;
+    let mut rest = Vec::new();
+    (&mut file)
+        .take(n)
+        .read_to_end(&mut rest)
+        .map_err(|e| Error::io(path, e))?;
+    head.extend_from_slice(&rest);
+    decode::header(&head, len, path)?;
+    // The bytes and the values decoded from them are held together for a moment.
+    let needed = len.saturating_mul(2);
+    if let Some(avail) = available.filter(|&a| needed > a) {
+        return Err(Error::limit(
+            path.display().to_string(),
+            format!(
+                "the database is {len} bytes ({:.1} GiB); reading it needs about {:.1} GiB of memory and {:.1} GiB are available",
+                gib(len),
+                gib(needed),
+                gib(avail)
+            ),
+            format!("{avail} bytes of available memory"),
+            "free memory or read it on a machine with more; a database of many examples can also be made with fewer components (`populace analyze --energy`)",
+        ));
+    }
+    Ok(())
+}
+
+fn gib(b: u64) -> f64 {
+    b as f64 / (1u64 << 30) as f64
+}
+
+/// The memory the system can give without swapping (`MemAvailable` of `/proc/meminfo`), or
+/// `None` where that is not known.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+impl Database {}
 
 #[cfg(test)]
 mod tests;

@@ -18,32 +18,51 @@ const MAX_HEADER: u64 = 100_000_000;
 const DAMAGED: &str =
     "the file was cut short or damaged in a copy; copy it again or run `populace analyze` again";
 
-pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
-    let fail = |at: Location, msg: String, hint: &str| Err(Error::format(path, at, msg, hint));
-    let len = bytes.len() as u64;
-    if len < 8 {
-        return fail(
+/// The 8-byte header length of a database file of `len` bytes, whose first bytes are `head`.
+///
+/// # Errors
+/// [`Error::Format`] for a file shorter than 8 bytes or a header longer than [`MAX_HEADER`].
+pub(super) fn header_len(head: &[u8], len: u64, path: &Path) -> Result<u64> {
+    if len < 8 || head.len() < 8 {
+        return Err(Error::format(
+            path,
             Location::Byte(len),
             format!("truncated: {len} bytes, shorter than the 8-byte header length"),
             DAMAGED,
-        );
+        ));
     }
-    let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+    let n = u64::from_le_bytes(head[..8].try_into().expect("8 bytes"));
     if n > MAX_HEADER {
-        return fail(
+        return Err(Error::format(
+            path,
             Location::Byte(0),
             format!("a header of {n} bytes: this is not a safetensors database"),
             "give a database written by `populace analyze`",
-        );
+        ));
     }
-    if 8 + n > len {
+    Ok(n)
+}
+
+/// The JSON header of a database file of `len` bytes from its first bytes `head` (at least
+/// the 8-byte length and the header it declares, when the file is that long), checked
+/// against the file's length: the tensors must end exactly where the file does. Called on
+/// the header alone before a file is read whole, and again on the whole file.
+///
+/// # Errors
+/// [`Error::Format`] naming the byte for a truncated file, a header that is not a JSON
+/// object, tensors ending past the file (or past any file: offsets near `u64::MAX`), or bytes
+/// after them.
+pub(super) fn header(head: &[u8], len: u64, path: &Path) -> Result<serde_json::Map<String, Value>> {
+    let fail = |at: Location, msg: String, hint: &str| Err(Error::format(path, at, msg, hint));
+    let n = header_len(head, len, path)?;
+    if 8 + n > len || ((head.len() as u64) < 8 + n) {
         return fail(
             Location::Byte(len),
             format!("truncated: the header declares {n} bytes but the file ends at byte {len}"),
             DAMAGED,
         );
     }
-    let header: Value = serde_json::from_slice(&bytes[8..8 + n as usize]).map_err(|e| {
+    let header: Value = serde_json::from_slice(&head[8..8 + n as usize]).map_err(|e| {
         Error::format(
             path,
             Location::Byte(8),
@@ -51,7 +70,7 @@ pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
             "give a database written by `populace analyze`",
         )
     })?;
-    let Value::Object(h) = &header else {
+    let Value::Object(h) = header else {
         return fail(
             Location::Byte(8),
             "the header is not a JSON object".into(),
@@ -64,14 +83,19 @@ pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
         .filter_map(|(_, t)| t.pointer("/data_offsets/1").and_then(Value::as_u64))
         .max()
         .unwrap_or(0);
-    let data_end = 8 + n + end;
-    if data_end > len {
+    // `end` comes from the file: added with a check, so a huge offset cannot wrap around.
+    let data_end = (8 + n).checked_add(end);
+    let Some(data_end) = data_end.filter(|&e| e <= len) else {
+        let at = data_end.map_or_else(
+            || format!("8 + {n} + {end} (past any file)"),
+            |e| e.to_string(),
+        );
         return fail(
             Location::Byte(len),
-            format!("truncated: the tensors end at byte {data_end} but the file has {len} bytes"),
+            format!("truncated: the tensors end at byte {at} but the file has {len} bytes"),
             DAMAGED,
         );
-    }
+    };
     if data_end < len {
         return fail(
             Location::Byte(data_end),
@@ -79,6 +103,12 @@ pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
             DAMAGED,
         );
     }
+    Ok(h)
+}
+
+pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
+    let fail = |at: Location, msg: String, hint: &str| Err(Error::format(path, at, msg, hint));
+    let h = header(bytes, bytes.len() as u64, path)?;
     let Some(Value::String(json)) = h.get("__metadata__").and_then(|m| m.get("populace")) else {
         return fail(
             Location::Pointer("/__metadata__/populace".into()),
@@ -111,8 +141,9 @@ pub(super) fn from_bytes(bytes: &[u8], path: &Path) -> Result<Database> {
             DAMAGED,
         )
     })?;
-    let stored = header
-        .pointer("/__metadata__/sha256")
+    let stored = h
+        .get("__metadata__")
+        .and_then(|m| m.get("sha256"))
         .and_then(Value::as_str);
     let computed = checksum(st.iter().map(|(name, t)| (name, t.data())), json);
     if stored != Some(computed.as_str()) {

@@ -266,3 +266,60 @@ fn new_checks_consistency_and_expansion_uses_bones() {
     assert!(ex.should_grow && ex.worst_region().is_some(), "{ex:?}");
     assert_eq!(ex.threshold_mm, db.growth_threshold_mm().unwrap());
 }
+
+#[test]
+fn offsets_from_the_file_cannot_overflow() {
+    // A tensor ending at u64::MAX: 8 + n + end wraps (or panics in debug) unless checked.
+    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/bad/db_offset_overflow.safetensors");
+    let bytes = std::fs::read(&p).unwrap();
+    let e = load_err(&bytes);
+    assert!(
+        e.starts_with("x.safetensors (byte 128): truncated: the tensors end at byte 8 + 112 + 18446744073709551615 (past any file) but the file has 128 bytes"),
+        "{e}"
+    );
+    let e = Database::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("db_offset_overflow.safetensors (byte 128): truncated"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_header_is_checked_and_memory_asked_before_reading_the_whole_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("db.safetensors");
+    database().save(&p).unwrap();
+    let len = std::fs::metadata(&p).unwrap().len();
+    assert!(super::check_before_reading(&p, Some(10 * len)).is_ok());
+    let e = super::check_before_reading(&p, Some(len)).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!("db.safetensors: the database is {len} bytes"))
+            && msg.contains("of memory and 0.0 GiB are available")
+            && msg.contains(&format!("(limit {len} bytes of available memory)")),
+        "{msg}"
+    );
+    assert_eq!(e.exit_code(), 2);
+    // A 15 GiB sparse file whose header says so: refused without reading it (where the
+    // memory would not hold it twice), or on its header alone when the header lies.
+    let big = dir.path().join("big.safetensors");
+    let header = br#"{"x":{"dtype":"U8","shape":[16106127240],"data_offsets":[0,16106127240]}}"#;
+    let mut head = (header.len() as u64).to_le_bytes().to_vec();
+    head.extend_from_slice(header);
+    std::fs::write(&big, &head).unwrap();
+    let f = std::fs::OpenOptions::new().write(true).open(&big).unwrap();
+    f.set_len(head.len() as u64 + 16_106_127_240).unwrap();
+    let t = std::time::Instant::now();
+    let e = super::check_before_reading(&big, Some(8 << 30))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("the database is 16106127") && e.contains("(15.0 GiB)"),
+        "{e}"
+    );
+    f.set_len(head.len() as u64 + 1000).unwrap();
+    let e = Database::load(&big).unwrap_err().to_string();
+    assert!(e.contains("truncated: the tensors end at byte"), "{e}");
+    assert!(t.elapsed() < std::time::Duration::from_secs(5));
+}
