@@ -594,3 +594,66 @@ fn normalize_all_falls_back_to_automatic_landmarks() {
     assert!(mean < 0.03, "{mean}");
     assert!(b.report.to_example.mean_mm < 5.0, "{}", b.report);
 }
+
+/// `tests/fixtures/bad/landmarks/`: meshes with no height to step along, refused up front by
+/// `populace landmarks` and by `normalize` (no sidecar, so it detects), fast.
+const NOT_UPRIGHT: &[(&str, &str)] = &[
+    (
+        "flat.obj",
+        "flat.obj (automatic landmarks): the mesh is flat: its height along +Y is 0 (it spans 1.000 x 1.000 across)",
+    ),
+    (
+        "lying.obj",
+        "lying.obj (automatic landmarks): the mesh is 0.071 high along +Y but 1.000 across: it does not stand along +Y",
+    ),
+];
+
+#[test]
+fn flat_and_lying_meshes_are_refused_before_detection() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = crate::common::fixture("bad/landmarks");
+    let reference = root().join("samples/reference.glb");
+    for e in std::fs::read_dir(&folder).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(
+            NOT_UPRIGHT.iter().any(|(f, _)| *f == name),
+            "fixture {name} has no asserted message"
+        );
+    }
+    for (file, want) in NOT_UPRIGHT {
+        let t = std::time::Instant::now();
+        std::fs::copy(folder.join(file), dir.path().join(file)).unwrap();
+        let o = populace(
+            dir.path(),
+            &["landmarks", file, "--out", "x.landmarks.json"],
+        );
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+        assert!(
+            err.contains("what to do: give a humanoid body standing along +Y"),
+            "{err}"
+        );
+        assert!(!dir.path().join("x.landmarks.json").exists());
+        let o = populace(
+            dir.path(),
+            &[
+                "normalize",
+                "--reference",
+                reference.to_str().unwrap(),
+                "--out",
+                "n",
+                file,
+            ],
+        );
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {out}{err}");
+        let detail = want.split_once("): ").unwrap().1;
+        assert!(
+            out.contains(&format!("FAILED {file}: normalizing {file}: "))
+                && out.contains(&format!("automatic landmarks: {detail}")),
+            "{file}: expected {detail:?} in {out}{err}"
+        );
+        assert!(t.elapsed() < std::time::Duration::from_secs(60), "{file}");
+    }
+}

@@ -252,6 +252,11 @@ const SIDE_AGREEMENT: Real = 0.02;
 /// Section spacing as a fraction of the body's height.
 pub const STEP: Real = 0.01;
 
+/// Most sections, levels or axis points any of the detector's loops makes along one part:
+/// far above what [`STEP`] gives (100 per height), so a step that went wrong ends the loop
+/// instead of running on.
+pub const MAX_STEPS: usize = 10_000;
+
 impl Body {
     /// Analyzes `mesh` (+Y up, any turn about +Y, any scale).
     ///

@@ -2,7 +2,7 @@
 //! distance give a first axis; plane sections across that axis give the centres and girths
 //! that the joints are read from.
 
-use super::body::{Axis, Feature};
+use super::body::{Axis, Feature, MAX_STEPS};
 use super::geodesic::Field;
 use super::rings::rings;
 use super::section::{Piece, Slicer, around};
@@ -111,6 +111,9 @@ pub fn resample(p: &[Vec3], step: Real) -> Vec<Vec3> {
     if p.is_empty() {
         return out;
     }
+    if step.is_nan() || step <= 0.0 {
+        return vec![p[0]];
+    }
     out.push(p[0]);
     let mut carry = 0.0;
     for w in p.windows(2) {
@@ -119,7 +122,7 @@ pub fn resample(p: &[Vec3], step: Real) -> Vec<Vec3> {
             continue;
         }
         let mut t = step - carry;
-        while t <= seg {
+        while t <= seg && out.len() < MAX_STEPS {
             out.push(w[0] + (w[1] - w[0]) * (t / seg));
             t += step;
         }

@@ -2,6 +2,7 @@
 //! extremity takes one value. Along a limb they go around it, roughly across its axis; where
 //! the limb joins the torso the ring suddenly spans both.
 
+use super::body::MAX_STEPS;
 use super::geodesic::Field;
 use super::surface::Surface;
 use crate::geom::{Mat3, Real, Vec3};
@@ -31,8 +32,9 @@ pub struct Ring {
 /// O(F + crossings): one pass over the triangles for all levels.
 pub fn rings(s: &Surface, field: &Field, path: &[u32], step: Real, max_level: Real) -> Vec<Ring> {
     let d = &field.dist;
-    let levels = (max_level / step).floor() as i64;
-    if levels < 1 {
+    // At most MAX_STEPS levels, so a tiny or zero step cannot make the loops below endless.
+    let levels = (max_level / step).floor().min(MAX_STEPS as Real) as i64;
+    if levels < 1 || step.is_nan() || step <= 0.0 {
         return Vec::new();
     }
     let mut index: HashMap<(u32, u32, u32), u32> = HashMap::new();

@@ -1,6 +1,7 @@
 //! Plane sections of the detector's surface, split into connected pieces, with the triangles
 //! binned along one direction so that many parallel or nearly parallel cuts stay cheap.
 
+use super::body::MAX_STEPS;
 use super::surface::Surface;
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
@@ -145,8 +146,14 @@ impl Slicer {
             .iter()
             .map(|&t| span(t).1)
             .fold(Real::NEG_INFINITY, Real::max);
-        let n = if lo.is_finite() {
-            ((hi - lo) / step).floor() as usize + 1
+        // At most MAX_STEPS bins: a zero or tiny step makes one wide bin, not endless ones.
+        let step = if step > 0.0 && (hi - lo) / step < MAX_STEPS as Real {
+            step
+        } else {
+            ((hi - lo) / MAX_STEPS as Real).max(Real::MIN_POSITIVE)
+        };
+        let n = if lo.is_finite() && hi.is_finite() {
+            (((hi - lo) / step).floor() as usize + 1).min(MAX_STEPS + 1)
         } else {
             0
         };
@@ -154,7 +161,7 @@ impl Slicer {
         for &t in ids {
             let (a, b) = span(t);
             let (i0, i1) = (((a - lo) / step) as usize, ((b - lo) / step) as usize);
-            for bin in &mut bins[i0..=i1.min(n - 1)] {
+            for bin in &mut bins[i0.min(n - 1)..=i1.min(n - 1)] {
                 bin.push(t);
             }
         }

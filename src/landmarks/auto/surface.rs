@@ -6,6 +6,10 @@ use crate::error::{Error, Result};
 use crate::geom::{Mat3, Real, Vec3};
 use crate::mesh::Mesh;
 
+/// Smallest height of a body the detector follows, as a fraction of its largest horizontal
+/// extent (a T-pose's arm span is about its height).
+const MIN_UPRIGHT: Real = 0.25;
+
 /// A mesh prepared for detection.
 #[derive(Debug, Clone)]
 pub struct Surface {
@@ -127,7 +131,38 @@ impl Surface {
             y_range: [0.0, 0.0],
         };
         s.refresh()?;
+        s.check_upright()?;
         Ok(s)
+    }
+
+    /// Refuses a flat or degenerate mesh, or one that does not stand along +Y, before the
+    /// detector steps along it in fractions of its height (a height of 0 would make every
+    /// step 0).
+    fn check_upright(&self) -> Result<()> {
+        let b = self.bvh.bounds();
+        let size = b.max - b.min;
+        let (h, across) = (size.y, size.x.max(size.z));
+        let hint = "give a humanoid body standing along +Y (a model exported Z-up must be turned first, e.g. re-export it with +Y up)";
+        if !(h.is_finite() && h > 1e-9 * across.max(1e-300)) {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                format!(
+                    "the mesh is flat: its height along +Y is {h} (it spans {:.3} x {:.3} across)",
+                    size.x, size.z
+                ),
+                hint,
+            ));
+        }
+        if h < MIN_UPRIGHT * across {
+            return Err(Error::invalid(
+                "automatic landmarks",
+                format!(
+                    "the mesh is {h:.3} high along +Y but {across:.3} across: it does not stand along +Y"
+                ),
+                hint,
+            ));
+        }
+        Ok(())
     }
 
     /// Recomputes edge lengths, the tree and the height range after positions changed.

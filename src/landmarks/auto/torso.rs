@@ -3,7 +3,7 @@
 //! joins the tracked torso section), the neck (the narrowest section between shoulders and
 //! head top).
 
-use super::body::{Axis, Feature};
+use super::body::{Axis, Feature, MAX_STEPS};
 use super::limbs::Limb;
 use super::section::{Piece, Slicer, around};
 use super::surface::Surface;
@@ -79,7 +79,10 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
     let mut slices: Vec<Slice> = Vec::new();
     let mut center = crotch + Vec3::new(0.0, step, 0.0);
     let mut y = crotch.y + step;
-    while y < s.y_range[1] - 0.5 * step {
+    for _ in 0..MAX_STEPS {
+        if y >= s.y_range[1] - 0.5 * step {
+            break;
+        }
         let plane = Plane {
             point: Vec3::new(center.x, y, center.z),
             normal: Vec3::y(),
