@@ -155,6 +155,10 @@ const BAD: &[(&str, &str)] = &[
         "no_mesh.gltf (at /nodes): the file has no mesh",
     ),
     (
+        "morph_count.gltf",
+        "morph_count.gltf (accessor 1): morph target 0 moves 3 vertices but the primitive has 4",
+    ),
+    (
         "zero_weights.gltf",
         "(at /meshes/0/primitives/0/attributes/WEIGHTS_0): the skin weights of vertex 2 are all zero",
     ),

@@ -200,6 +200,20 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
         .and_then(|v| serde_json::from_value(v).ok())
         .unwrap_or_default();
     let skinned = mesh_node.skin().is_some();
+    // An unskinned mesh is placed by its node: positions by the world matrix, morph deltas
+    // (offsets of positions) by its linear part, normals by the inverse transpose of that
+    // (renormalized), so that all three stay consistent under rotation and scale.
+    let node_world = world[mesh_node.index()];
+    let linear: na::Matrix3<Real> = node_world.fixed_view::<3, 3>(0, 0).into_owned();
+    let normal_matrix = linear.try_inverse().map_or(linear, |inv| inv.transpose());
+    let place_normal = |n: Vec3| {
+        if skinned {
+            n
+        } else {
+            (normal_matrix * n).try_normalize(1e-12).unwrap_or(n)
+        }
+    };
+    let place_delta = |d: Vec3| if skinned { d } else { linear * d };
     for prim in gmesh.primitives() {
         let pptr = format!("/meshes/{}/primitives/{}", gmesh.index(), prim.index());
         if prim.mode() != gltf::mesh::Mode::Triangles {
@@ -296,17 +310,16 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
             positions.push(if skinned {
                 v
             } else {
-                crate::geom::transform_point(&world[mesh_node.index()], &v)
+                crate::geom::transform_point(&node_world, &v)
             });
         }
         match reader.read_normals() {
             Some(it) if have_normals => {
                 let ns: Vec<[f32; 3]> = it.collect();
                 if ns.len() == n_new {
-                    normals.extend(
-                        ns.iter()
-                            .map(|n| Vec3::new(n[0] as Real, n[1] as Real, n[2] as Real)),
-                    );
+                    normals.extend(ns.iter().map(|n| {
+                        place_normal(Vec3::new(n[0] as Real, n[1] as Real, n[2] as Real))
+                    }));
                 } else {
                     have_normals = false;
                 }
@@ -382,10 +395,26 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
             let (p, _, _) = target;
             let deltas: Vec<Vec3> = match p {
                 Some(it) => it
-                    .map(|d| Vec3::new(d[0] as Real, d[1] as Real, d[2] as Real))
+                    .map(|d| place_delta(Vec3::new(d[0] as Real, d[1] as Real, d[2] as Real)))
                     .collect(),
                 None => vec![Vec3::zeros(); n_new],
             };
+            if deltas.len() != n_new {
+                let a = prim
+                    .morph_targets()
+                    .nth(t)
+                    .and_then(|m| m.positions())
+                    .map_or(0, |a| a.index());
+                return Err(fmt_err(
+                    path,
+                    Location::Accessor(a),
+                    format!(
+                        "morph target {t} moves {} vertices but the primitive has {n_new}",
+                        deltas.len()
+                    ),
+                    "a morph target needs one delta per vertex; export the shape keys again",
+                ));
+            }
             if morphs.len() <= t {
                 morphs.resize(t + 1, vec![Vec3::zeros(); base as usize]);
             }
@@ -741,3 +770,6 @@ fn read_clips<'a>(
     }
     Ok((clips, notes))
 }
+
+#[cfg(test)]
+mod tests;
