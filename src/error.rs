@@ -1,8 +1,12 @@
 //! The one error type of the library.
 //!
 //! Every variant says *where* (file, and the line, accessor, JSON pointer or element inside it)
-//! and *what to do*. The binary maps variants to exit codes with [`Error::exit_code`]: bad input
-//! is 2, a cancelled job 130, a bug 1.
+//! and *what to do*, all in its own message: no variant has a [`std::error::Error::source`],
+//! so a reporter that prints the chain (anyhow's `{:#}`) shows each cause once. The binary
+//! maps variants to exit codes with [`Error::exit_code`]: every variant is 2 (bad input, an
+//! unusable value, a limit, a failed read or write: something the user can change), a cancelled
+//! job 130. Exit code 1 is the binary's own, for a script that fails in `populace run` and for
+//! errors that do not come from the library; a panic (a bug) exits 101.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -46,13 +50,12 @@ impl fmt::Display for Location {
 #[non_exhaustive]
 pub enum Error {
     /// Reading or writing a file failed at the operating-system level.
-    #[error("{}: {source}\n  what to do: {hint}", path.display())]
+    #[error("{}: {error}\n  what to do: {hint}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        #[source]
-        source: std::io::Error,
+        /// The OS error (in the message, so not also a `source`: it would print twice).
+        error: std::io::Error,
         /// What the user can do about it.
         hint: String,
     },
@@ -108,7 +111,7 @@ impl Error {
         };
         Error::Io {
             path: path.as_ref().to_path_buf(),
-            source,
+            error: source,
             hint: hint.to_string(),
         }
     }
@@ -156,7 +159,7 @@ impl Error {
         }
     }
 
-    /// The process exit code for this error: 2 for bad input, 130 for cancellation.
+    /// The process exit code for this error: 130 for cancellation, 2 for every other variant.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Cancelled => 130,
@@ -207,5 +210,30 @@ mod tests {
         assert!(e.to_string().contains("check the path"));
         assert_eq!(e.exit_code(), 2);
         assert_eq!(Error::Cancelled.exit_code(), 130);
+    }
+
+    #[test]
+    fn a_chained_report_shows_each_cause_once_and_every_variant_exits_2() {
+        let e = Error::io(
+            "x.glb",
+            std::io::Error::new(std::io::ErrorKind::NotFound, "gone"),
+        );
+        // What a chain reporter prints: the error, then each source.
+        let mut chain = e.to_string();
+        let mut cause = std::error::Error::source(&e);
+        while let Some(c) = cause {
+            chain.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
+        assert_eq!(chain.matches("gone").count(), 1, "{chain}");
+        for e in [
+            e,
+            Error::format("a", Location::File, "m", "h"),
+            Error::invalid("c", "m", "h"),
+            Error::limit("c", "m", 1, "h"),
+        ] {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            assert!(std::error::Error::source(&e).is_none(), "{e}");
+        }
     }
 }

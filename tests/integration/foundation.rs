@@ -200,6 +200,33 @@ fn bad_inputs_fail_clearly_and_write_nothing() {
     }
 }
 
+/// An OS error is printed once where the whole chain is shown (the failures of `normalize`),
+/// and a failed read exits 2 like every refusal.
+#[test]
+fn an_io_error_is_reported_once_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = crate::common::root().join("samples/reference.glb");
+    let o = populace(
+        dir.path(),
+        &[
+            "normalize",
+            "--reference",
+            reference.to_str().unwrap(),
+            "--out",
+            "n",
+            "missing.obj",
+        ],
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{out}{err}");
+    assert!(
+        out.contains("FAILED missing.obj: missing.obj: No such file or directory"),
+        "{out}"
+    );
+    assert_eq!(out.matches("No such file").count(), 1, "{out}");
+    assert!(err.contains("normalize: 1 of 1 examples failed"), "{err}");
+}
+
 #[test]
 fn more_than_four_influences_are_kept_renormalized_and_reported() {
     let m = io::load(fixture("bad/eight_influences.gltf")).unwrap();
