@@ -410,12 +410,27 @@ fn cli_landmarks_rejects_what_is_not_a_humanoid() {
             "5",
         ],
     );
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o).1);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(
+            "box.obj (automatic landmarks): 5 points per contour asked for; contours have 12 to 40"
+        ),
+        "{err}"
+    );
+    // A refusal is exit code 2 with its message (a panic would exit 101).
     let o = populace(
         dir.path(),
         &["landmarks", "box.obj", "--out", "x.json", "--transfer"],
     );
-    assert_ne!(o.status.code(), Some(0));
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("the following required arguments were not provided")
+            && err.contains("--reference <REFERENCE>"),
+        "{err}"
+    );
+    assert!(!dir.path().join("x.json").exists());
 }
 
 /// A T-pose: the samples' reference with both arms raised to the horizontal by its rig gets

@@ -50,12 +50,24 @@ fn a_script_error_exits_1_with_file_line_col_source_and_caret() {
     assert!(se.contains("syntax.rhai:1:9:") && se.contains("^"), "{se}");
     // A missing script is bad input (2), not a script error.
     let o = populace(dir.path(), &["run", "none.rhai"]);
-    assert_eq!(o.status.code(), Some(2));
+    let (_, se) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{se}");
+    assert!(
+        se.contains("none.rhai: No such file or directory") && se.contains("what to do"),
+        "{se}"
+    );
     // Limits cannot be removed from the command line.
     let o = populace(dir.path(), &["run", "--max-operations", "0", "bad.rhai"]);
-    assert_eq!(o.status.code(), Some(2));
+    let (_, se) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{se}");
+    assert!(
+        se.contains("invalid value '0' for '--max-operations <MAX_OPERATIONS>'"),
+        "{se}"
+    );
     let o = populace(dir.path(), &["run", "--max-call-depth", "0", "bad.rhai"]);
-    assert!(text(&o).1.contains("would remove the limit"));
+    let (_, se) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{se}");
+    assert!(se.contains("0 would remove the limit"), "{se}");
 }
 
 #[test]
