@@ -228,6 +228,8 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
 
 /// Writes `bytes` to `path` crash-safely: into a temporary file in the same folder, flushed and
 /// fsynced, then renamed over `path`. Readers see the old file or the new one, never a part.
+/// The temporary file (`.NAME.tmpPID_N`) is unique per call, so two writes of the same path at
+/// once (two jobs of the workstation) never share it: the last rename wins, whole.
 ///
 /// # Errors
 /// [`Error::Io`] naming `path`; the temporary file is removed on failure.
@@ -237,7 +239,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         _ => PathBuf::from("."),
     };
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.tmp{}_{n}", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -280,5 +284,29 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         let bad = dir.path().join("missing/x.txt");
         assert!(write_atomic(&bad, b"z").is_err());
+    }
+
+    #[test]
+    fn concurrent_atomic_writes_of_one_path_each_succeed_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.bin");
+        let contents: Vec<Vec<u8>> = (0..4u8).map(|i| vec![i; 1 << 20]).collect();
+        std::thread::scope(|s| {
+            for c in &contents {
+                let p = &p;
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        write_atomic(p, c).unwrap();
+                        let now = std::fs::read(p).unwrap();
+                        assert!(now.len() == 1 << 20 && now.iter().all(|&b| b == now[0]));
+                    }
+                });
+            }
+        });
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temp left"
+        );
     }
 }

@@ -83,7 +83,7 @@ pub(super) fn complete(path: &Path) -> bool {
     true
 }
 
-/// Removes the temporary files (`.NAME.tmpPID`, see [`io::write_atomic`]) that a killed run
+/// Removes the temporary files (`.NAME.tmpPID_N`, see [`io::write_atomic`]) that a killed run
 /// left for the outputs named in `own`. Only this run's own members: shards sharing a folder
 /// never touch each other's files.
 fn remove_stale_temps(out: &Path, own: &std::collections::HashSet<String>) {
@@ -98,7 +98,10 @@ fn remove_stale_temps(out: &Path, own: &std::collections::HashSet<String>) {
         let Some((file, pid)) = rest.rsplit_once(".tmp") else {
             continue;
         };
-        if !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) && own.contains(file) {
+        if !pid.is_empty()
+            && pid.bytes().all(|b| b.is_ascii_digit() || b == b'_')
+            && own.contains(file)
+        {
             // A file that cannot be removed is only clutter; the outputs are unaffected.
             let _ = std::fs::remove_file(e.path());
         }

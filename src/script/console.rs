@@ -28,6 +28,7 @@ pub struct Console {
     history: Vec<String>,
     output: Option<OutputBuffer>,
     cancel: Cancel,
+    clears_cancel: bool,
 }
 
 impl Console {
@@ -51,12 +52,23 @@ impl Console {
                 Output::Stream(_) => None,
             },
             cancel: cfg.cancel.clone(),
+            clears_cancel: true,
         })
+    }
+
+    /// Whether [`Console::eval`] clears the cancel token before it runs an input (the
+    /// default, right for `populace repl`, where inputs are typed one after another). A
+    /// console evaluated on a worker thread turns it off and clears the token itself when it
+    /// sends an input: cleared on the worker, a cancel given between the send and the start
+    /// of the evaluation would be lost.
+    pub fn set_clears_cancel(&mut self, on: bool) {
+        self.clears_cancel = on;
     }
 
     /// Evaluates one line. Lines accumulate while the input is incomplete; a blank line
     /// while incomplete is kept too (it may be inside a function body). The cancel token is
-    /// cleared first, so a cancel meant for the previous input does not stop this one.
+    /// cleared first (unless [`Console::set_clears_cancel`] turned that off), so a cancel
+    /// meant for the previous input does not stop this one.
     ///
     /// # Errors
     /// [`ScriptError`] for a parse error (the pending input is dropped) or a run error (the
@@ -92,7 +104,9 @@ impl Console {
         };
         self.pending.clear();
         self.history.push(src.clone());
-        self.cancel.reset();
+        if self.clears_cancel {
+            self.cancel.reset();
+        }
         let mut merged = self.functions.merge(&ast);
         let r = self
             .engine

@@ -173,7 +173,20 @@ impl App {
     /// With threaded jobs a slider move goes to the re-synthesis worker and lands on a later
     /// tick; any other command (but progress) first waits for the moves before it, so it sees
     /// the body they make.
+    ///
+    /// A task of a kind that is already running is refused whichever way it came (a key, a
+    /// console line such as `:save`, a script): two saves or exports at once would race for
+    /// the same files.
     pub fn apply(&mut self, cmd: Command) {
+        if let Command::Run(task) = &cmd
+            && self.jobs.is_running(task)
+        {
+            self.status = Some((
+                true,
+                format!("{} is already running (Esc cancels)", task.title()),
+            ));
+            return;
+        }
         if !self.jobs.is_inline() {
             if cmd.moves_body() {
                 self.resynth.push(cmd, &self.session);
@@ -444,13 +457,6 @@ impl App {
     }
 
     fn run(&mut self, task: Task) {
-        if self.jobs.is_running(&task) {
-            self.status = Some((
-                true,
-                format!("{} is already running (Esc cancels)", task.title()),
-            ));
-            return;
-        }
         self.apply(Command::Run(task));
     }
 

@@ -60,6 +60,8 @@ impl ScriptEngine {
         cfg.output = Output::Buffer(output.clone());
         let cancel = cfg.cancel.clone();
         let mut console = script::Console::new(&cfg)?;
+        // The token is cleared here when an input is sent, not on the worker (see submit).
+        console.set_clears_cancel(false);
         let mut preload = Vec::new();
         let (db, saved) = session.database_file();
         if saved && db.is_file() {
@@ -139,6 +141,12 @@ impl Console for ScriptEngine {
             && let Some(cmd) = source.trim_start().strip_prefix(':')
         {
             return Commands.submit(cmd, session);
+        }
+        // Cleared when nothing runs, before the input is sent: an Esc from now on stops it,
+        // even one pressed before the worker starts it. While an input runs the token is
+        // left alone, so an Esc for it stops what was queued behind it too.
+        if self.running == 0 {
+            self.cancel.reset();
         }
         match &self.tx {
             Some(tx) if tx.send(source.to_string()).is_ok() => {

@@ -669,3 +669,67 @@ fn the_console_runs_rhai_on_a_worker_and_workstation_commands_after_a_colon() {
         "{after:?}"
     );
 }
+
+/// `save` and `export` typed in the console while one of the same kind runs are refused like
+/// the keys are (the check was on keys only), so two jobs never write the same files at once.
+#[test]
+fn console_save_and_export_do_not_start_a_second_job_while_one_runs() {
+    let mut a = App::with(
+        built().clone(),
+        Theme::plain(),
+        Jobs::threaded(),
+        Box::new(Commands),
+    );
+    a.screen = Screen::Console;
+    for cmd in ["save", "export"] {
+        // Jobs leave the running list only when a tick drains them, so the second line
+        // always meets the first job in the list.
+        type_line(&mut a, cmd);
+        type_line(&mut a, cmd);
+        assert_eq!(a.jobs.running().len(), 1, "{cmd}: one job");
+        let last = a.console.output.last().unwrap();
+        assert!(
+            last.error && last.text == format!("{cmd} is already running (Esc cancels)"),
+            "{cmd}: {last:?}"
+        );
+        for c in a.jobs.wait(Duration::from_secs(120)) {
+            a.apply(c);
+        }
+        assert!(a.jobs.running().is_empty());
+    }
+}
+
+/// Esc pressed after an input is sent but before the worker starts it stops it: the worker
+/// used to clear the cancel token when it began, losing the Esc.
+#[test]
+fn esc_before_the_console_starts_an_input_still_stops_it() {
+    use populace::tui::scripting::ScriptEngine;
+    let s = built().clone();
+    let engine = ScriptEngine::new(&s).unwrap();
+    let mut a = App::with(s, Theme::plain(), Jobs::threaded(), Box::new(engine));
+    a.screen = Screen::Console;
+    idle(&mut a);
+    // The worker is busy with the first input while the second waits behind it.
+    type_line(&mut a, "let t = 0; for i in 0..3000000 { t += i; }");
+    type_line(&mut a, "let second = 1; loop { }");
+    a.act(Action::Cancel);
+    idle(&mut a);
+    let at = a
+        .console
+        .output
+        .iter()
+        .rposition(|l| l.input && l.text.contains("let second"))
+        .unwrap();
+    let out = &a.console.output;
+    // Both inputs end cancelled: the second is not left to run into the operation limit.
+    let errors: Vec<&str> = out[at..]
+        .iter()
+        .filter(|l| l.error)
+        .map(|l| l.text.as_str())
+        .collect();
+    assert!(
+        errors.first().is_some_and(|e| e.ends_with("cancelled"))
+            && !errors.iter().any(|e| e.contains("too many operations")),
+        "{out:?}"
+    );
+}
