@@ -150,16 +150,31 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Which files a load may open: given each path before it is opened (the model, the files its
+/// glTF buffers name, its sidecar), returns the path to open or refuses it. [`load`] opens
+/// any; the script sandbox passes its jail, so a file inside it cannot name one outside.
+pub type Confine<'a> = &'a dyn Fn(&Path) -> Result<PathBuf>;
+
 /// Loads a model (OBJ, GLB or glTF) and, when present, its `NAME.landmarks.json` sidecar.
 /// The mesh is validated and the landmarks are checked against it.
 ///
 /// # Errors
 /// Any read, format, validation or sidecar error, naming the file.
 pub fn load(path: impl AsRef<Path>) -> Result<Model> {
-    let path = path.as_ref();
+    load_confined(path, &|p| Ok(p.to_path_buf()))
+}
+
+/// [`load`], opening only the files `confine` allows. (OBJ material libraries and glTF
+/// images are never read, so buffers and the sidecar are all a model can name.)
+///
+/// # Errors
+/// As [`load`], and `confine`'s refusal of the model, of a buffer's file (as
+/// [`Error::Format`] naming the buffer) or of the sidecar.
+pub fn load_confined(path: impl AsRef<Path>, confine: Confine) -> Result<Model> {
+    let path = &confine(path.as_ref())?;
     let mut model = match format_of(path)? {
         Format::Obj => obj::read(path)?,
-        Format::Glb | Format::Gltf => glb::read(path)?,
+        Format::Glb | Format::Gltf => glb::read_confined(path, confine)?,
         Format::X3d => {
             return Err(Error::format(
                 path,
@@ -175,6 +190,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model> {
     }
     let side = sidecar_path(path);
     if side.exists() {
+        let side = confine(&side)?;
         let lm = sidecar::read(&side)?;
         lm.check(model.mesh.vertex_count())
             .map_err(|e| e.in_file(&side))?;
@@ -212,6 +228,8 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
 
 /// Writes `bytes` to `path` crash-safely: into a temporary file in the same folder, flushed and
 /// fsynced, then renamed over `path`. Readers see the old file or the new one, never a part.
+/// The temporary file (`.NAME.tmpPID_N`) is unique per call, so two writes of the same path at
+/// once (two jobs of the workstation) never share it: the last rename wins, whole.
 ///
 /// # Errors
 /// [`Error::Io`] naming `path`; the temporary file is removed on failure.
@@ -221,7 +239,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         _ => PathBuf::from("."),
     };
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.tmp{}_{n}", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -264,5 +284,29 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         let bad = dir.path().join("missing/x.txt");
         assert!(write_atomic(&bad, b"z").is_err());
+    }
+
+    #[test]
+    fn concurrent_atomic_writes_of_one_path_each_succeed_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.bin");
+        let contents: Vec<Vec<u8>> = (0..4u8).map(|i| vec![i; 1 << 20]).collect();
+        std::thread::scope(|s| {
+            for c in &contents {
+                let p = &p;
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        write_atomic(p, c).unwrap();
+                        let now = std::fs::read(p).unwrap();
+                        assert!(now.len() == 1 << 20 && now.iter().all(|&b| b == now[0]));
+                    }
+                });
+            }
+        });
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temp left"
+        );
     }
 }

@@ -155,6 +155,10 @@ const BAD: &[(&str, &str)] = &[
         "no_mesh.gltf (at /nodes): the file has no mesh",
     ),
     (
+        "morph_count.gltf",
+        "morph_count.gltf (accessor 1): morph target 0 moves 3 vertices but the primitive has 4",
+    ),
+    (
         "zero_weights.gltf",
         "(at /meshes/0/primitives/0/attributes/WEIGHTS_0): the skin weights of vertex 2 are all zero",
     ),
@@ -194,6 +198,33 @@ fn bad_inputs_fail_clearly_and_write_nothing() {
             );
         }
     }
+}
+
+/// An OS error is printed once where the whole chain is shown (the failures of `normalize`),
+/// and a failed read exits 2 like every refusal.
+#[test]
+fn an_io_error_is_reported_once_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = crate::common::root().join("samples/reference.glb");
+    let o = populace(
+        dir.path(),
+        &[
+            "normalize",
+            "--reference",
+            reference.to_str().unwrap(),
+            "--out",
+            "n",
+            "missing.obj",
+        ],
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{out}{err}");
+    assert!(
+        out.contains("FAILED missing.obj: missing.obj: No such file or directory"),
+        "{out}"
+    );
+    assert_eq!(out.matches("No such file").count(), 1, "{out}");
+    assert!(err.contains("normalize: 1 of 1 examples failed"), "{err}");
 }
 
 #[test]
