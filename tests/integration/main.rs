@@ -7,6 +7,7 @@
 mod autolm;
 mod bvh;
 mod common;
+mod docs;
 mod fit;
 mod foundation;
 mod landmark_editor;
