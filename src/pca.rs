@@ -50,7 +50,7 @@ pub struct PcaConfig {
 /// (per-vertex RMS standard deviation, mm). The thesis's 99% energy keeps a single component on
 /// real bodies (overall size holds 99.2% of the variance of the 24 MakeHuman bodies), which
 /// makes a database of one slider; a component that moves the body by under a millimetre is
-/// one no artist can see. On the MakeHuman set this keeps 9.
+/// one no artist can see. On the MakeHuman set this keeps 7 (low topology) and 10 (full).
 pub const DEFAULT_MIN_STD_MM: f64 = 1.0;
 
 impl Default for PcaConfig {

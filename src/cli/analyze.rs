@@ -32,7 +32,8 @@ pub struct AnalyzeArgs {
     standardized: bool,
     /// Keep every component whose per-vertex RMS standard deviation is at least this many
     /// millimetres: the default, at 1 mm (a component that moves the body by less is one nobody
-    /// sees; it keeps 9 on the 24 MakeHuman bodies).
+    /// sees; it keeps 7 on the 24 MakeHuman bodies normalized onto `reference-low.glb`, 10 onto
+    /// `reference.glb`).
     #[arg(long)]
     min_std_mm: Option<f64>,
     /// Keep at most this many components.
