@@ -220,13 +220,7 @@ impl Session {
             .iter()
             .map(|n| {
                 let f = self.examples.iter().find(|e| &e.name == n)?.fit()?;
-                Some(
-                    f.report
-                        .pose
-                        .iter()
-                        .map(|b| (b.bone.clone(), b.angle_deg))
-                        .collect(),
-                )
+                Some(f.report.pose_angles())
             })
             .collect();
         crate::pca::leak::pose_leaks(db.pca(), &angles)

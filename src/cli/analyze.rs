@@ -226,55 +226,47 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
 const MAX_LEAKS_SHOWN: usize = 5;
 
 /// The fitted pose angles of each analyzed example, from the reports `populace normalize`
-/// wrote beside the models (`NAME.report.json`, else `report*.json`), and the components that
+/// wrote beside the models (`NAME.report.json` and `report*.json`), and the components that
 /// follow them ([`populace::pca::leak::pose_leaks`]).
-fn pose_leaks_of(
-    db: &populace::io::db::Database,
-    models: &[PathBuf],
-) -> Vec<populace::pca::leak::PoseLeak> {
+fn pose_leaks_of(db: &Database, models: &[PathBuf]) -> Vec<populace::pca::leak::PoseLeak> {
+    use populace::fit::report::FitReport;
     use std::collections::BTreeMap;
-    let angles_of = |r: &serde_json::Value| -> Option<BTreeMap<String, f64>> {
-        let pose = r["pose"].as_array()?;
-        Some(
-            pose.iter()
-                .filter_map(|b| Some((b["bone"].as_str()?.to_string(), b["angle_deg"].as_f64()?)))
-                .collect(),
-        )
-    };
+    /// A run's report: its examples' reports (`NAME.report.json` is one of them alone).
+    #[derive(serde::Deserialize)]
+    struct Run {
+        examples: Vec<FitReport>,
+    }
     let mut by_name: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
     let mut dirs: Vec<PathBuf> = models
         .iter()
-        .map(|m| m.parent().map(Path::to_path_buf).unwrap_or_default())
+        .map(|m| match m.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        })
         .collect();
     dirs.sort();
     dirs.dedup();
-    for dir in dirs {
-        let Ok(rd) = std::fs::read_dir(if dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            &dir
-        }) else {
+    for entry in dirs
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+    {
+        let Ok(e) = entry else { continue };
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.ends_with(".json") || !name.contains("report") {
+            continue;
+        }
+        let Ok(bytes) = std::fs::read(e.path()) else {
             continue;
         };
-        for e in rd.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if !name.ends_with(".json") || !name.contains("report") {
-                continue;
-            }
-            let Ok(v) = serde_json::from_slice::<serde_json::Value>(
-                &std::fs::read(e.path()).unwrap_or_default(),
-            ) else {
-                continue;
-            };
-            let reports: Vec<&serde_json::Value> = match v["examples"].as_array() {
-                Some(a) => a.iter().collect(),
-                None => vec![&v],
-            };
-            for r in reports {
-                if let (Some(n), Some(a)) = (r["name"].as_str(), angles_of(r)) {
-                    by_name.insert(n.to_string(), a);
-                }
-            }
+        let reports = match serde_json::from_slice::<Run>(&bytes) {
+            Ok(run) => run.examples,
+            Err(_) => serde_json::from_slice::<FitReport>(&bytes)
+                .into_iter()
+                .collect(),
+        };
+        for r in reports.into_iter().filter(|r| !r.pose.is_empty()) {
+            by_name.insert(r.name.clone(), r.pose_angles());
         }
     }
     let angles: Vec<Option<BTreeMap<String, f64>>> =

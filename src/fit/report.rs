@@ -87,6 +87,17 @@ pub struct FitReport {
     pub pose: Vec<BoneConfidence>,
 }
 
+impl FitReport {
+    /// Each posed bone's fitted angle (degrees) away from the reference's rest: what
+    /// [`crate::pca::leak::pose_leaks`] correlates the components with.
+    pub fn pose_angles(&self) -> std::collections::BTreeMap<String, Real> {
+        self.pose
+            .iter()
+            .map(|b| (b.bone.clone(), b.angle_deg))
+            .collect()
+    }
+}
+
 /// How sure the fit is of one bone's pose.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BoneConfidence {
