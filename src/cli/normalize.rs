@@ -86,12 +86,17 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let cfg = FitConfig::default();
     let fallback = Fallback::new(&reference);
+    let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
         .par_iter()
         .map(|path| {
-            let r = kept(path, args)
-                .map(Ok)
-                .unwrap_or_else(|| one(&fallback, &reference, path, args, &cfg));
+            let r = match kept(path, args) {
+                Some(k) => {
+                    already.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    Ok(k)
+                }
+                None => one(&fallback, &reference, path, args, &cfg),
+            };
             bar.inc(1);
             bar.set_message(io::model_name(path));
             ((*path).clone(), r)
@@ -135,8 +140,14 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
                 f["error"].as_str().unwrap_or("?")
             ));
         }
+        let already = already.into_inner();
+        let kept_note = if already > 0 {
+            format!(", {already} already complete (--redo fits them again)")
+        } else {
+            String::new()
+        };
         text.push_str(&format!(
-            "normalized {} of {} examples into {} (report: {})\n",
+            "normalized {} of {} examples into {}{kept_note} (report: {})\n",
             reports.len(),
             examples.len(),
             args.out.display(),

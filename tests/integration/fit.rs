@@ -282,7 +282,8 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
         .modified()
         .unwrap();
     std::fs::remove_file(out.join("body_002.report.json")).unwrap();
-    run("0/2");
+    let again = run("0/2");
+    assert!(again.contains("1 already complete"), "{again}");
     let after = std::fs::metadata(out.join("body_000.glb"))
         .unwrap()
         .modified()

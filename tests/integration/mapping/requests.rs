@@ -61,15 +61,7 @@ fn every_example_is_reachable_from_the_mean_with_nothing_pinned() {
     let mut rows = String::new();
     for n in normalized {
         let targets = request_of(&space, &n.rest);
-        let placed = maps
-            .coords(
-                &space,
-                &targets,
-                &[],
-                Method::Linear,
-                &SolveConfig::default(),
-            )
-            .unwrap();
+        let placed = unpinned(&maps, &space, &targets);
         let s = placed.solution.unwrap();
         let within = s.targets.iter().all(|(name, t, got)| {
             let allowance = ASKED.iter().find(|(a, _)| a == name).unwrap().1;
@@ -127,15 +119,7 @@ fn a_left_out_body_is_reached_closer_than_by_the_baselines() {
         let space = store::space(&db, maps.measurements.clone()).unwrap();
         let truth = &normalized[out].rest;
         let targets = request_of(&space, truth);
-        let placed = maps
-            .coords(
-                &space,
-                &targets,
-                &[],
-                Method::Linear,
-                &SolveConfig::default(),
-            )
-            .unwrap();
+        let placed = unpinned(&maps, &space, &targets);
         let s = placed.solution.clone().unwrap();
         missed += !s.converged as usize;
         ours.push(mean_distance_mm(&space.synthesize(&s.y), truth));
@@ -177,4 +161,14 @@ fn a_left_out_body_is_reached_closer_than_by_the_baselines() {
         mean(&linear)
     );
     assert!(mean(&ours) < mean(&scaled) && mean(&ours) < mean(&linear));
+}
+
+/// The body meeting `targets` with nothing pinned, as `populace synthesize --param` places it.
+fn unpinned(
+    maps: &Mappings,
+    space: &populace::mapping::ShapeSpace,
+    targets: &std::collections::BTreeMap<String, f64>,
+) -> populace::mapping::store::Placement {
+    maps.coords(space, targets, &[], Method::Linear, &SolveConfig::default())
+        .unwrap()
 }
