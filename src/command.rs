@@ -7,7 +7,8 @@
 //! ```text
 //! set pc2 1.5          set stature 182      nudge waist -2       pin waist
 //! unpin waist          reset                random 7             send
-//! undo                 threshold 0.95       normalize all        analyze
+//! undo                 rule min-std 0.7     threshold 0.95       normalize all
+//! analyze
 //! map                  ga stature body_003  save                 export out/a.glb
 //! batch                clear-batch          help
 //! lm body_003 set l_elbow 4127                  lm body_003 set l_elbow 0.31 1.12 -0.05
@@ -20,6 +21,7 @@ mod parse;
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use crate::job::Progress;
+use crate::pca::Rule;
 use crate::session::Session;
 pub use crate::session::landmarks::{LandmarkEdit, Spot};
 use crate::session::task::{Outcome, Task, Work};
@@ -78,10 +80,13 @@ pub enum Command {
     ClearBatch,
     /// Undo the last body change.
     Undo,
-    /// Set the energy threshold of the next analysis.
+    /// Select the next analysis's components by the thesis's energy threshold.
     SetThreshold(Real),
-    /// Move the energy threshold.
-    NudgeThreshold(Real),
+    /// Select the next analysis's components by this rule.
+    SetRule(crate::pca::Rule),
+    /// Move the selection rule's value by this many steps towards keeping more components
+    /// (negative: fewer); see [`crate::session::selection::nudge`].
+    NudgeSelection(i32),
     /// Start slow work ([`Session::apply`] returns it as [`Effect::Spawn`]).
     Run(Task),
     /// Progress of running work.
@@ -150,7 +155,8 @@ impl fmt::Display for Command {
             Command::ClearBatch => f.write_str("clear-batch"),
             Command::Undo => f.write_str("undo"),
             Command::SetThreshold(t) => write!(f, "threshold {t:.3}"),
-            Command::NudgeThreshold(d) => write!(f, "nudge threshold {d:.3}"),
+            Command::SetRule(r) => f.write_str(&crate::session::selection::text(r)),
+            Command::NudgeSelection(d) => write!(f, "nudge selection {d}"),
             Command::Run(t) => f.write_str(&parse::task_text(t)),
             Command::Progress(t, p) => {
                 write!(f, "# {}: {}/{} {}", t.title(), p.done, p.total, p.message)
@@ -230,16 +236,10 @@ impl Session {
                 self.info("batch cleared");
             }
             Command::Undo => self.undo_body()?,
-            Command::SetThreshold(t) => self.set_threshold(t)?,
-            Command::NudgeThreshold(d) => {
-                // Steps finer than 0.01 near 1, where the kept count changes fastest.
-                let t = self.threshold;
-                let step = if t + d > 0.99 || t > 0.99 {
-                    d / 10.0
-                } else {
-                    d
-                };
-                self.set_threshold((((t + step) * 1e4).round() / 1e4).clamp(0.01, 1.0))?;
+            Command::SetThreshold(threshold) => self.set_rule(Rule::Energy { threshold })?,
+            Command::SetRule(rule) => self.set_rule(rule)?,
+            Command::NudgeSelection(d) => {
+                self.set_rule(crate::session::selection::nudge(self.selection, d))?;
             }
             Command::Run(task) => {
                 if let Task::MapGa { parameter, .. } = &task {
@@ -265,15 +265,9 @@ impl Session {
         Ok(Effect::Done)
     }
 
-    fn set_threshold(&mut self, t: Real) -> Result<()> {
-        if !(t > 0.0 && t <= 1.0) {
-            return Err(Error::invalid(
-                "threshold",
-                format!("{t} is not in (0, 1]"),
-                "give a fraction of the variance, e.g. 0.95",
-            ));
-        }
-        self.threshold = t;
+    fn set_rule(&mut self, rule: Rule) -> Result<()> {
+        rule.check()?;
+        self.selection = rule;
         self.touch();
         Ok(())
     }

@@ -16,6 +16,7 @@ pub mod body;
 pub mod detect;
 pub mod landmarks;
 pub mod project;
+pub mod selection;
 pub mod task;
 
 use crate::fit::report::FitReport;
@@ -30,8 +31,6 @@ use body::{Body, Param};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Default energy threshold of the m-method (the CLI's `--energy` default).
-pub const DEFAULT_THRESHOLD: Real = 0.99;
 /// Most lines kept in the session log.
 pub const MAX_LOG: usize = 500;
 
@@ -139,7 +138,7 @@ pub struct Session {
     pub(crate) space: Option<Space>,
     pub(crate) db_path: PathBuf,
     pub(crate) db_saved: bool,
-    pub(crate) threshold: Real,
+    pub(crate) selection: crate::pca::Rule,
     pub(crate) body: Body,
     pub(crate) batch: Vec<(String, Vec<Real>)>,
     pub(crate) ga: Option<GaRun>,
@@ -165,7 +164,7 @@ impl Session {
             examples: Vec::new(),
             space: None,
             db_saved: false,
-            threshold: DEFAULT_THRESHOLD,
+            selection: selection::default_rule(),
             body: Body::default(),
             batch: Vec::new(),
             ga: None,
@@ -231,17 +230,24 @@ impl Session {
         (&self.db_path, self.db_saved)
     }
 
-    /// The energy threshold of the next analysis.
-    pub fn threshold(&self) -> Real {
-        self.threshold
+    /// The component selection of the next analysis (by default `populace analyze`'s: every
+    /// component that moves the body by at least 1 mm).
+    pub fn selection(&self) -> crate::pca::Rule {
+        self.selection
     }
 
-    /// Components the threshold keeps, from the database's eigenvalues (what the next
-    /// analysis will keep), when there is a database.
-    pub fn kept_at_threshold(&self) -> Option<usize> {
-        let db = self.database()?;
-        let energy = crate::pca::select::cumulative_energy(db.pca().eigenvalues());
-        Some(crate::pca::select::m_method(&energy, self.threshold))
+    /// Components the selection keeps, from the database's eigenvalues (what the next
+    /// analysis will keep), when there is a database whose eigenvalues the rule can use.
+    pub fn kept_by_selection(&self) -> Option<usize> {
+        let p = self.database()?.pca();
+        let k = crate::pca::select::count_for(
+            &self.selection,
+            p.eigenvalues(),
+            p.standardized_eigenvalues(),
+            p.vertex_count(),
+        )
+        .ok()?;
+        Some(k.max(1))
     }
 
     /// The body on the sliders.
@@ -287,7 +293,7 @@ impl Session {
         Session {
             space: self.space.clone(),
             body: self.body.clone(),
-            threshold: self.threshold,
+            selection: self.selection,
             ..Session::empty(self.dir.clone())
         }
     }

@@ -17,7 +17,10 @@ commands (the keys build the same ones):
   reset              the mean body        random [SEED]   a random body
   undo               undo the last body change
   send               queue the body for the batch   clear-batch   empty it
-  threshold T        energy threshold of the next analysis (0 < T <= 1)
+  rule KIND V        how the next analysis selects components: min-std MM (the default,
+                     1 mm), energy T (the thesis's, 0 < T <= 1), standardized T, count K
+  threshold T        the same as rule energy T
+  nudge selection N  N steps towards more components (negative: fewer)
   normalize [all|NAME ...]   fit the reference to examples (background)
   analyze            PCA over the normalized examples (background)
   map                relearn the constrained mapping (background)
@@ -71,7 +74,7 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
             let v = number(line, w.next(), "the value")?;
             match (head, component(what), what) {
                 (_, _, "threshold") if head == "set" => Command::SetThreshold(v),
-                (_, _, "threshold") => Command::NudgeThreshold(v),
+                (_, _, "selection") if head == "nudge" => Command::NudgeSelection(v as i32),
                 ("set", Some(index), _) => Command::SetComponent { index, sigma: v },
                 (_, Some(index), _) => Command::NudgeComponent { index, by: v },
                 ("set", None, name) => Command::SetParameter {
@@ -106,6 +109,7 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
         "clear-batch" => Command::ClearBatch,
         "undo" => Command::Undo,
         "threshold" => Command::SetThreshold(number(line, w.next(), "the threshold")?),
+        "rule" => Command::SetRule(crate::session::selection::parse(w.next(), w.next())?),
         "normalize" => {
             let names: Vec<&str> = w.by_ref().collect();
             let mut idx = Vec::new();

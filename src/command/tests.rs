@@ -13,7 +13,11 @@ fn text_forms_round_trip_without_a_database() {
         "clear-batch",
         "undo",
         "threshold 0.950",
-        "nudge threshold 0.010",
+        "nudge selection -2",
+        "rule min-std 0.7",
+        "rule energy 0.99",
+        "rule standardized 0.95",
+        "rule count 8",
         "normalize all",
         "analyze",
         "map",
@@ -52,20 +56,26 @@ fn sliders_need_a_database_and_the_threshold_is_checked() {
         .unwrap_err();
     assert!(e.to_string().contains("analyze"), "{e}");
     assert_eq!(s.log().len(), 1, "failures are logged");
+    // The default is the command line's: every component moving the body by 1 mm or more.
+    assert_eq!(s.selection(), crate::pca::Rule::MinStd { mm: 1.0 });
     assert!(s.apply(Command::SetThreshold(1.5)).is_err());
+    assert_eq!(
+        s.selection(),
+        crate::pca::Rule::MinStd { mm: 1.0 },
+        "unchanged"
+    );
     s.apply(Command::SetThreshold(0.9)).unwrap();
-    assert_eq!(s.threshold(), 0.9);
-    s.apply(Command::NudgeThreshold(0.01)).unwrap();
-    assert_eq!(s.threshold(), 0.91);
-    // Near 1 the steps are ten times finer, and 1 is the end.
-    s.apply(Command::SetThreshold(0.99)).unwrap();
-    s.apply(Command::NudgeThreshold(0.01)).unwrap();
-    assert_eq!(s.threshold(), 0.991);
-    s.apply(Command::NudgeThreshold(-0.01)).unwrap();
-    assert_eq!(s.threshold(), 0.99);
-    s.apply(Command::SetThreshold(1.0)).unwrap();
-    s.apply(Command::NudgeThreshold(0.01)).unwrap();
-    assert_eq!(s.threshold(), 1.0, "clamped");
+    assert_eq!(s.selection(), crate::pca::Rule::Energy { threshold: 0.9 });
+    s.apply(Command::NudgeSelection(1)).unwrap();
+    assert_eq!(s.selection(), crate::pca::Rule::Energy { threshold: 0.91 });
+    let c = Command::parse("rule min-std 2", &s).unwrap();
+    s.apply(c).unwrap();
+    s.apply(Command::NudgeSelection(1)).unwrap();
+    assert_eq!(s.selection(), crate::pca::Rule::MinStd { mm: 1.5 });
+    let e = Command::parse("rule min-std -1", &s)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("non-negative"), "{e}");
     assert!(s.apply(Command::Run(Task::Analyze)).is_err());
     assert!(matches!(s.apply(Command::Help), Ok(Effect::Text(_))));
 }

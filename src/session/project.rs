@@ -288,10 +288,8 @@ impl Session {
     /// Makes `space` the session's database and puts the body at its mean.
     pub(crate) fn install_space(&mut self, space: Space) {
         let k = space.synth.space().dim();
-        self.threshold = match space.db.pca().selection().rule {
-            crate::pca::Rule::Energy { threshold } => threshold,
-            _ => self.threshold,
-        };
+        // The next analysis selects as this database was selected, until the user changes it.
+        self.selection = space.db.pca().selection().rule;
         self.space = Some(space);
         let pins = std::mem::take(&mut self.body.state.pins);
         self.body = body::Body::default();

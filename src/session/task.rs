@@ -39,7 +39,7 @@ pub fn quick_ga() -> GaConfig {
 pub enum Task {
     /// Normalize these examples (indices into [`Session::examples`]; empty = every loaded one).
     Normalize(Vec<usize>),
-    /// PCA over the normalized examples at the session's threshold (or re-select the
+    /// PCA over the normalized examples with the session's selection rule (or re-select the
     /// components of the database when nothing new was normalized).
     Analyze,
     /// Relearn the constrained (and artistic) mapping of the database.
@@ -264,8 +264,7 @@ impl Session {
     }
 
     fn prepare_analyze(&self) -> Result<Run> {
-        let threshold = self.threshold;
-        let rule = Rule::Energy { threshold };
+        let rule = self.selection;
         rule.check()?;
         let models = self.normalized_models();
         let same = self.space.as_ref().is_some_and(|s| {
@@ -292,7 +291,7 @@ impl Session {
                 }
                 Ok(Outcome::Space(
                     Box::new(space_of(d, full.map(|f| (*f).clone()))?),
-                    format!("kept {kept} components (energy >= {threshold})"),
+                    format!("kept {kept} components ({rule})"),
                 ))
             }));
         }
@@ -333,7 +332,7 @@ impl Session {
             let n = models.len();
             Ok(Outcome::Space(
                 Box::new(space_of(db, Some(full))?),
-                format!("analyzed {n} models: kept {kept} components (energy >= {threshold})"),
+                format!("analyzed {n} models: kept {kept} components ({rule})"),
             ))
         }))
     }

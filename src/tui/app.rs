@@ -440,7 +440,12 @@ impl App {
             Action::NormalizeOne => self.run(Task::Normalize(vec![self.example])),
             Action::NormalizeAll => self.run(Task::Normalize(Vec::new())),
             Action::Analyze => self.run(Task::Analyze),
-            Action::Threshold(d) => self.apply(Command::NudgeThreshold(d)),
+            Action::Selection(d) => self.apply(Command::NudgeSelection(d)),
+            Action::RuleKind => {
+                let kept = self.session.kept_by_selection().unwrap_or(1);
+                let rule = crate::session::selection::next_kind(self.session.selection(), kept);
+                self.apply(Command::SetRule(rule));
+            }
             Action::Ga => {
                 let parameter = self.ga_parameter();
                 let example = self.ga_example();

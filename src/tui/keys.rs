@@ -61,10 +61,12 @@ pub enum Action {
     NormalizeOne,
     /// Normalize every example.
     NormalizeAll,
-    /// Analyze (PCA) at the current threshold.
+    /// Analyze (PCA) with the current selection rule.
     Analyze,
-    /// Change the energy threshold.
-    Threshold(f64),
+    /// Move the selection rule's value: steps towards more components (negative: fewer).
+    Selection(i32),
+    /// Switch the selection rule's kind (per-vertex std, energy, standardized, count).
+    RuleKind,
     /// Run the GA for the selected measurement from the selected example.
     Ga,
     /// Relearn the constrained mapping.
@@ -274,27 +276,35 @@ pub const BINDINGS: &[Binding] = &[
     ),
     b(K::Char('a'), PIPE_PLOTS, A::Analyze, "a", "analyze", true),
     b(
+        K::Char('t'),
+        PIPE_PLOTS,
+        A::RuleKind,
+        "t",
+        "selection rule",
+        true,
+    ),
+    b(
         K::Char('+'),
         PIPE_PLOTS,
-        A::Threshold(0.01),
+        A::Selection(1),
         "+/-",
-        "energy threshold",
+        "keep more/fewer",
         true,
     ),
     b(
         K::Char('='),
         PIPE_PLOTS,
-        A::Threshold(0.01),
+        A::Selection(1),
         "+/-",
-        "energy threshold",
+        "keep more/fewer",
         false,
     ),
     b(
         K::Char('-'),
         PIPE_PLOTS,
-        A::Threshold(-0.01),
+        A::Selection(-1),
         "+/-",
-        "energy threshold",
+        "keep more/fewer",
         false,
     ),
     b(

@@ -108,12 +108,12 @@ fn summary(app: &App, wide: bool) -> Vec<Line<'static>> {
         ]));
     }
     let kept = s
-        .kept_at_threshold()
+        .kept_by_selection()
         .map_or(String::new(), |k| format!(" -> keeps {k}"));
     out.push(Line::from(vec![
-        Span::styled("Threshold ", th.title()),
-        Span::raw(format!("{:.3}{kept}", s.threshold())),
-        Span::styled("  (+/- changes it, a applies)", th.dim()),
+        Span::styled("Selection ", th.title()),
+        Span::raw(format!("{}{kept}", s.selection())),
+        Span::styled("  (+/- t change it, a applies)", th.dim()),
     ]));
     if let Some(sp) = s.space() {
         let m = &sp.mappings;

@@ -3,8 +3,8 @@
 //! axis labels are real text that stays legible at 80x24, and it redraws every frame for free
 //! while a GA runs.
 //!
-//! - Energy: each component's share of the variance (bars), the cumulative energy, the
-//!   threshold, and the kept count (which follows the threshold at once).
+//! - Energy: the cumulative energy per component, the selection rule's kept count (which
+//!   follows `+`/`-` at once) and the energy it keeps (the threshold, under the energy rule).
 //! - GA: best fitness per generation, growing while the GA runs.
 //! - Fit: the selected example's mesh-fit energy per iteration (skeleton sweeps in the title).
 //! - Quality: generalization and specificity (mm) against k, compactness in the title.
@@ -124,8 +124,11 @@ fn energy(app: &App) -> Result<Plot, String> {
     let ev = db.pca().eigenvalues();
     let total: f64 = ev.iter().sum();
     let r = ev.len();
-    let t = app.session.threshold();
-    let k_new = app.session.kept_at_threshold().unwrap_or(0);
+    let rule = app.session.selection();
+    let k_new = app
+        .session
+        .kept_by_selection()
+        .unwrap_or_else(|| db.pca().kept());
     let k_now = db.pca().kept();
     let th = &app.theme;
     let energy = db.pca().energy();
@@ -134,6 +137,12 @@ fn energy(app: &App) -> Result<Plot, String> {
         .enumerate()
         .map(|(i, e)| ((i + 1) as f64, *e))
         .collect();
+    // The energy line: the threshold itself under the energy rule, else what the rule keeps.
+    let kept_energy = energy.get(k_new.max(1) - 1).copied().unwrap_or(1.0);
+    let t = match rule {
+        crate::pca::Rule::Energy { threshold } => threshold,
+        _ => kept_energy,
+    };
     // The first component of a body set holds most of the variance; the axis starts just
     // below it (and the threshold) so the knee of the curve shows.
     let first = energy.first().copied().unwrap_or(0.0).min(t);
@@ -142,11 +151,14 @@ fn energy(app: &App) -> Result<Plot, String> {
     let note = if k_new == k_now {
         format!("{k_now} of {r} kept")
     } else {
-        format!("{k_now} kept, {k_new} at the new threshold (a applies)")
+        format!("{k_now} kept, {k_new} by the new rule (a applies)")
     };
     let pc1 = ev.first().map_or(0.0, |l| l / total.max(1e-300) * 100.0);
     Ok(Plot {
-        title: format!("Energy: threshold {t:.3} · {note} · pc1 {pc1:.1}%"),
+        title: format!(
+            "Energy: {rule} · {note} ({:.2}%) · pc1 {pc1:.1}%",
+            kept_energy * 100.0
+        ),
         series: vec![
             Series {
                 name: "cumulative".into(),
@@ -161,7 +173,7 @@ fn energy(app: &App) -> Result<Plot, String> {
                 style: th.series(0),
             },
             Series {
-                name: "threshold".into(),
+                name: "energy kept".into(),
                 points: vec![(0.5, t), (x1, t)],
                 kind: GraphType::Line,
                 style: th.series(2),

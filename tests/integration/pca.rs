@@ -293,3 +293,61 @@ fn damaged_databases_are_refused() {
     let e = Database::load(&cut).unwrap_err().to_string();
     assert!(e.contains("checksum mismatch"), "{e}");
 }
+
+/// The workstation's `a` selects as `populace analyze` does by default (1 mm per vertex): on
+/// the 24 MakeHuman bodies normalized onto `reference-low.glb` that is a database worth
+/// sliding, where the thesis's energy 0.99 keeps one component (overall size).
+#[test]
+fn the_workstation_analyzes_the_makehuman_set_into_a_database_worth_sliding() {
+    use populace::command::Command;
+    use populace::session::{Session, task::Task};
+    let Some((reference, normalized)) = crate::common::normalized_low() else {
+        return;
+    };
+    let mh = makehuman().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let ex = dir.path().join("examples");
+    let out = dir.path().join("normalized");
+    std::fs::create_dir_all(&ex).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    for n in normalized {
+        // The examples only have to be there to be matched by name; the fits are read back.
+        let src = mh.join(format!("examples/{}.obj", n.name));
+        std::fs::copy(&src, ex.join(format!("{}.obj", n.name))).unwrap();
+        io::save(
+            &n.model(reference).unwrap(),
+            out.join(format!("{}.glb", n.name)),
+        )
+        .unwrap();
+    }
+    let mut s = Session::open(
+        dir.path(),
+        Some(&mh.join("reference-low.glb")),
+        &Job::silent(),
+    )
+    .unwrap();
+    assert_eq!(s.normalized_models().len(), 24, "{:?}", s.log());
+    assert_eq!(s.selection(), Rule::MinStd { mm: 1.0 });
+    let run = |s: &mut Session| {
+        let populace::command::Effect::Spawn(work) = s.apply(Command::Run(Task::Analyze)).unwrap()
+        else {
+            panic!("analyze is background work");
+        };
+        let r = work.run(&Job::silent());
+        s.apply(Command::Finish(Task::Analyze, r)).unwrap();
+        s.database().unwrap().pca().kept()
+    };
+    let k = run(&mut s);
+    assert!(k >= 5, "the default keeps {k} components: {:?}", s.log());
+    assert!(
+        s.log()
+            .iter()
+            .any(|l| l.text.contains("per-vertex std >= 1 mm")),
+        "the log names the rule: {:?}",
+        s.log()
+    );
+    // The thesis's rule is one command away, and on real bodies it keeps overall size alone.
+    s.apply(Command::parse("threshold 0.99", &s).unwrap())
+        .unwrap();
+    assert_eq!(run(&mut s), 1);
+}

@@ -5,6 +5,7 @@
 use crate::common;
 use populace::command::Command;
 use populace::job::Job;
+use populace::pca::Rule;
 use populace::render::cells::ColorMode;
 use populace::session::Session;
 use populace::session::task::Task;
@@ -254,11 +255,11 @@ fn sliders_pins_undo_batch_export_and_save_write_real_files() {
 }
 
 #[test]
-fn the_threshold_moves_the_kept_count_and_analyze_applies_it() {
+fn the_selection_moves_the_kept_count_and_analyze_applies_it() {
     let mut a = app(built().clone());
     let k = a.session.database().unwrap().pca().kept();
     a.apply(Command::SetThreshold(0.9));
-    let k9 = a.session.kept_at_threshold().unwrap();
+    let k9 = a.session.kept_by_selection().unwrap();
     assert!(k9 < k, "{k9} < {k}");
     assert_eq!(
         a.session.database().unwrap().pca().kept(),
@@ -273,9 +274,21 @@ fn the_threshold_moves_the_kept_count_and_analyze_applies_it() {
     a.act(Action::Analyze);
     settle(&mut a);
     assert!(
-        a.session.database().unwrap().pca().kept() > k,
+        a.session.database().unwrap().pca().kept() > k9,
         "raised again without a new PCA"
     );
+    // `t` goes through the kinds of rule and back to the default, 1 mm; `-` keeps fewer.
+    for _ in 0..3 {
+        a.act(Action::RuleKind);
+    }
+    assert_eq!(a.session.selection(), Rule::MinStd { mm: 1.0 });
+    let k1 = a.session.kept_by_selection().unwrap();
+    a.act(Action::Selection(-3));
+    let fewer = a.session.kept_by_selection().unwrap();
+    assert!(fewer < k1, "{fewer} < {k1}");
+    a.act(Action::Analyze);
+    settle(&mut a);
+    assert_eq!(a.session.database().unwrap().pca().kept(), fewer);
 }
 
 #[test]
@@ -483,7 +496,7 @@ fn end_to_end_in_tmux_analyze_move_export_quit() {
     tmux(&sock, &["send-keys", "-t", "w", &line, "Enter"]);
     wait_for(&sock, "12 normalized", 60);
     tmux(&sock, &["send-keys", "-t", "w", "a"]);
-    wait_for(&sock, "components (energy", 300);
+    wait_for(&sock, "components (per-vertex std", 300);
     tmux(&sock, &["send-keys", "-t", "w", "2"]);
     wait_for(&sock, "Sliders 1/", 30);
     for _ in 0..3 {
