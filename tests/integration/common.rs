@@ -4,25 +4,76 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The MakeHuman test set, or `None` (after printing why) when it is absent outside CI.
+/// Where the shared data is: `../shared/data` beside the checkout, or `POPULACE_SHARED_DATA`
+/// (which the skip-report test points at an empty folder).
+fn shared_data() -> PathBuf {
+    std::env::var_os("POPULACE_SHARED_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"))
+}
+
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
+}
+
+/// Tests that skipped for want of data (by thread name, which libtest sets to the test's).
+static SKIPPED: std::sync::Mutex<std::collections::BTreeSet<String>> =
+    std::sync::Mutex::new(std::collections::BTreeSet::new());
+
+/// Prints, when the test binary exits, how many tests skipped and where the data goes: a
+/// passing test's own output is captured, so without this a run without `../shared` would
+/// look whole.
+extern "C" fn report_skips() {
+    let n = SKIPPED.lock().map_or(0, |s| s.len());
+    if n == 0 {
+        return;
+    }
+    let msg = format!(
+        "\nnote: {n} test(s) skipped because the MakeHuman test data is missing: put it at {} \
+         (../shared/data/makehuman and makehuman-wide beside the checkout; see README.md). The \
+         suite did not run whole; with CI=true these tests fail instead.\n",
+        shared_data().display()
+    );
+    // SAFETY: write(2) on the process's stderr with a valid buffer; at exit std's handles may
+    // be gone, the file descriptor is not.
+    unsafe {
+        libc::write(2, msg.as_ptr().cast(), msg.len());
+    }
+}
+
+/// Records that the running test skipped for want of `what` at `path` (fails it under CI).
+fn skip(what: &str, path: &Path) {
+    if in_ci() {
+        panic!("CI=true but {what} is missing at {}", path.display());
+    }
+    eprintln!(
+        "skipped: {what} is not at {} (tests on it need ../shared/data)",
+        path.display()
+    );
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    // SAFETY: registers a plain extern "C" function once.
+    ONCE.call_once(|| unsafe {
+        libc::atexit(report_skips);
+    });
+    let name = std::thread::current()
+        .name()
+        .unwrap_or("unnamed")
+        .to_string();
+    if let Ok(mut s) = SKIPPED.lock() {
+        s.insert(name);
+    }
+}
+
+/// The MakeHuman test set, or `None` (after recording why) when it is absent outside CI.
 ///
 /// # Panics
 /// With `CI=true` when the folder is missing: CI must test on the real data.
 pub fn makehuman() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/makehuman");
+    let p = shared_data().join("makehuman");
     if p.join("reference.glb").exists() {
         return Some(p);
     }
-    if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
-        panic!(
-            "CI=true but the MakeHuman set is missing at {}",
-            p.display()
-        );
-    }
-    eprintln!(
-        "skipped: the MakeHuman set is not at {} (tests on it need ../shared/data)",
-        p.display()
-    );
+    skip("the MakeHuman set", &p);
     None
 }
 
@@ -33,20 +84,11 @@ pub fn makehuman() -> Option<PathBuf> {
 /// With `CI=true` when the folder is missing.
 pub fn makehuman_wide() -> Option<PathBuf> {
     makehuman()?;
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/makehuman-wide");
+    let p = shared_data().join("makehuman-wide");
     if p.join("manifest.json").exists() {
         return Some(p);
     }
-    if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
-        panic!(
-            "CI=true but the MakeHuman wide set is missing at {}",
-            p.display()
-        );
-    }
-    eprintln!(
-        "skipped: the MakeHuman wide set is not at {} (tests on it need ../shared/data)",
-        p.display()
-    );
+    skip("the MakeHuman wide set", &p);
     None
 }
 

@@ -3,6 +3,8 @@
 //! with `populace` or `cargo run --release --`) names a subcommand that exists and only flags
 //! that its `--help` lists. `docs/scripting.md` is generated and checked by the script tests.
 
+mod run;
+
 use crate::common::{populace, root, text};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -242,4 +244,19 @@ fn the_extraction_reads_what_the_documents_write() {
     assert_eq!((ex[0].line, ex[0].sub.as_deref()), (3, Some("batch")));
     assert_eq!(ex[0].flags, ["--db", "--count"].map(String::from));
     assert_eq!((ex[1].line, ex[1].sub.as_deref()), (10, Some("map")));
+}
+
+#[test]
+fn the_workstation_guide_lists_the_console_commands_as_help_prints_them() {
+    let guide = std::fs::read_to_string(root().join("docs/workstation.md")).unwrap();
+    let missing: Vec<&str> = populace::command::HELP
+        .lines()
+        .skip(1)
+        .filter(|l| !guide.contains(l))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/workstation.md's console commands differ from `:help`; missing:\n{}",
+        missing.join("\n")
+    );
 }

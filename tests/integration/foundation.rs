@@ -293,3 +293,47 @@ fn cli_inspect_convert_pose() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("available clips: walk"));
 }
+
+/// Without the shared data, a run of the suite passes but ends by saying how many tests
+/// skipped and where the data goes (a passing test's own output is captured, so without the
+/// note the run would look whole); with `CI=true` the same tests fail.
+#[test]
+fn a_run_without_the_data_ends_by_counting_the_skipped_tests() {
+    if std::env::var_os("POPULACE_SHARED_DATA").is_some() {
+        return; // the inner run below: not again
+    }
+    let empty = tempfile::tempdir().unwrap();
+    let run = |ci: bool| {
+        let mut c = std::process::Command::new(std::env::current_exe().unwrap());
+        c.args([
+            "--exact",
+            "foundation::references_load_with_53_joints_and_walk",
+            "pca::eigenvalues_match_numpy_on_the_truth_bodies",
+            "--test-threads",
+            "1",
+        ])
+        .env("POPULACE_SHARED_DATA", empty.path())
+        .env_remove("CI");
+        if ci {
+            c.env("CI", "true");
+        }
+        c.output().unwrap()
+    };
+    let o = run(false);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(out.contains("2 passed"), "{out}");
+    assert!(
+        err.contains("note: 2 test(s) skipped because the MakeHuman test data is missing")
+            && err.contains(&empty.path().display().to_string()),
+        "{err}"
+    );
+    let o = run(true);
+    let (out, err) = text(&o);
+    assert!(!o.status.success(), "{out}\n{err}");
+    assert!(
+        out.contains("CI=true but the MakeHuman set is missing"),
+        "{out}"
+    );
+    assert!(!err.contains("skipped because"), "{err}");
+}
