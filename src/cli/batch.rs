@@ -21,16 +21,20 @@ pub struct BatchArgs {
     /// Output folder (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// Random draws: how many bodies (when no --param or --spec is given).
+    /// Random draws: how many bodies (when no --param or --spec is given). 100: enough to see a
+    /// database's spread (the contact sheet shows the first 48).
     #[arg(long, default_value_t = 100)]
     count: usize,
-    /// Seed of the random draws.
+    /// Seed of the random draws (fixed: a re-run or another shard draws the same bodies).
     #[arg(long, default_value_t = 7)]
     seed: u64,
-    /// Truncation of the random draws, in standard deviations.
+    /// Truncation of the random draws, in standard deviations per component. 2.5 keeps draws
+    /// where the examples are: 92% (low reference) and 96% (full) of the 24 MakeHuman bodies have
+    /// every coordinate within it.
     #[arg(long, default_value_t = 2.5)]
     truncate: f64,
-    /// Smallest distance between two random bodies, in standard deviations (0: any).
+    /// Smallest distance between two random bodies, in standard deviations (0: any, so that the
+    /// draws are distributed as the population is).
     #[arg(long, default_value_t = 0.0)]
     min_distance: f64,
     /// A grid axis `name=start..end:step` (repeatable): a measurement in cm or an annotation.

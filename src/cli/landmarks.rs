@@ -39,7 +39,9 @@ pub struct LandmarksArgs {
     /// Where to write the landmarks sidecar (for example EXAMPLE.landmarks.json).
     #[arg(long)]
     out: PathBuf,
-    /// Points per contour ring (12 to 40) where contours are cut from the shape.
+    /// Points per contour ring (12 to 40) where contours are cut from the shape. 24: a ring of
+    /// 24 points around a round limb is 0.3% shorter than the limb (2 mm on a 60 cm thigh),
+    /// and the fit's coplanarity term stays cheap.
     #[arg(long, default_value_t = 24)]
     contour_points: usize,
     /// Print the result as JSON instead of text.

@@ -19,13 +19,13 @@ pub struct MapArgs {
     /// plot DB.ga-NAME.png beside the database.
     #[arg(long)]
     ga: Vec<String>,
-    /// GA generations.
+    /// GA generations. 100: the thesis's GA settled after about 60 (its Figure 4.11).
     #[arg(long, default_value_t = 100)]
     iterations: usize,
-    /// GA population.
+    /// GA population. 1000: the thesis's (its Table 4.5).
     #[arg(long, default_value_t = 1000)]
     population: usize,
-    /// GA seed.
+    /// GA seed (fixed, so that a re-run gives the same mapping).
     #[arg(long, default_value_t = 7)]
     seed: u64,
     /// The example whose coordinates the GA weighs (default: the first).

@@ -28,7 +28,8 @@ pub struct SynthArgs {
     #[arg(long = "pin")]
     pins: Vec<String>,
     /// The plausibility bound, in standard deviations (as of one dimension: 3 holds 99.73% of
-    /// a Gaussian population), on the body's Mahalanobis distance from the mean.
+    /// a Gaussian population), on the body's Mahalanobis distance from the mean. 5 admits every
+    /// example with a margin: the 24 MakeHuman bodies lie at up to 4.4 (low and full reference).
     #[arg(long, default_value_t = SolveConfig::default().bound)]
     bound: f64,
     /// Coordinates instead of parameters, comma-separated (missing ones are 0).
