@@ -145,6 +145,10 @@ pub struct Session {
     pub(crate) log: Vec<LogLine>,
     pub(crate) revision: u64,
     pub(crate) exports: usize,
+    /// Bumped each time a database with new components is installed (an analysis, an opened
+    /// file): work computed on an older one (a GA, a constrained mapping) is dropped when it
+    /// finishes, rather than applied to components it was not computed for.
+    pub(crate) pca_generation: u64,
     /// Examples whose landmarks were edited and not saved since.
     pub(crate) unsaved_marks: std::collections::BTreeSet<String>,
     /// Landmark conventions learned from annotated models for `lm NAME detect`, by a
@@ -171,6 +175,7 @@ impl Session {
             log: Vec::new(),
             revision: 0,
             exports: 0,
+            pca_generation: 0,
             unsaved_marks: Default::default(),
             conventions: Default::default(),
         }
@@ -294,6 +299,7 @@ impl Session {
             space: self.space.clone(),
             body: self.body.clone(),
             selection: self.selection,
+            pca_generation: self.pca_generation,
             ..Session::empty(self.dir.clone())
         }
     }

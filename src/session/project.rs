@@ -287,6 +287,7 @@ impl Session {
 
     /// Makes `space` the session's database and puts the body at its mean.
     pub(crate) fn install_space(&mut self, space: Space) {
+        self.pca_generation += 1;
         let k = space.synth.space().dim();
         // The next analysis selects as this database was selected, until the user changes it.
         self.selection = space.db.pca().selection().rule;
@@ -297,6 +298,24 @@ impl Session {
         self.body.state.pins = pins;
         if let Err(e) = self.resynthesize() {
             self.error(format!("synthesizing the mean body: {e}"));
+        }
+    }
+
+    /// Takes new mappings of the same components (a constrained mapping learned on the
+    /// current database): the body on the sliders stays, and GA mappings that finished while
+    /// it was learned are kept (they are newer than the ones it copied when it started).
+    pub(crate) fn replace_mappings(&mut self, mut space: Space) {
+        if let Some(cur) = &self.space {
+            let mut m = (*space.mappings).clone();
+            for (name, ga) in &cur.mappings.ga {
+                m.ga.insert(name.clone(), ga.clone());
+            }
+            space.mappings = Arc::new(m);
+            space.full = cur.full.clone();
+        }
+        self.space = Some(space);
+        if let Err(e) = self.resynthesize() {
+            self.error(format!("synthesizing the body: {e}"));
         }
     }
 

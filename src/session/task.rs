@@ -110,10 +110,11 @@ impl Work {
 pub enum Outcome {
     /// Per example index: the fit or why it failed.
     Normalized(Vec<(usize, std::result::Result<Fit, String>)>),
-    /// A new database (analysis or new mappings), with a summary line.
-    Space(Box<Space>, String),
-    /// A GA run.
-    Ga(Box<GaResult>),
+    /// A new database, with a summary line and, for new mappings of the same components, the
+    /// [`Session`]'s PCA generation they were learned on (`None`: new components).
+    Space(Box<Space>, String, Option<u64>),
+    /// A GA run, with the PCA generation it ran on.
+    Ga(Box<GaResult>, u64),
     /// Files written, with a summary line.
     Wrote(Vec<PathBuf>, String),
     /// An example's detected landmarks.
@@ -143,6 +144,7 @@ impl Session {
             Task::MapConstrained => {
                 let db = need_db(self)?.db.clone();
                 let old = need_db(self)?.mappings.clone();
+                let generation = self.pca_generation;
                 Box::new(move |job| {
                     job.progress(0, 1, "learning the constrained mapping");
                     let mut m = Mappings::learn(&db)?;
@@ -155,6 +157,7 @@ impl Session {
                             "learned the mappings of {} measurements",
                             m.measurements.len()
                         ),
+                        Some(generation),
                     ))
                 })
             }
@@ -182,7 +185,11 @@ impl Session {
                         quick_ga()
                     },
                 );
-                Box::new(move |job| Ok(Outcome::Ga(Box::new(ga::run(&space, &y, &p, &cfg, job)?))))
+                let generation = self.pca_generation;
+                Box::new(move |job| {
+                    let r = ga::run(&space, &y, &p, &cfg, job)?;
+                    Ok(Outcome::Ga(Box::new(r), generation))
+                })
             }
             Task::Save => self.prepare_save()?,
             Task::DetectLandmarks(example) => self.prepare_detect(example)?,
@@ -292,6 +299,7 @@ impl Session {
                 Ok(Outcome::Space(
                     Box::new(space_of(d, full.map(|f| (*f).clone()))?),
                     format!("kept {kept} components ({rule})"),
+                    None,
                 ))
             }));
         }
@@ -333,6 +341,7 @@ impl Session {
             Ok(Outcome::Space(
                 Box::new(space_of(db, Some(full))?),
                 format!("analyzed {n} models: kept {kept} components ({rule})"),
+                None,
             ))
         }))
     }
@@ -499,12 +508,24 @@ impl Session {
                 }
                 self.info(format!("normalized {ok} example(s), {bad} failed"));
             }
-            Outcome::Space(sp, msg) => {
+            Outcome::Space(sp, msg, None) => {
                 self.install_space(*sp);
                 self.db_saved = false;
                 self.info(msg);
             }
-            Outcome::Ga(r) => {
+            Outcome::Space(_, _, Some(g)) | Outcome::Ga(_, g) if g != self.pca_generation => {
+                self.error(format!(
+                    "{}: dropped, the database was analyzed again while it ran; run it again",
+                    task.title()
+                ));
+                return;
+            }
+            Outcome::Space(sp, msg, Some(_)) => {
+                self.replace_mappings(*sp);
+                self.db_saved = false;
+                self.info(msg);
+            }
+            Outcome::Ga(r, _) => {
                 if let Some(sp) = self.space.as_mut() {
                     let mut m = (*sp.mappings).clone();
                     m.ga.insert(r.parameter.clone(), GaRecord::from(r.as_ref()));

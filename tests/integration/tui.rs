@@ -746,3 +746,84 @@ fn esc_before_the_console_starts_an_input_still_stops_it() {
         "{out:?}"
     );
 }
+
+/// Runs work the session handed out and applies its outcome, as the workstation's worker and
+/// event loop do.
+fn finish(s: &mut Session, work: populace::session::task::Work) {
+    let task = work.task.clone();
+    let r = work.run(&Job::silent());
+    s.apply(Command::Finish(task, r)).unwrap();
+}
+
+fn spawn(s: &mut Session, task: Task) -> populace::session::task::Work {
+    match s.apply(Command::Run(task)).unwrap() {
+        populace::command::Effect::Spawn(w) => w,
+        e => panic!("expected background work, got {e:?}"),
+    }
+}
+
+/// A constrained mapping or a GA started on one database and finishing after an analysis
+/// replaced it is dropped with a line in the log, not applied to components it was not
+/// computed for; finishing on the same database, it is applied and keeps the body.
+#[test]
+fn mapping_and_ga_results_of_a_replaced_database_are_dropped() {
+    let mut s = built().clone();
+    let map = spawn(&mut s, Task::MapConstrained);
+    let ga = spawn(
+        &mut s,
+        Task::MapGa {
+            parameter: "waist".into(),
+            example: 1,
+            full: false,
+        },
+    );
+    s.apply(Command::SetThreshold(0.9)).unwrap();
+    let analyze = spawn(&mut s, Task::Analyze);
+    finish(&mut s, analyze);
+    let db = s.space().unwrap().db.clone();
+    let kept = db.pca().kept();
+    finish(&mut s, map);
+    finish(&mut s, ga);
+    let log: Vec<&str> = s.log().iter().map(|l| l.text.as_str()).collect();
+    let dropped = log
+        .iter()
+        .filter(|l| l.contains("dropped, the database was analyzed again"));
+    assert_eq!(dropped.count(), 2, "{log:?}");
+    assert_eq!(
+        s.database().unwrap().pca().kept(),
+        kept,
+        "the analysis stays"
+    );
+    assert!(
+        std::sync::Arc::ptr_eq(&s.space().unwrap().db, &db)
+            && !s.space().unwrap().mappings.ga.contains_key("waist"),
+        "the GA of the old database is not in the new one's mappings"
+    );
+
+    // On the database they started from: applied, the body stays, a GA that finished
+    // meanwhile is kept.
+    s.apply(Command::parse("set pc1 1", &s).unwrap()).unwrap();
+    let y = s.body().state.y.clone();
+    let map = spawn(&mut s, Task::MapConstrained);
+    let ga = spawn(
+        &mut s,
+        Task::MapGa {
+            parameter: "waist".into(),
+            example: 1,
+            full: false,
+        },
+    );
+    finish(&mut s, ga);
+    finish(&mut s, map);
+    assert!(s.space().unwrap().mappings.ga.contains_key("waist"));
+    assert_eq!(s.body().state.y, y, "the body on the sliders stays");
+    assert!(
+        s.log()
+            .last()
+            .unwrap()
+            .text
+            .contains("learned the mappings"),
+        "{:?}",
+        s.log().last()
+    );
+}
