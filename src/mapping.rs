@@ -20,10 +20,13 @@ pub mod constrained;
 pub mod ga;
 pub mod regression;
 pub mod store;
+mod support;
 
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 use crate::measure::{Measurements, Measurer};
+use std::sync::Arc;
+use support::{SPARSE, SUPPORTS_KEPT, Scratch, Support, Supports};
 
 /// A PCA shape space with measurements: what the mappings search.
 #[derive(Debug, Clone)]
@@ -36,13 +39,6 @@ pub struct ShapeSpace {
     /// The support ([`Measurer::support`]) of each selection measured so far.
     supports: Supports,
 }
-
-/// Supports by selection; a search asks for one or two selections thousands of times.
-type Supports =
-    std::sync::Arc<std::sync::Mutex<Vec<(Vec<bool>, Option<std::sync::Arc<Vec<u32>>>)>>>;
-
-/// Selections whose support is remembered.
-const SUPPORTS_KEPT: usize = 8;
 
 impl ShapeSpace {
     /// A space of `mean` (M = 3V values), `components` (k x M, row-major), component standard
@@ -125,52 +121,77 @@ impl ShapeSpace {
     /// 13k-vertex MakeHuman database, stature with the arm length and the waist reads a tenth
     /// of the body.
     pub fn measure_selected(&self, y: &[Real], which: &[bool]) -> Measurements {
-        match self.support(which) {
-            Some(s) => self
-                .measurer
-                .measure_support(&self.synthesize_at(y, &s), Some(which)),
-            None => self
-                .measurer
-                .measure_selected(&self.synthesize(y), Some(which)),
+        Measurements {
+            definitions: self.measurer.definitions().to_vec(),
+            values: self.measure_values(y, which),
         }
     }
 
-    fn support(&self, which: &[bool]) -> Option<std::sync::Arc<Vec<u32>>> {
+    /// [`ShapeSpace::measure_selected`]'s values alone (a search measures thousands of bodies
+    /// and needs no copy of the definitions with each).
+    pub fn measure_values(&self, y: &[Real], which: &[bool]) -> Vec<Real> {
+        match self.support(which) {
+            Some(s) => SPARSE.with(|buf| match buf.try_borrow_mut() {
+                Ok(mut x) => self.measure_sparse(y, &s, which, &mut x),
+                // Re-entered on this thread (a pool's thread taking another search's work
+                // while it waits): a buffer of its own.
+                Err(_) => self.measure_sparse(y, &s, which, &mut Scratch::default()),
+            }),
+            None => {
+                self.measurer
+                    .measure_selected(&self.synthesize(y), Some(which))
+                    .values
+            }
+        }
+    }
+
+    /// Measures the body at `y` synthesized at the support `s` only, in `scratch`, whose body
+    /// is zeros (or empty) on entry and on return: no allocation or clearing of a whole body
+    /// per call.
+    fn measure_sparse(
+        &self,
+        y: &[Real],
+        s: &Support,
+        which: &[bool],
+        scratch: &mut Scratch,
+    ) -> Vec<Real> {
+        let n = self.mean.len() / 3;
+        let x = &mut scratch.body;
+        if x.len() != n {
+            x.clear();
+            x.resize(n, Vec3::zeros());
+        }
+        s.synthesize_into(y, x, &mut scratch.packed);
+        let values = self.measurer.support_values(x, Some(which));
+        s.clear(x);
+        values
+    }
+
+    /// The body at `y` at the vertices the measurements marked in `which` read
+    /// ([`Measurer::support_parts`]: of those that are only candidates for the lowest, the
+    /// height; the other positions zero), and how many those are; `None` when they read the
+    /// whole body. What [`ShapeSpace::measure_values`] measures.
+    pub fn synthesize_support(&self, y: &[Real], which: &[bool]) -> Option<(Vec<Vec3>, usize)> {
+        let s = self.support(which)?;
+        let mut x = vec![Vec3::zeros(); self.mean.len() / 3];
+        s.synthesize_into(y, &mut x, &mut Vec::new());
+        Some((x, s.written()))
+    }
+
+    fn support(&self, which: &[bool]) -> Option<Arc<Support>> {
         let mut cache = self.supports.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((_, s)) = cache.iter().find(|(w, _)| w == which) {
             return s.clone();
         }
-        let s = self.measurer.support(Some(which)).map(std::sync::Arc::new);
+        let s = self
+            .measurer
+            .support_parts(Some(which))
+            .map(|(v, h)| Arc::new(Support::new(&self.mean, &self.components, v, h)));
         if cache.len() >= SUPPORTS_KEPT {
             cache.remove(0);
         }
         cache.push((which.to_vec(), s.clone()));
         s
-    }
-
-    /// The body at `y` at the vertices `at` only; the other positions are zero.
-    fn synthesize_at(&self, y: &[Real], at: &[u32]) -> Vec<Vec3> {
-        let m = self.mean.len();
-        let used: Vec<(usize, Real)> = y
-            .iter()
-            .copied()
-            .enumerate()
-            .take(self.dim())
-            .filter(|(_, v)| *v != 0.0)
-            .collect();
-        let mut x = vec![Vec3::zeros(); m / 3];
-        for &v in at {
-            let o = 3 * v as usize;
-            let mut p = [self.mean[o], self.mean[o + 1], self.mean[o + 2]];
-            for &(i, yi) in &used {
-                let c = &self.components[i * m + o..i * m + o + 3];
-                for (a, b) in p.iter_mut().zip(c) {
-                    *a += yi * b;
-                }
-            }
-            x[v as usize] = Vec3::new(p[0], p[1], p[2]);
-        }
-        x
     }
 
     /// Index of the measurement named `name`.

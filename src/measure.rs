@@ -190,8 +190,8 @@ fn girth_of(name: &str, pts: &[Vec3], src: &dyn Source, centres: &[Option<Vec3>]
         let Some(plane) = axis::girth_plane(name, pts, &landmark, &flat) else {
             return;
         };
-        let normals = surface.vertex_normals();
         let smooth = |p: &Plane, piece: &section::Piece| {
+            let normals = surface.normals_at(&piece.triangles);
             section::smooth_crossings(surface, &normals, &piece.triangles, p)
         };
         let tape = tape::Tape {
@@ -259,12 +259,13 @@ fn evaluate(
         Real::NAN
     };
     let mass = volume_m3 * BODY_DENSITY;
-    let needs_girth = defs
+    let girths = defs
         .iter()
         .enumerate()
-        .any(|(i, d)| wanted(i) && matches!(d.kind, Kind::Girth(_)));
-    let centres = if needs_girth {
-        contour_centres(src)
+        .filter(|(i, d)| wanted(*i) && matches!(d.kind, Kind::Girth(_)))
+        .count();
+    let centres = if girths > 0 {
+        contour_centres(src, &centres_needed(defs, which))
     } else {
         Vec::new()
     };
@@ -292,8 +293,10 @@ fn evaluate(
         }
     };
     // The girths cut separate bands: on a large mesh they are measured side by side (the
-    // constrained solve measures one body at a time, a dozen girths each).
-    if positions.len() >= PAR_MEASURE_MIN {
+    // constrained solve measures one body at a time, a dozen girths each), unless this is
+    // already one of the pool's threads (a GA measures its population in parallel) or there
+    // is one girth.
+    if positions.len() >= PAR_MEASURE_MIN && girths > 1 && rayon::current_thread_index().is_none() {
         use rayon::prelude::*;
         defs.par_iter().enumerate().map(one).collect()
     } else {
@@ -306,15 +309,42 @@ fn evaluate(
 /// a hand-off to the pool would not pay).
 const PAR_MEASURE_MIN: usize = 5_000;
 
-/// The centre of each standard contour ([`CONTOUR_NAMES`] order) the body has.
-fn contour_centres(src: &dyn Source) -> Vec<Option<Vec3>> {
+/// The centre of each standard contour ([`CONTOUR_NAMES`] order) the body has, of those
+/// marked in `needed` (the others `None`).
+fn contour_centres(src: &dyn Source, needed: &[bool]) -> Vec<Option<Vec3>> {
     CONTOUR_NAMES
         .iter()
-        .map(|n| {
+        .zip(needed)
+        .map(|(n, &needed)| {
             src.contour(n)
+                .filter(|_| needed)
                 .map(|p| p.iter().sum::<Vec3>() / p.len().max(1) as Real)
         })
         .collect()
+}
+
+/// Which standard contours' centres ([`CONTOUR_NAMES`] order) the girths marked in `which`
+/// check their tapes against ([`axis::unjoined`]).
+fn centres_needed(defs: &[Definition], which: Option<&[bool]>) -> Vec<bool> {
+    let wanted = |i: usize| which.is_none_or(|w| w.get(i).copied().unwrap_or(false));
+    let mut needed = vec![false; CONTOUR_NAMES.len()];
+    for (_, d) in defs.iter().enumerate().filter(|(i, _)| wanted(*i)) {
+        if let Kind::Girth(names) = &d.kind {
+            for n in names {
+                for (k, &far) in needed.iter_mut().zip(axis::unjoined(n)) {
+                    *k |= far;
+                }
+            }
+        }
+    }
+    needed
+}
+
+impl Measurer {
+    /// [`centres_needed`] for this measurer's definitions.
+    fn centres_needed(&self, which: Option<&[bool]>) -> Vec<bool> {
+        centres_needed(&self.defs, which)
+    }
 }
 
 fn mean(it: impl Iterator<Item = Real>) -> Real {
@@ -354,6 +384,7 @@ pub fn measure_model(model: &Model, defs: &[Definition]) -> Result<Measurements>
                 triangles: &self.mesh.triangles,
                 around: &self.mesh.triangles,
                 subdivisions: None,
+                incident: None,
             });
         }
     }
@@ -401,6 +432,10 @@ struct Band {
     around: Vec<[u32; 3]>,
     /// Each cut triangle's subdivisions, from the rest mesh.
     subdivisions: Vec<u8>,
+    /// Row starts of `incident`, one per band vertex and one past the end.
+    incident_offsets: Vec<u32>,
+    /// The `around` triangles at each band vertex, ascending ([`section::Incidence`]).
+    incident: Vec<u32>,
 }
 
 impl Band {
@@ -430,13 +465,39 @@ impl Band {
                 smooth::subdivisions(&p, &n) as u8
             })
             .collect();
+        let around: Vec<[u32; 3]> = around.iter().map(|t| t.map(local)).collect();
+        let (incident_offsets, incident) = incidence(vertices.len(), &around);
         Band {
             triangles: cut.iter().map(|t| t.map(local)).collect(),
-            around: around.iter().map(|t| t.map(local)).collect(),
+            around,
             vertices,
             subdivisions,
+            incident_offsets,
+            incident,
         }
     }
+}
+
+/// The triangles at each of `vertices` vertices, as [`section::Incidence`]'s rows.
+fn incidence(vertices: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut offsets = vec![0u32; vertices + 1];
+    for t in triangles {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertices {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut next: Vec<u32> = offsets[..vertices].to_vec();
+    let mut rows = vec![0u32; offsets[vertices] as usize];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            rows[next[v as usize] as usize] = ti as u32;
+            next[v as usize] += 1;
+        }
+    }
+    (offsets, rows)
 }
 
 /// Half-thickness (m) of the slab around a contour's rest plane whose triangles are cut.
@@ -492,6 +553,7 @@ impl Measurer {
             triangles: &mesh.triangles,
             around: &mesh.triangles,
             subdivisions: None,
+            incident: None,
         };
         let landmark = |n: &str| {
             lms.get(n)
@@ -548,15 +610,18 @@ impl Measurer {
     /// Measures only the definitions marked in `which` (others are NaN); the mappings'
     /// searches measure only what they compare.
     pub fn measure_selected(&self, positions: &[Vec3], which: Option<&[bool]>) -> Measurements {
-        self.measure_with(positions, which, None)
+        Measurements {
+            definitions: self.defs.clone(),
+            values: self.values_with(positions, which, None),
+        }
     }
 
-    fn measure_with(
+    fn values_with(
         &self,
         positions: &[Vec3],
         which: Option<&[bool]>,
         floor: Option<&[u32]>,
-    ) -> Measurements {
+    ) -> Vec<Real> {
         struct Fixed<'a> {
             m: &'a Measurer,
             p: &'a [Vec3],
@@ -585,6 +650,10 @@ impl Measurer {
                     triangles: &b.triangles,
                     around: &b.around,
                     subdivisions: Some(&b.subdivisions),
+                    incident: Some(section::Incidence {
+                        offsets: &b.incident_offsets,
+                        triangles: &b.incident,
+                    }),
                 });
             }
         }
@@ -592,10 +661,7 @@ impl Measurer {
             m: self,
             p: positions,
         };
-        Measurements {
-            definitions: self.defs.clone(),
-            values: evaluate(&self.defs, &src, positions, &self.triangles, which, floor),
-        }
+        evaluate(&self.defs, &src, positions, &self.triangles, which, floor)
     }
 }
 

@@ -49,7 +49,8 @@ pub struct BatchArgs {
     /// Output format of the bodies.
     #[arg(long, default_value = "glb", value_parser = ["glb", "obj", "x3d"])]
     format: String,
-    /// Map annotations with the RBF network instead of linear regression.
+    /// Map annotations with the RBF network instead of the database's best mapping (the
+    /// one with the smallest leave-one-out error `populace map` reports).
     #[arg(long)]
     rbf: bool,
     /// Skip the contact sheet.
@@ -202,7 +203,7 @@ pub fn run(args: &BatchArgs) -> Outcome {
     let method = if args.rbf {
         Method::Rbf
     } else {
-        Method::Linear
+        maps.artistic.as_ref().map_or(Method::Linear, |a| a.best())
     };
     let placed = pipeline::place_members(&synth, &maps, &spec, &members, method)?;
     let (bar, _) = progress(members.len() as u64, "batch");

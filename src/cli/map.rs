@@ -3,6 +3,7 @@
 use super::{Outcome, out, progress};
 use clap::Args;
 use populace::io::db::Database;
+use populace::mapping::artistic::Method;
 use populace::mapping::ga::{self, GaConfig};
 use populace::mapping::store::{self, GaRecord, Mappings};
 use populace::render::{self, plot};
@@ -34,6 +35,15 @@ pub struct MapArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// How the output names an annotation mapping.
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Linear => "linear",
+        Method::Rbf => "RBF",
+        Method::Polynomial => "polynomial",
+    }
 }
 
 /// Runs `populace map`.
@@ -73,13 +83,17 @@ pub fn run(args: &MapArgs) -> Outcome {
     }
     match &maps.artistic {
         Some(a) => {
+            let errors: Vec<String> = a
+                .errors()
+                .iter()
+                .map(|(m, e)| format!("{} {e:.1} mm", method_name(*m)))
+                .collect();
             let _ = writeln!(
                 text,
-                "  annotations   {} (leave-one-out per-vertex RMS: linear {:.1} mm, RBF {:.1} mm; default {:?})",
+                "  annotations   {} (leave-one-out per-vertex RMS: {}; default {})",
                 a.names.join(", "),
-                a.loo_linear_mm,
-                a.loo_rbf_mm,
-                a.best()
+                errors.join(", "),
+                method_name(a.best())
             );
         }
         None => {

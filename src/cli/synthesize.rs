@@ -34,7 +34,8 @@ pub struct SynthArgs {
     /// Coordinates instead of parameters, comma-separated (missing ones are 0).
     #[arg(long, value_delimiter = ',', conflicts_with = "params")]
     y: Vec<f64>,
-    /// Map annotations with the RBF network instead of linear regression.
+    /// Map annotations with the RBF network instead of the database's best mapping (the
+    /// one with the smallest leave-one-out error `populace map` reports).
     #[arg(long)]
     rbf: bool,
     /// Write the whole shape space instead: the mean body with one morph target per
@@ -73,7 +74,7 @@ pub fn run(args: &SynthArgs) -> Outcome {
         let method = if args.rbf {
             Method::Rbf
         } else {
-            Method::Linear
+            maps.artistic.as_ref().map_or(Method::Linear, |a| a.best())
         };
         let cfg = SolveConfig {
             bound: args.bound,

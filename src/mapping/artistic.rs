@@ -1,12 +1,16 @@
 //! Artistic parameters: the examples' annotations (`weight`, `muscle`, `orcish`, ...) mapped
-//! to coordinates, by linear regression and by a radial basis function network (the thesis's
-//! proposal, section 4.9.6), each with its leave-one-out error so a user can see which one
-//! generalizes on their data.
+//! to coordinates, by linear regression, by a radial basis function network (the thesis's
+//! proposal, section 4.9.6) and by a ridge regression on products and hinges of the
+//! annotations ([`poly`], which follows how MakeHuman mixes its targets), each with its
+//! leave-one-out error so a user can see which one generalizes on their data.
+
+pub mod poly;
 
 use super::regression::LinearMap;
 use crate::error::{Error, Result};
 use crate::geom::Real;
 use nalgebra::{DMatrix, DVector};
+use poly::PolyMap;
 use std::collections::BTreeMap;
 
 /// Which mapping to evaluate.
@@ -16,6 +20,8 @@ pub enum Method {
     Linear,
     /// Gaussian RBF network with a linear tail.
     Rbf,
+    /// Ridge regression on the annotations, their hinges and their products ([`poly`]).
+    Polynomial,
 }
 
 /// A Gaussian RBF network with a linear tail: `f(a) = sum_j w_j exp(-|a - a_j|^2 / (2 eps^2)) + c0 + C a`.
@@ -142,10 +148,17 @@ pub struct ArtisticMapping {
     pub linear: LinearMap,
     /// RBF network.
     pub rbf: Rbf,
+    /// Polynomial map (absent from databases mapped before it existed).
+    #[serde(default)]
+    pub poly: Option<PolyMap>,
     /// Leave-one-out RMS per-vertex error (mm) of the linear map.
     pub loo_linear_mm: Real,
     /// Leave-one-out RMS per-vertex error (mm) of the RBF network.
     pub loo_rbf_mm: Real,
+    /// Leave-one-out RMS per-vertex error (mm) of the polynomial map, its ridges chosen on
+    /// each fold's training examples alone.
+    #[serde(default)]
+    pub loo_poly_mm: Option<Real>,
 }
 
 /// Ridge of the linear regression (annotations are in [0, 1]).
@@ -185,10 +198,12 @@ impl ArtisticMapping {
             .collect();
         let linear = LinearMap::fit(&x, y, LINEAR_RIDGE)?;
         let rbf = Rbf::fit(&x, y)?;
+        let poly = PolyMap::fit(&x, y).ok();
         let per_vertex = |d2: Real| (d2 / vertices.max(1) as Real).sqrt() * 1e3;
         // Leave-one-out by refitting without each example (N is small).
         let mut e_lin = 0.0;
         let mut e_rbf = 0.0;
+        let mut e_poly = 0.0;
         for i in 0..x.len() {
             let xs: Vec<Vec<Real>> = x
                 .iter()
@@ -211,6 +226,8 @@ impl ArtisticMapping {
             e_lin +=
                 LinearMap::fit(&xs, &ys, LINEAR_RIDGE).map_or(Real::NAN, |m| d2(m.apply(&x[i])));
             e_rbf += Rbf::fit(&xs, &ys).map_or(Real::NAN, |m| d2(m.apply(&x[i])));
+            // The fold's ridges are chosen by leave-one-out inside its 23 examples.
+            e_poly += PolyMap::fit(&xs, &ys).map_or(Real::NAN, |m| d2(m.apply(&x[i])));
         }
         let n = x.len() as Real;
         let mean = (0..names.len())
@@ -231,6 +248,8 @@ impl ArtisticMapping {
             range,
             linear,
             rbf,
+            loo_poly_mm: poly.as_ref().map(|_| per_vertex(e_poly / n)),
+            poly,
             loo_linear_mm: per_vertex(e_lin / n),
             loo_rbf_mm: per_vertex(e_rbf / n),
         })
@@ -257,20 +276,35 @@ impl ArtisticMapping {
                 v.clamp(lo, hi)
             })
             .collect();
-        let y = match method {
-            Method::Linear => self.linear.apply(&a),
-            Method::Rbf => self.rbf.apply(&a),
+        let y = match (method, &self.poly) {
+            (Method::Rbf, _) => self.rbf.apply(&a),
+            (Method::Polynomial, Some(p)) => p.apply(&a),
+            // A database mapped before the polynomial map existed: the linear one.
+            (Method::Linear | Method::Polynomial, _) => self.linear.apply(&a),
         };
         (y, clamped)
     }
 
-    /// The method with the smaller leave-one-out error.
-    pub fn best(&self) -> Method {
-        if self.loo_rbf_mm < self.loo_linear_mm {
-            Method::Rbf
-        } else {
-            Method::Linear
+    /// Each method's leave-one-out error (mm), for the methods this mapping has.
+    pub fn errors(&self) -> Vec<(Method, Real)> {
+        let mut v = vec![
+            (Method::Linear, self.loo_linear_mm),
+            (Method::Rbf, self.loo_rbf_mm),
+        ];
+        if let (Some(_), Some(e)) = (&self.poly, self.loo_poly_mm) {
+            v.push((Method::Polynomial, e));
         }
+        v
+    }
+
+    /// The method with the smallest leave-one-out error (linear on a tie or when every
+    /// error is NaN).
+    pub fn best(&self) -> Method {
+        self.errors()
+            .into_iter()
+            .filter(|(_, e)| e.is_finite())
+            .reduce(|a, b| if b.1 < a.1 { b } else { a })
+            .map_or(Method::Linear, |(m, _)| m)
     }
 }
 

@@ -271,7 +271,7 @@ impl ConstrainedMapping {
         }
         let measure_z = |z: &[Real]| {
             let y: Vec<Real> = z.iter().zip(sigma).map(|(a, s)| a * s).collect();
-            space.measure_selected(&y, &which).values
+            space.measure_values(&y, &which)
         };
         let resid = |m: &[Real]| DVector::from_fn(rows.len(), |i, _| rows[i].1 - m[rows[i].0]);
         // The start body is `y0` itself unless a coordinate was clamped: reuse its measurements.

@@ -74,6 +74,9 @@ pub struct GaResult {
     pub best_fitness: Vec<Real>,
     /// Seconds per generation.
     pub seconds: Vec<Real>,
+    /// Specimens scored per generation: the new and the mutated (the unchanged survivors
+    /// keep their scores).
+    pub scored: Vec<usize>,
     /// Every measurement: (name, value on the example, value of the best body).
     pub measurements: Vec<(String, Real, Real)>,
 }
@@ -102,7 +105,8 @@ impl GaResult {
 /// that cannot be measured on the example; [`Error::Cancelled`] between generations.
 ///
 /// # Performance
-/// One synthesis and one measurement per specimen per generation, in parallel.
+/// One synthesis (of the vertices the measurements read) and one measurement per new or
+/// mutated specimen per generation, in parallel.
 pub fn run(
     space: &ShapeSpace,
     y: &[Real],
@@ -138,7 +142,7 @@ pub fn run(
     which[target_i] = true;
     let fitness = |s: &[Real]| -> Real {
         let c: Vec<Real> = (0..k).map(|i| s[i] * y[i]).collect();
-        let m = space.measure_selected(&c, &which).values;
+        let m = space.measure_values(&c, &which);
         let mut f = (target - m[target_i]).abs();
         for i in 0..m.len() {
             if i != target_i && others[i] && base[i].is_finite() {
@@ -161,6 +165,7 @@ pub fn run(
     let mut scores: Vec<Real> = pop.par_iter().map(|s| fitness(s)).collect();
     let mut best_fitness = Vec::with_capacity(cfg.iterations);
     let mut seconds = Vec::with_capacity(cfg.iterations);
+    let mut scored = Vec::with_capacity(cfg.iterations);
     for it in 0..cfg.iterations {
         job.check()?;
         let t0 = Instant::now();
@@ -181,6 +186,10 @@ pub fn run(
             }
         };
         let mut next = survivors.clone();
+        // A survivor that is not mutated keeps its score: fitness is a function of the
+        // specimen alone, so only the new and the changed are scored (about 600 of 1000 with
+        // the thesis's settings).
+        let mut known: Vec<Option<Real>> = surv_scores.iter().copied().map(Some).collect();
         while next.len() < keep + cfg.crossovers && next.len() < cfg.population {
             let (a, b) = (tournament(&mut rng), tournament(&mut rng));
             let child: Vec<Real> = (0..k)
@@ -197,16 +206,23 @@ pub fn run(
         while next.len() < cfg.population {
             next.push(random_specimen(&mut rng));
         }
+        known.resize(next.len(), None);
         // Mutation spares the best specimen (elitism).
-        for s in next.iter_mut().skip(1) {
+        for (s, known) in next.iter_mut().zip(known.iter_mut()).skip(1) {
             if rng.random_bool(cfg.mutation.clamp(0.0, 1.0)) && k > 0 {
                 let g = rng.random_range(0..k);
                 let step: Real = rng.random_range(-0.5..0.5);
                 s[g] += step;
+                *known = None;
             }
         }
         pop = next;
-        scores = pop.par_iter().map(|s| fitness(s)).collect();
+        scored.push(known.iter().filter(|k| k.is_none()).count());
+        scores = pop
+            .par_iter()
+            .zip(&known)
+            .map(|(s, k)| k.unwrap_or_else(|| fitness(s)))
+            .collect();
         let best = scores.iter().copied().fold(Real::INFINITY, Real::min);
         best_fitness.push(best);
         seconds.push(t0.elapsed().as_secs_f64());
@@ -235,6 +251,7 @@ pub fn run(
         coords,
         best_fitness,
         seconds,
+        scored,
         measurements,
     })
 }

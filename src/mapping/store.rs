@@ -13,9 +13,21 @@ use std::collections::BTreeMap;
 /// Key of the mappings in [`Database::extensions`].
 pub const KEY: &str = "mappings";
 
+/// Version of the mappings' JSON: 2 added the polynomial annotation mapping
+/// (`artistic.poly`, `artistic.loo_poly_mm`); a version 1 section (no `version`) still reads,
+/// its annotations mapped by the better of the linear and RBF mappings.
+pub const VERSION: u32 = 2;
+
+fn version_1() -> u32 {
+    1
+}
+
 /// Everything a database knows about intuitive parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mappings {
+    /// [`VERSION`] when written by this build.
+    #[serde(default = "version_1")]
+    pub version: u32,
     /// The measurement definitions (the sliders in cm).
     pub measurements: Vec<Definition>,
     /// Measurements to coordinates (the default mapping).
@@ -112,6 +124,7 @@ impl Mappings {
             None => None,
         };
         Ok(Mappings {
+            version: VERSION,
             measurements: defs,
             constrained,
             artistic,
@@ -126,13 +139,26 @@ impl Mappings {
     pub fn load(db: &Database) -> Result<Option<Mappings>> {
         match db.extensions.get(KEY) {
             None => Ok(None),
-            Some(v) => serde_json::from_value(v.clone()).map(Some).map_err(|e| {
-                Error::invalid(
-                    "database mappings",
-                    format!("cannot be read: {e}"),
-                    "run `populace map --db DB` again to relearn them",
-                )
-            }),
+            Some(v) => {
+                let m: Mappings = serde_json::from_value(v.clone()).map_err(|e| {
+                    Error::invalid(
+                        "database mappings",
+                        format!("cannot be read: {e}"),
+                        "run `populace map --db DB` again to relearn them",
+                    )
+                })?;
+                if m.version > VERSION {
+                    return Err(Error::invalid(
+                        "database mappings",
+                        format!(
+                            "are version {}, this build reads up to {VERSION}",
+                            m.version
+                        ),
+                        "use a newer populace, or run `populace map --db DB` to relearn them",
+                    ));
+                }
+                Ok(Some(m))
+            }
         }
     }
 

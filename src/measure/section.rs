@@ -21,6 +21,19 @@ pub struct Surface<'a> {
     /// ([`super::smooth::subdivisions`]), fixed for a topology so that a girth changes
     /// smoothly with the body; `None` picks them from the triangles' current shape.
     pub subdivisions: Option<&'a [u8]>,
+    /// The triangles of [`Surface::around`] at each vertex (CSR: vertex `v`'s are
+    /// `triangles[offsets[v]..offsets[v + 1]]`, ascending), so that the normals of a few
+    /// vertices can be had without the whole surface's.
+    pub incident: Option<Incidence<'a>>,
+}
+
+/// Which triangles touch each vertex, in compressed rows.
+#[derive(Debug, Clone, Copy)]
+pub struct Incidence<'a> {
+    /// Row starts, one per vertex and one past the end.
+    pub offsets: &'a [u32],
+    /// Triangle indices, each vertex's ascending (a triangle twice if it holds the vertex twice).
+    pub triangles: &'a [u32],
 }
 
 impl Surface<'_> {
@@ -32,6 +45,38 @@ impl Surface<'_> {
                 std::borrow::Cow::Owned(crate::mesh::vertex_normals(self.positions, self.around))
             }
         }
+    }
+
+    /// The vertex normals at least at the vertices of `triangles` (indices into
+    /// [`Surface::triangles`]), the others possibly zero: the same values as
+    /// [`Surface::vertex_normals`], summed over the same triangles in the same order.
+    ///
+    /// # Performance
+    /// With [`Surface::incident`], only those vertices' triangles are visited: a tape crosses
+    /// a hundred triangles of a band of thousands.
+    pub fn normals_at(&self, triangles: &[u32]) -> std::borrow::Cow<'_, [Vec3]> {
+        let Some(inc) = self.incident.filter(|_| self.normals.is_none()) else {
+            return self.vertex_normals();
+        };
+        let p = self.positions;
+        let mut n = vec![Vec3::zeros(); p.len()];
+        let mut done = vec![false; p.len()];
+        for &ti in triangles {
+            for v in self.triangles[ti as usize] {
+                let v = v as usize;
+                if std::mem::replace(&mut done[v], true) {
+                    continue;
+                }
+                let (lo, hi) = (inc.offsets[v] as usize, inc.offsets[v + 1] as usize);
+                let mut acc = Vec3::zeros();
+                for &t in &inc.triangles[lo..hi] {
+                    let [a, b, c] = self.around[t as usize].map(|i| i as usize);
+                    acc += (p[b] - p[a]).cross(&(p[c] - p[a]));
+                }
+                n[v] = acc.try_normalize(0.0).unwrap_or_else(Vec3::zeros);
+            }
+        }
+        std::borrow::Cow::Owned(n)
     }
 }
 
@@ -190,7 +235,9 @@ fn cross(o: &[Real; 2], a: &[Real; 2], b: &[Real; 2]) -> Real {
 /// last), by the monotone chain.
 pub(super) fn convex_hull(points: &[[Real; 2]]) -> Vec<[Real; 2]> {
     let mut p: Vec<[Real; 2]> = points.to_vec();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    // Points that compare equal by `total_cmp` are the same bits: an unstable sort gives the
+    // same order as a stable one.
+    p.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
     if p.len() < 2 {
         return p;

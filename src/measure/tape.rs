@@ -87,6 +87,10 @@ impl Tape<'_> {
     /// How far along the plane's normal the tape must move to go around this part alone (0
     /// when it does where it is, or when no place within the band does).
     fn shift(&self, pieces: &impl Fn(&Plane) -> Vec<Vec<Vec3>>) -> Real {
+        // With no other part to keep out (a torso's tape), nothing can be merged.
+        if self.others.is_empty() {
+            return 0.0;
+        }
         let (_, merged) = self.at(0.0, pieces);
         if !merged {
             return 0.0;

@@ -147,6 +147,22 @@ fn ga_follows_the_thesis_and_records_its_convergence() {
         "elitism: {:?}",
         a.best_fitness
     );
+    // Unmutated survivors keep their scores: each generation scores only the new and the
+    // mutated, and the best specimen's kept score is its fitness measured afresh (eq. 3.19
+    // over the thesis's three measurements).
+    assert!(
+        a.scored.iter().all(|&n| n > 0 && n < cfg.population),
+        "{:?}",
+        a.scored
+    );
+    let value = |n: &str| a.measurements.iter().find(|m| m.0 == n).unwrap();
+    let fresh = (a.target - value("stature").2).abs()
+        + ["arm_length", "waist"]
+            .iter()
+            .map(|n| (value(n).1 - value(n).2).abs())
+            .sum::<f64>();
+    let kept = *a.best_fitness.last().unwrap();
+    assert!((fresh - kept).abs() < 1e-6, "kept {kept}, afresh {fresh}");
     assert!((a.target - a.start * 1.2).abs() < 1e-9);
     // The learned body is taller than the example; the crosstalk is reported, not hidden.
     let got = a.measurements.iter().find(|m| m.0 == "stature").unwrap().2;
@@ -169,21 +185,53 @@ fn artistic_mapping_learns_makehuman_annotations() {
             art.names
         );
     }
+    let poly = art.loo_poly_mm.expect("the polynomial map is learned");
     eprintln!(
-        "artistic LOO: linear {:.2} mm, RBF {:.2} mm",
-        art.loo_linear_mm, art.loo_rbf_mm
+        "artistic LOO: linear {:.2} mm, RBF {:.2} mm, polynomial {poly:.2} mm (ridges {:?})",
+        art.loo_linear_mm,
+        art.loo_rbf_mm,
+        art.poly.as_ref().map(|p| p.ridge)
     );
     assert!(art.loo_linear_mm.is_finite() && art.loo_rbf_mm.is_finite());
-    // Moving "weight" up makes a heavier body; "height" a taller one.
-    let space = store::space(&db, maps.measurements.clone()).unwrap();
-    let at = |name: &str, v: f64| {
-        let (y, _) = art.coords(&BTreeMap::from([(name.to_string(), v)]), Method::Linear);
-        space.measure(&y)
-    };
-    assert!(at("weight", 0.9).get("mass").unwrap() > at("weight", 0.1).get("mass").unwrap());
+    // Issue #27's bar: MakeHuman mixes its targets by products of piecewise-linear weights,
+    // which the polynomial map follows (each fold's ridges chosen on its own 23 examples).
     assert!(
-        at("height", 0.9).get("stature").unwrap() > at("height", 0.1).get("stature").unwrap() + 5.0
+        poly < 20.0 && poly < art.loo_rbf_mm.min(art.loo_linear_mm),
+        "{poly}"
     );
+    assert_eq!(art.best(), Method::Polynomial);
+    // Moving "weight" up makes a heavier body; "height" a taller one, by every method.
+    let space = store::space(&db, maps.measurements.clone()).unwrap();
+    for method in [Method::Linear, Method::Rbf, Method::Polynomial] {
+        let at = |name: &str, v: f64| {
+            let (y, _) = art.coords(&BTreeMap::from([(name.to_string(), v)]), method);
+            space.measure(&y)
+        };
+        assert!(
+            at("weight", 0.9).get("mass").unwrap() > at("weight", 0.1).get("mass").unwrap(),
+            "{method:?}"
+        );
+        assert!(
+            at("height", 0.9).get("stature").unwrap()
+                > at("height", 0.1).get("stature").unwrap() + 5.0,
+            "{method:?}"
+        );
+    }
+    // A database mapped before the polynomial map (mappings version 1) still reads, and
+    // maps annotations by the better of the other two.
+    let mut v = serde_json::to_value(&maps).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("version");
+    let a = o["artistic"].as_object_mut().unwrap();
+    a.remove("poly");
+    a.remove("loo_poly_mm");
+    let old: Mappings = serde_json::from_value(v).unwrap();
+    assert_eq!(old.version, 1);
+    let old_art = old.artistic.as_ref().unwrap();
+    assert_ne!(old_art.best(), Method::Polynomial);
+    let (y_old, _) = old_art.coords(&BTreeMap::from([("age".into(), 0.4)]), Method::Polynomial);
+    let (y_lin, _) = art.coords(&BTreeMap::from([("age".into(), 0.4)]), Method::Linear);
+    assert_eq!(y_old, y_lin);
     // Parameters combine: an annotation sets the start, a measurement is then reached.
     let p = maps
         .coords(

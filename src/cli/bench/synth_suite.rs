@@ -97,6 +97,42 @@ pub fn run_map(db: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         repeats * 10,
         || space.measure(&y),
     ));
+    // Where a GA generation's time goes: its measurements of one body, each alone, and the
+    // synthesis of the vertices they read.
+    let defs = space.measurer().definitions();
+    let only = |names: &[&str]| -> Vec<bool> {
+        defs.iter()
+            .map(|d| names.contains(&d.name.as_str()))
+            .collect()
+    };
+    let ga_set = only(&ga::THESIS_PARAMETERS);
+    let mut st = measure(
+        &format!(
+            "GA's measurements of one body ({})",
+            ga::THESIS_PARAMETERS.join(", ")
+        ),
+        repeats * 20,
+        || space.measure_values(&y, &ga_set),
+    );
+    if let Some((_, n)) = space.synthesize_support(&y, &ga_set) {
+        st.extra = serde_json::json!({ "support_vertices": n });
+        out.push(st);
+        out.push(measure(
+            &format!("  synthesis of the {n} vertices they read"),
+            repeats * 20,
+            || space.synthesize_support(&y, &ga_set),
+        ));
+    } else {
+        out.push(st);
+    }
+    for name in ga::THESIS_PARAMETERS {
+        let which = only(&[name]);
+        out.push(measure(
+            &format!("  {name} alone (synthesis and measurement)"),
+            repeats * 20,
+            || space.measure_values(&y, &which),
+        ));
+    }
     let now = space.measure(&y).get("stature").unwrap_or(170.0);
     for (name, delta) in [("stature", 2.0), ("waist", 3.0)] {
         let now_m = space.measure(&y).get(name).unwrap_or(now);
@@ -133,7 +169,10 @@ pub fn run_map(db: &Path, repeats: usize) -> anyhow::Result<Vec<Stats>> {
         min_s: s[0],
         max_s: s[s.len() - 1],
         runs: s.len(),
-        extra: serde_json::json!({ "threads": rayon::current_num_threads() }),
+        extra: serde_json::json!({
+            "threads": rayon::current_num_threads(),
+            "scored_per_generation": r.scored.iter().sum::<usize>() / r.scored.len().max(1),
+        }),
     });
     Ok(out)
 }
