@@ -142,8 +142,16 @@ pub fn section(surface: &Surface, plane: &Plane) -> Vec<Piece> {
             segments.push((seg, ti as u32));
         }
     }
-    ends.sort_by_key(|e| e.0);
-    ends.dedup_by(|a, b| a.0 == b.0);
+    // Each edge once, its first crossing kept, in the order of the edges: a stable sort by
+    // edge, done as an unstable sort of (edge, order pushed), the same order and faster.
+    let mut order: Vec<(u64, u32)> = ends
+        .iter()
+        .enumerate()
+        .map(|(i, ((a, b), _))| ((u64::from(*a) << 32) | u64::from(*b), i as u32))
+        .collect();
+    order.sort_unstable();
+    order.dedup_by_key(|o| o.0);
+    let ends: Vec<((u32, u32), Vec3)> = order.iter().map(|&(_, i)| ends[i as usize]).collect();
     let id = |key: &(u32, u32)| ends.binary_search_by(|e| e.0.cmp(key)).unwrap_or(0);
     // Union-find over the crossed edges.
     let mut parent: Vec<usize> = (0..ends.len()).collect();
