@@ -100,11 +100,12 @@ fn solve(c: &Ctx, db: &ScriptDb, params: &Map, opts: &Map) -> ScriptResult<Map> 
         None => maps.artistic.as_ref().map_or(Method::Linear, |a| a.best()),
         Some("linear") => Method::Linear,
         Some("rbf") => Method::Rbf,
+        Some("polynomial") => Method::Polynomial,
         Some(other) => {
             return Err(invalid(
                 format!("solve method {other:?}"),
                 "is unknown",
-                "use \"linear\" or \"rbf\"",
+                "use \"linear\", \"rbf\" or \"polynomial\" (or leave it out: the best by leave-one-out)",
             ));
         }
     };
@@ -306,7 +307,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "solve",
         ["db", "params", "options"],
-        "`solve` with options: `pin` (a measurement name or an array of them, held at the starting body's values), `from` (start coordinates, measurements only), `method` (\"linear\" or \"rbf\" for annotations; default: the one with the smaller leave-one-out error), `bound` (plausibility bound in standard deviations on the Mahalanobis distance, 3), `max_steps` (60), `tolerance_cm` (0.02).",
+        "`solve` with options: `pin` (a measurement name or an array of them, held at the starting body's values), `from` (start coordinates, measurements only), `method` (\"linear\", \"rbf\" or \"polynomial\" for annotations; default: the one with the smallest leave-one-out error), `bound` (plausibility bound in standard deviations on the Mahalanobis distance, 3), `max_steps` (60), `tolerance_cm` (0.02).",
         move |d: &mut ScriptDb, p: Map, o: Map| solve(&c, d, &p, &o),
     );
     api.getter(

@@ -3,6 +3,8 @@
 //! and the log.
 
 use super::app::App;
+use crate::geom::Real;
+use crate::mapping::artistic::Method;
 use crate::session::{ExampleStatus, Level};
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -117,17 +119,22 @@ fn summary(app: &App, wide: bool) -> Vec<Line<'static>> {
     ]));
     if let Some(sp) = s.space() {
         let m = &sp.mappings;
+        // The mapping the sliders use: the one with the smallest leave-one-out error.
         let art = match &m.artistic {
-            Some(a) => format!(
-                ", {} annotations ({} LOO {:.1} mm)",
-                a.names.len(),
-                if a.loo_rbf_mm < a.loo_linear_mm {
-                    "RBF"
-                } else {
-                    "linear"
-                },
-                a.loo_rbf_mm.min(a.loo_linear_mm)
-            ),
+            Some(a) => {
+                let best = a.best();
+                let e = a
+                    .errors()
+                    .into_iter()
+                    .find(|(m, _)| *m == best)
+                    .map_or(Real::NAN, |(_, e)| e);
+                let name = match best {
+                    Method::Linear => "linear",
+                    Method::Rbf => "RBF",
+                    Method::Polynomial => "polynomial",
+                };
+                format!(", {} annotations ({name} LOO {e:.1} mm)", a.names.len())
+            }
             None => String::new(),
         };
         let ga: Vec<&str> = m.ga.keys().map(String::as_str).collect();
