@@ -192,9 +192,13 @@ pub fn load_confined(path: impl AsRef<Path>, confine: Confine) -> Result<Model> 
     if side.exists() {
         let side = confine(&side)?;
         let lm = sidecar::read(&side)?;
-        lm.check(model.mesh.vertex_count())
+        // The sidecar names the file's vertices; the model's landmarks name the welded ones.
+        lm.check(model.file_vertex_count())
             .map_err(|e| e.in_file(&side))?;
-        model.landmarks = Some(lm);
+        model.landmarks = Some(match &model.layout {
+            Some(l) => lm.map_vertices(|i| l.welded[i as usize]),
+            None => lm,
+        });
     }
     Ok(model)
 }
@@ -206,10 +210,32 @@ pub fn load_confined(path: impl AsRef<Path>, confine: Confine) -> Result<Model> 
 /// # Errors
 /// [`Error::Format`] for an unsupported extension; [`Error::Io`] when writing fails.
 pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
+    save_with(model, path, glb::ImagePolicy::Copy)
+}
+
+/// [`save`], storing a GLB's external images as `images` says: embedded, copied beside the
+/// output under their file names ([`glb::ImagePolicy::Copy`], also an OBJ's textures), or
+/// referenced by the URI they came with. Embedded images always stay embedded in a GLB (an
+/// OBJ's `.mtl` needs files: they are written beside it).
+///
+/// # Errors
+/// As [`save`].
+pub fn save_with(model: &Model, path: impl AsRef<Path>, images: glb::ImagePolicy) -> Result<()> {
     let path = path.as_ref();
     let bytes = match format_of(path)? {
-        Format::Obj => obj::to_string(&model.mesh, &model.name).into_bytes(),
-        Format::Glb => glb::to_bytes(model)?,
+        Format::Obj => {
+            let bytes = obj::write_textured(model, path)?;
+            if model.layout.as_ref().is_some_and(|l| !l.uvs.is_empty()) {
+                copy_images(model, path, true)?;
+            }
+            bytes
+        }
+        Format::Glb => {
+            if images == glb::ImagePolicy::Copy {
+                copy_images(model, path, false)?;
+            }
+            glb::to_bytes_with(model, images)?
+        }
         Format::X3d => x3d::to_string(&model.mesh, &model.name).into_bytes(),
         Format::Gltf => {
             return Err(Error::format(
@@ -221,9 +247,49 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
         }
     };
     if let Some(lm) = &model.landmarks {
-        sidecar::write(&sidecar_path(path), lm)?;
+        sidecar::write(&sidecar_path(path), &file_landmarks(model, lm))?;
     }
     write_atomic(path, &bytes)
+}
+
+/// Writes the look's external images (with `all`, every image) beside `out` under their
+/// file names, skipping a file that is already the source.
+fn copy_images(model: &Model, out: &Path, all: bool) -> Result<()> {
+    let Some(look) = &model.look else {
+        return Ok(());
+    };
+    let dir = out.parent().unwrap_or(Path::new(""));
+    for (i, p) in look.images.iter().enumerate() {
+        let name = match glb::look::copied_name(p) {
+            Some(n) => n,
+            None if all => glb::look::embedded_name(p, i),
+            None => continue,
+        };
+        let dst = dir.join(&name);
+        if let crate::model::ImageSource::External { path: src, .. } = &p.source
+            && std::fs::canonicalize(src).ok() == std::fs::canonicalize(&dst).ok()
+            && dst.exists()
+        {
+            continue;
+        }
+        write_atomic(&dst, &p.bytes)?;
+    }
+    Ok(())
+}
+
+/// `lm` (landmarks of `model`'s welded mesh) as its sidecar names them: each welded vertex by
+/// its first copy among the file's vertices.
+pub fn file_landmarks(
+    model: &Model,
+    lm: &crate::landmarks::Landmarks,
+) -> crate::landmarks::Landmarks {
+    match &model.layout {
+        Some(l) => {
+            let first = l.first_copies(model.mesh.vertex_count());
+            lm.map_vertices(|w| first.get(w as usize).copied().unwrap_or(w))
+        }
+        None => lm.clone(),
+    }
 }
 
 /// Writes `bytes` to `path` crash-safely: into a temporary file in the same folder, flushed and

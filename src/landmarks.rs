@@ -256,6 +256,47 @@ impl Landmarks {
         }
     }
 
+    /// The same landmarks with every vertex index `i` renamed `f(i)` (a contour keeps each
+    /// vertex once), for moving between a file's split vertices and the welded surface.
+    pub fn map_vertices(&self, f: impl Fn(u32) -> u32) -> Landmarks {
+        let landmarks = self
+            .landmarks
+            .iter()
+            .map(|(n, a)| {
+                let a = match *a {
+                    Anchor::Vertex(i) => Anchor::Vertex(f(i)),
+                    p => p,
+                };
+                (n.clone(), a)
+            })
+            .collect();
+        let contours = self
+            .contours
+            .iter()
+            .map(|(n, c)| {
+                let c = match c {
+                    Contour::Vertices(v) => {
+                        let mut seen = std::collections::HashSet::new();
+                        Contour::Vertices(
+                            v.iter()
+                                .map(|&i| f(i))
+                                .filter(|i| seen.insert(*i))
+                                .collect(),
+                        )
+                    }
+                    p => p.clone(),
+                };
+                (n.clone(), c)
+            })
+            .collect();
+        Landmarks {
+            landmarks,
+            contours,
+            annotations: self.annotations.clone(),
+            extra: self.extra.clone(),
+        }
+    }
+
     /// Standard landmark and contour names missing here.
     pub fn missing_standard(&self) -> Vec<&'static str> {
         LANDMARK_NAMES

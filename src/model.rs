@@ -1,4 +1,16 @@
-//! A model: a mesh with its optional rig, clips, landmarks and morph targets.
+//! A model: a mesh with its optional rig, clips, landmarks and morph targets, and, for a
+//! textured asset, the file's vertex layout and its look.
+//!
+//! The mesh is always the welded surface (one vertex per point; see [`layout`]): every
+//! algorithm works on it. The layout and the look ride along untouched through fitting and
+//! synthesis (a normalized or synthesized body is a copy of the reference with other
+//! positions) and the writers expand them again.
+
+pub mod layout;
+pub mod look;
+
+pub use layout::{Layout, Part};
+pub use look::{BaseColor, ImageSource, Look, Picture};
 
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
@@ -32,6 +44,11 @@ pub struct Model {
     pub morphs: Vec<MorphTarget>,
     /// What the importer changed or ignored (renormalized weights, skipped primitives, ...).
     pub notes: Vec<String>,
+    /// The file's own vertices (split at UV seams), their UVs and colours, when the file had
+    /// any of these; `None` when the file's vertices are the mesh's.
+    pub layout: Option<Layout>,
+    /// Materials, textures and images, when the file had any.
+    pub look: Option<Look>,
 }
 
 impl Model {
@@ -41,6 +58,29 @@ impl Model {
             name: name.into(),
             mesh,
             ..Default::default()
+        }
+    }
+
+    /// Number of vertices as the file stores them (the layout's, else the mesh's).
+    pub fn file_vertex_count(&self) -> usize {
+        self.layout
+            .as_ref()
+            .map_or(self.mesh.vertex_count(), Layout::file_vertex_count)
+    }
+
+    /// Checks that the layout (if any) still matches the mesh and the look.
+    ///
+    /// # Errors
+    /// As [`Layout::check`].
+    pub fn check_layout(&self) -> Result<()> {
+        match &self.layout {
+            Some(l) => l.check(
+                self.mesh.vertex_count(),
+                &self.mesh.triangles,
+                self.mesh.polygons.as_ref().map(|p| p.indices.as_slice()),
+                self.look.as_ref().map_or(0, |k| k.materials.len()),
+            ),
+            None => Ok(()),
         }
     }
 

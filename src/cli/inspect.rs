@@ -40,6 +40,27 @@ fn summary(m: &Model) -> serde_json::Value {
         "morph_targets": m.morphs.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(),
         "notes": m.notes,
     });
+    if let Some(l) = &m.layout {
+        let (split, extra) = l.seams(m.mesh.vertex_count());
+        v["layout"] = json!({
+            "file_vertices": l.file_vertex_count(),
+            "seam_vertices": split,
+            "extra_copies": extra,
+            "uv_sets": l.uvs.len(),
+            "colors": l.colors.is_some(),
+            "parts": l.parts.len().max(1),
+        });
+    }
+    if let Some(k) = &m.look {
+        v["look"] = json!({
+            "materials": k.materials.iter().map(|x| x.get("name").cloned().unwrap_or_default()).collect::<Vec<_>>(),
+            "textures": k.textures.len(),
+            "images": k.images.iter().map(|p| json!({
+                "name": p.name, "mime": p.mime, "bytes": p.bytes.len(),
+                "embedded": matches!(p.source, populace::model::ImageSource::Embedded),
+            })).collect::<Vec<_>>(),
+        });
+    }
     if let Some(rig) = &m.rig {
         let sk = &rig.skeleton;
         let heads = sk.rest_heads();
@@ -101,6 +122,12 @@ fn text(m: &Model, file: &Path) -> String {
         topo.non_manifold_edges(),
         components
     );
+    if let Some(l) = &m.layout {
+        let _ = writeln!(s, "  layout      {}", layout_line(m, l));
+    }
+    if let Some(k) = &m.look {
+        let _ = writeln!(s, "  look        {}", look_line(k));
+    }
     if !m.mesh.groups.is_empty() {
         let g: Vec<String> = m
             .mesh
@@ -166,4 +193,62 @@ fn text(m: &Model, file: &Path) -> String {
         let _ = writeln!(s, "  note        {n}");
     }
     s
+}
+
+/// The file's own vertices against the welded surface shown above.
+fn layout_line(m: &Model, l: &populace::model::Layout) -> String {
+    let (split, extra) = l.seams(m.mesh.vertex_count());
+    let mut attrs: Vec<String> = (0..l.uvs.len()).map(|k| format!("TEXCOORD_{k}")).collect();
+    if l.colors.is_some() {
+        attrs.push("COLOR_0".into());
+    }
+    let attrs = if attrs.is_empty() {
+        String::new()
+    } else {
+        format!("; {}", attrs.join(", "))
+    };
+    format!(
+        "{} file vertices: the surface above welded by position, {split} vertices split at seams ({extra} extra copies){attrs}",
+        l.file_vertex_count()
+    )
+}
+
+fn look_line(k: &populace::model::Look) -> String {
+    let names: Vec<String> = k
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            x.get("name")
+                .and_then(|n| n.as_str())
+                .map_or_else(|| format!("material {i}"), str::to_string)
+        })
+        .collect();
+    let images: Vec<String> = k
+        .images
+        .iter()
+        .map(|p| {
+            let how = match &p.source {
+                populace::model::ImageSource::Embedded => "embedded".to_string(),
+                populace::model::ImageSource::External { uri, .. } => format!("file {uri}"),
+            };
+            format!(
+                "{} ({}, {} bytes, {how})",
+                p.name.as_deref().unwrap_or("unnamed"),
+                p.mime,
+                p.bytes.len()
+            )
+        })
+        .collect();
+    format!(
+        "{} material(s) [{}], {} texture(s), image(s): {}",
+        names.len(),
+        names.join(", "),
+        k.textures.len(),
+        if images.is_empty() {
+            "none".into()
+        } else {
+            images.join("; ")
+        }
+    )
 }

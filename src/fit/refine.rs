@@ -46,7 +46,10 @@ impl Default for RefineConfig {
 }
 
 /// An even sample of `fitted` (at most `max` vertices) as markers of equal weight, `total`
-/// in all.
+/// in all: every k-th vertex along a Z-order curve through the points' bounds, so the sample
+/// is spread over the surface and is the same set of points, in the same order, however the
+/// vertices are numbered (a textured reference's welded vertices come in another order than
+/// the same surface without seams, and must give the same body).
 pub fn surface_markers(fitted: &[Vec3], max: usize, total: Real) -> Vec<Marker> {
     let n = fitted.len();
     if n == 0 {
@@ -54,7 +57,8 @@ pub fn surface_markers(fitted: &[Vec3], max: usize, total: Real) -> Vec<Marker> 
     }
     let stride = n.div_ceil(max.max(1));
     let count = n.div_ceil(stride);
-    (0..n)
+    z_order(fitted)
+        .into_iter()
         .step_by(stride)
         .map(|v| Marker {
             name: String::new(),
@@ -64,6 +68,47 @@ pub fn surface_markers(fitted: &[Vec3], max: usize, total: Real) -> Vec<Marker> 
             core: false,
         })
         .collect()
+}
+
+/// The vertices of `points` sorted along a Z-order (Morton) curve of their bounding box, ties
+/// (points closer than a millionth of the box) broken by the exact coordinates.
+fn z_order(points: &[Vec3]) -> Vec<usize> {
+    let b = crate::geom::Aabb::from_points(points);
+    let ext = b.extent();
+    const BITS: u32 = 21;
+    let cells = ((1u64 << BITS) - 1) as Real;
+    let spread = |mut x: u64| {
+        // The 21 bits of x moved to every third bit.
+        x &= 0x1f_ffff;
+        x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+        x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+        x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+        x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+        (x | (x << 2)) & 0x1249_2492_4924_9249
+    };
+    let q = |v: Real, lo: Real, e: Real| {
+        if e > 0.0 {
+            ((v - lo) / e * cells).clamp(0.0, cells) as u64
+        } else {
+            0
+        }
+    };
+    let key = |p: &Vec3| {
+        spread(q(p.x, b.min.x, ext.x))
+            | (spread(q(p.y, b.min.y, ext.y)) << 1)
+            | (spread(q(p.z, b.min.z, ext.z)) << 2)
+    };
+    let keys: Vec<u64> = points.iter().map(key).collect();
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &c| {
+        keys[a].cmp(&keys[c]).then_with(|| {
+            let (pa, pc) = (&points[a], &points[c]);
+            pa.x.total_cmp(&pc.x)
+                .then(pa.y.total_cmp(&pc.y))
+                .then(pa.z.total_cmp(&pc.z))
+        })
+    });
+    order
 }
 
 /// The pose of `rig` (bind-space `rest`) fitted to `fitted` (the mesh fit's positions, in the
@@ -102,4 +147,30 @@ pub fn refine(
         ..*fit
     };
     Ok(skeleton::fit(rig, rest, &all, &start, &cfg, job)?.pose)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::geom::Vec3;
+
+    #[test]
+    fn surface_sample_is_the_same_points_whatever_the_numbering() {
+        let pts: Vec<Vec3> = (0..500)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                Vec3::new(t.sin(), (t * 1.3).cos(), (t * 0.7).sin() * 2.0)
+            })
+            .collect();
+        let mut rev = pts.clone();
+        rev.reverse();
+        let targets = |p: &[Vec3]| -> Vec<Vec3> {
+            super::surface_markers(p, 60, 1.0)
+                .iter()
+                .map(|m| m.target)
+                .collect()
+        };
+        let (a, b) = (targets(&pts), targets(&rev));
+        assert_eq!(a.len(), 56, "every 9th of 500");
+        assert_eq!(a, b);
+    }
 }

@@ -8,16 +8,23 @@
 //! `gltf::import`, which would decode textures), and every accessor is checked before the
 //! gltf crate reads it.
 //!
+//! A textured file's vertices, split at UV seams, are welded by position into the model's
+//! mesh; the split layout (UV sets, colours, a primitive per material) and the look
+//! (materials, textures, samplers, images) are kept beside it ([`crate::model::layout`]).
+//!
 //! Write: one GLB with the mesh (positions, normals, indices), skin (4 influences), joint
-//! hierarchy, inverse bind matrices, all clips and morph targets; it passes the Khronos
-//! validator with no errors.
+//! hierarchy, inverse bind matrices, all clips and morph targets, and the layout and look
+//! expanded back to the file's vertices; it passes the Khronos validator with no errors.
 
 mod buffers;
 mod checks;
+mod extras;
+pub mod look;
 mod nodes;
 mod read;
 mod write;
 
+pub use look::ImagePolicy;
 pub use read::{parse, read};
 pub(crate) use read::{parse_embedded, read_confined};
-pub use write::to_bytes;
+pub use write::{to_bytes, to_bytes_with};

@@ -7,6 +7,7 @@
 //! the line of every problem.
 
 mod read;
+mod textured;
 
 use super::{MAX_MODEL_BYTES, model_name, open_bounded};
 use crate::error::Result;
@@ -31,6 +32,16 @@ pub fn read(path: &Path) -> Result<Model> {
     let mut r = std::io::BufReader::with_capacity(1 << 16, file);
     let mesh = read::parse_stream(&mut r, path, MAX_MODEL_BYTES)?;
     Ok(Model::new(model_name(path), mesh))
+}
+
+/// The OBJ text of `model` to be written at `path`: with UVs, `vt` and faces `v/vt`, and
+/// with a look, `NAME.mtl` beside `path` naming each material's base colour texture (the
+/// caller writes the textures: [`crate::io::save`] does); without, [`to_string`].
+///
+/// # Errors
+/// [`crate::Error::Io`] when the `.mtl` cannot be written.
+pub fn write_textured(model: &Model, path: &Path) -> Result<Vec<u8>> {
+    textured::write(model, path)
 }
 
 /// Parses OBJ text; `path` only labels errors.

@@ -83,6 +83,9 @@ impl Rigger {
             landmarks: self.reference.landmarks.clone(),
             morphs: Vec::new(),
             notes: Vec::new(),
+            // The reference's split vertices, UVs and materials: the body is textured like it.
+            layout: self.reference.layout.clone(),
+            look: self.reference.look.clone(),
         };
         if let Some(lm) = &mut m.landmarks {
             lm.annotations.clear();

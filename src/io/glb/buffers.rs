@@ -81,25 +81,8 @@ fn from_uri(
     path: &Path,
     at: &dyn Fn() -> Location,
 ) -> Result<Vec<u8>> {
-    if let Some(rest) = uri.strip_prefix("data:") {
-        let Some((_, b64)) = rest.split_once(";base64,") else {
-            return Err(Error::format(
-                path,
-                at(),
-                "a data: URI that is not base64",
-                "export the buffer as a GLB binary chunk or a base64 data URI",
-            ));
-        };
-        return base64::engine::general_purpose::STANDARD
-            .decode(b64)
-            .map_err(|e| {
-                Error::format(
-                    path,
-                    at(),
-                    format!("the buffer's base64 data is malformed: {e}"),
-                    "the file is corrupt; export it again",
-                )
-            });
+    if uri.starts_with("data:") {
+        return decode_data_uri(uri, path, at);
     }
     let rel = match uri
         .strip_prefix("file://")
@@ -150,6 +133,36 @@ fn from_uri(
     read_prefix(&file, declared)
 }
 
+/// The bytes of a base64 `data:` URI (a buffer's or an image's, which `at` names).
+///
+/// # Errors
+/// [`Error::Format`] for a URI that is not base64 or whose data is malformed.
+pub(super) fn decode_data_uri(
+    uri: &str,
+    path: &Path,
+    at: &dyn Fn() -> Location,
+) -> Result<Vec<u8>> {
+    let rest = uri.strip_prefix("data:").unwrap_or(uri);
+    let Some((_, b64)) = rest.split_once(";base64,") else {
+        return Err(Error::format(
+            path,
+            at(),
+            "a data: URI that is not base64",
+            "export the data as a GLB binary chunk or a base64 data URI",
+        ));
+    };
+    base64::engine::general_purpose::STANDARD
+        .decode(b64)
+        .map_err(|e| {
+            Error::format(
+                path,
+                at(),
+                format!("the base64 data is malformed: {e}"),
+                "the file is corrupt; export it again",
+            )
+        })
+}
+
 /// The first `n` bytes of `file` (fewer if it is shorter); never more, whatever the file is.
 fn read_prefix(file: &Path, n: u64) -> Result<Vec<u8>> {
     use std::io::Read;
@@ -164,7 +177,7 @@ fn read_prefix(file: &Path, n: u64) -> Result<Vec<u8>> {
 
 /// `s` with `%XX` escapes decoded, or `None` when an escape is malformed or the result is
 /// not UTF-8.
-fn percent_decode(s: &str) -> Option<String> {
+pub(super) fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;

@@ -1,7 +1,7 @@
 //! Reading glTF / GLB.
 
 use super::checks::{self, Want};
-use super::{buffers, nodes};
+use super::{buffers, extras, look, nodes};
 use crate::error::{Error, Location, Result};
 use crate::geom::{Mat4, Quat, Real, Vec3};
 use crate::io::{Confine, MAX_FACES, MAX_MODEL_BYTES, MAX_VERTICES, model_name, read_bounded};
@@ -154,6 +154,7 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
         blob: raw.blob,
     };
     let buffers = buffers::load(&gltf.document, base, gltf.blob.clone(), path)?;
+    let look = look::read(&gltf.document, &buffers, base, path)?;
     let doc = &gltf.document;
     let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d[..]);
     let check = |acc: &gltf::Accessor, w: &Want| checks::accessor(acc, w, &buffers, path);
@@ -192,6 +193,7 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut influences: Vec<Vec<(u16, Real)>> = Vec::new();
     let mut morphs: Vec<Vec<Vec3>> = Vec::new();
+    let mut extras = extras::Extras::default();
     let target_names: Vec<String> = gmesh
         .extras()
         .as_ref()
@@ -225,6 +227,7 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
         }
         let reader = prim.reader(get);
         let base = positions.len() as u32;
+        let first_triangle = triangles.len();
         let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
             fmt_err(
                 path,
@@ -367,6 +370,14 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
                 "decimate the model",
             ));
         }
+        extras.primitive(
+            &prim,
+            &reader,
+            &check,
+            n_new,
+            triangles.len() - first_triangle,
+            path,
+        )?;
         if skinned {
             let mut rows: Vec<Vec<(u16, Real)>> = vec![Vec::new(); n_new];
             for set in 0..2u32 {
@@ -432,11 +443,22 @@ fn parse_from(bytes: &[u8], path: &Path, base: Option<(&Path, Confine)>) -> Resu
             "export the body as a triangle mesh",
         ));
     }
+    // The file's copies of a vertex (split at UV seams) become one vertex of the surface.
+    let layout = extras::weld_file(
+        extras,
+        &mut positions,
+        &mut triangles,
+        &mut normals,
+        &mut influences,
+        &mut morphs,
+    );
     let mut mesh = Mesh::from_triangles(positions, triangles);
     if have_normals && normals.len() == mesh.vertex_count() {
         mesh.normals = Some(Normals::PerVertex(normals));
     }
     let mut model = Model::new(model_name(path), mesh);
+    model.layout = layout;
+    model.look = look;
     model.morphs = morphs
         .into_iter()
         .enumerate()

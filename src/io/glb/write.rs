@@ -1,5 +1,6 @@
 //! Writing GLB.
 
+use super::look::{self, ImagePolicy};
 use crate::error::{Error, Result};
 use crate::geom::{Mat4, Vec3};
 use crate::model::Model;
@@ -97,26 +98,64 @@ fn mat(out: &mut Vec<f32>, m: &Mat4) {
     }
 }
 
+/// The GLB bytes of `model` with every image embedded: see [`to_bytes_with`].
+///
+/// # Errors
+/// As [`to_bytes_with`].
+pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
+    to_bytes_with(model, ImagePolicy::Embed)
+}
+
 /// The GLB bytes of `model`: mesh, normals, skin, joints, inverse bind matrices, clips and
-/// morph targets. Vertex normals are recomputed from the positions.
+/// morph targets, and with a layout and a look, the file's split vertices, their UV sets and
+/// colours, one primitive per material and the materials, textures and images (external ones
+/// stored as `images` says). Vertex normals are recomputed from the welded positions, so the
+/// copies of a vertex on both sides of a seam get the same normal.
 ///
 /// # Errors
 /// [`Error::Invalid`] when the model has more than 65,535 bones or vertices whose counts do
-/// not match its skin or morph targets.
-pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
+/// not match its skin, morph targets or layout.
+pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
     let mesh = &model.mesh;
-    let nv = mesh.vertex_count();
+    model.check_layout().map_err(|e| {
+        Error::invalid(
+            format!("model {:?}", model.name),
+            e.to_string(),
+            "load the model again",
+        )
+    })?;
+    let layout = model.layout.as_ref();
+    // Every per-vertex quantity is computed on the welded surface and written per file vertex.
+    let expand = |v: Vec<Vec3>| match layout {
+        Some(l) => l.expand(&v),
+        None => v,
+    };
+    let nv_welded = mesh.vertex_count();
+    let nv = model.file_vertex_count();
     let mut bin = Bin::default();
     let mut pos = Vec::with_capacity(nv * 3);
-    mesh.positions.iter().for_each(|p| v3(&mut pos, p));
+    expand(mesh.positions.clone())
+        .iter()
+        .for_each(|p| v3(&mut pos, p));
     let mut nrm = Vec::with_capacity(nv * 3);
-    for n in mesh.vertex_normals() {
+    for n in expand(mesh.vertex_normals()) {
         // The validator requires unit normals; a vertex in no triangle gets +Y.
         v3(&mut nrm, &if n.norm() > 0.5 { n } else { Vec3::y() });
     }
     let a_pos = bin.floats(&pos, 3, "VEC3", Some(ARRAY_BUFFER), true);
     let a_nrm = bin.floats(&nrm, 3, "VEC3", Some(ARRAY_BUFFER), false);
     let mut attributes = json!({ "POSITION": a_pos, "NORMAL": a_nrm });
+    if let Some(l) = layout {
+        for (k, set) in l.uvs.iter().enumerate() {
+            let flat: Vec<f32> = set.iter().flatten().copied().collect();
+            attributes[format!("TEXCOORD_{k}")] =
+                json!(bin.floats(&flat, 2, "VEC2", Some(ARRAY_BUFFER), false));
+        }
+        if let Some(c) = &l.colors {
+            let flat: Vec<f32> = c.iter().flatten().copied().collect();
+            attributes["COLOR_0"] = json!(bin.floats(&flat, 4, "VEC4", Some(ARRAY_BUFFER), false));
+        }
+    }
 
     let mut nodes: Vec<Value> = vec![json!({ "name": model.name, "mesh": 0 })];
     let mut scene_roots = vec![0usize];
@@ -131,16 +170,20 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
                 "simplify the skeleton",
             ));
         }
-        if rig.skin.vertex_count() != nv {
+        if rig.skin.vertex_count() != nv_welded {
             return Err(Error::invalid(
                 format!("model {:?}", model.name),
-                format!("skin has {} vertices, mesh {nv}", rig.skin.vertex_count()),
+                format!(
+                    "skin has {} vertices, mesh {nv_welded}",
+                    rig.skin.vertex_count()
+                ),
                 "re-bind the skin to this mesh",
             ));
         }
         let mut joints = Vec::with_capacity(nv * 4);
         let mut weights = Vec::with_capacity(nv * 4);
-        for v in 0..nv {
+        for f in 0..nv {
+            let v = layout.map_or(f, |l| l.welded[f] as usize);
             let (j, w) = rig.skin.top4(v);
             joints.extend_from_slice(&j);
             weights.extend_from_slice(&w);
@@ -242,32 +285,62 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
         }
     }
 
-    let a_idx = bin.u32s(
-        &mesh.triangles.iter().flatten().copied().collect::<Vec<_>>(),
-        Some(ELEMENT_ARRAY_BUFFER),
-    );
-    let mut prim = json!({ "attributes": attributes, "indices": a_idx, "mode": 4 });
     let mut gmesh = json!({ "name": model.name });
+    let mut targets = Vec::new();
     if !model.morphs.is_empty() {
-        let mut targets = Vec::new();
         for m in &model.morphs {
-            if m.deltas.len() != nv {
+            if m.deltas.len() != nv_welded {
                 return Err(Error::invalid(
                     format!("morph target {:?}", m.name),
-                    format!("{} deltas for {nv} vertices", m.deltas.len()),
+                    format!("{} deltas for {nv_welded} vertices", m.deltas.len()),
                     "give one delta per vertex",
                 ));
             }
             let mut d = Vec::with_capacity(nv * 3);
-            m.deltas.iter().for_each(|x| v3(&mut d, x));
+            expand(m.deltas.clone()).iter().for_each(|x| v3(&mut d, x));
             targets
                 .push(json!({ "POSITION": bin.floats(&d, 3, "VEC3", Some(ARRAY_BUFFER), true) }));
         }
-        prim["targets"] = json!(targets);
         gmesh["weights"] = json!(vec![0.0; model.morphs.len()]);
         gmesh["extras"] = json!({ "targetNames": model.morphs.iter().map(|m| m.name.as_str()).collect::<Vec<_>>() });
     }
-    gmesh["primitives"] = json!([prim]);
+    // One primitive per material, all sharing the vertex attributes.
+    let (file_triangles, parts) = match layout {
+        Some(l) => (&l.triangles, l.parts_or_whole()),
+        None => (
+            &mesh.triangles,
+            vec![crate::model::Part {
+                first_triangle: 0,
+                triangle_count: mesh.triangles.len(),
+                material: None,
+            }],
+        ),
+    };
+    let mut prims = Vec::new();
+    for part in parts.iter().filter(|p| p.triangle_count > 0) {
+        let idx: Vec<u32> = file_triangles[part.first_triangle..][..part.triangle_count]
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
+        let a_idx = bin.u32s(&idx, Some(ELEMENT_ARRAY_BUFFER));
+        let mut prim = json!({ "attributes": attributes, "indices": a_idx, "mode": 4 });
+        if let Some(m) = part.material {
+            prim["material"] = json!(m);
+        }
+        if !targets.is_empty() {
+            prim["targets"] = json!(targets);
+        }
+        prims.push(prim);
+    }
+    gmesh["primitives"] = json!(prims);
+    let look_lists = match &model.look {
+        Some(lk) => {
+            let mut embed = |bytes: &[u8]| bin.view(bytes, None);
+            look::write(lk, images, &mut embed)
+        }
+        None => Vec::new(),
+    };
     while bin.data.len() % 4 != 0 {
         bin.data.push(0);
     }
@@ -286,6 +359,14 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
     }
     if !animations.is_empty() {
         root["animations"] = json!(animations);
+    }
+    for (key, list) in look_lists {
+        root[key] = list;
+    }
+    if let Some(lk) = &model.look
+        && !lk.extensions.is_empty()
+    {
+        root["extensionsUsed"] = json!(lk.extensions);
     }
     let mut js = serde_json::to_vec(&root)
         .map_err(|e| Error::invalid("GLB", e.to_string(), "report this as a bug"))?;
