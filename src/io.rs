@@ -164,8 +164,8 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model> {
     load_confined(path, &|p| Ok(p.to_path_buf()))
 }
 
-/// [`load`], opening only the files `confine` allows. (OBJ material libraries and glTF
-/// images are never read, so buffers and the sidecar are all a model can name.)
+/// [`load`], opening only the files `confine` allows: the model, its glTF buffers and
+/// external images, its OBJ material libraries and their textures, and the sidecar.
 ///
 /// # Errors
 /// As [`load`], and `confine`'s refusal of the model, of a buffer's file (as
@@ -173,7 +173,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model> {
 pub fn load_confined(path: impl AsRef<Path>, confine: Confine) -> Result<Model> {
     let path = &confine(path.as_ref())?;
     let mut model = match format_of(path)? {
-        Format::Obj => obj::read(path)?,
+        Format::Obj => obj::read_confined(path, confine)?,
         Format::Glb | Format::Gltf => glb::read_confined(path, confine)?,
         Format::X3d => {
             return Err(Error::format(

@@ -27,6 +27,7 @@ mod scene;
 mod setup;
 pub mod sheet;
 pub mod text;
+pub mod texture;
 
 pub use camera::{Camera, Projection, View};
 pub use scene::{Layer, render_layers, render_mesh, render_model};
@@ -117,6 +118,8 @@ pub struct RenderOptions {
     /// Corners whose vertex normal is further than this from the face normal (radians) are
     /// shaded flat, so a cube keeps its edges while a body is smooth.
     pub crease_angle: f64,
+    /// Draw a model's base-colour textures (sampled with its UVs, bilinear); off: clay.
+    pub textured: bool,
 }
 
 impl Default for RenderOptions {
@@ -136,6 +139,7 @@ impl Default for RenderOptions {
             floor: Floor::Shadow,
             cull_backfaces: false,
             crease_angle: 40f64.to_radians(),
+            textured: true,
         }
     }
 }

@@ -29,6 +29,9 @@ pub fn pose(reference: &Path, clip: &str, time: f64, output: &Path) -> Outcome {
     let mesh = model.animated_mesh(clip, time)?;
     let mut posed = populace::Model::new(format!("{}_{clip}_{time}", model.name), mesh);
     posed.landmarks = None;
+    // Posed, the body keeps its split vertices, UVs and materials.
+    posed.layout = model.layout.clone();
+    posed.look = model.look.clone();
     io::save(&posed, output)?;
     out(&format!(
         "wrote {} ({} at {time} s)\n",

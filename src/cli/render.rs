@@ -68,6 +68,9 @@ pub struct Look {
     /// Supersampling per axis (1-4): smoother edges for s*s the time.
     #[arg(long, default_value_t = 2)]
     supersample: u32,
+    /// Clay only: leave out the model's base-colour texture.
+    #[arg(long)]
+    flat: bool,
 }
 
 impl Look {
@@ -84,6 +87,7 @@ impl Look {
                 FloorArg::Line => Floor::Line,
                 FloorArg::Shadow => Floor::Shadow,
             },
+            textured: !self.flat,
             ..RenderOptions::default()
         }
     }
@@ -218,12 +222,13 @@ pub fn render(a: &RenderArgs) -> Outcome {
     }
 }
 
-/// The posed mesh with the model's landmarks resolved on it.
+/// The posed mesh with the model's landmarks resolved on it and its textures.
 fn annotated<'a>(model: &Model, posed: &'a populace::Mesh) -> Layer<'a> {
-    match &model.landmarks {
+    let layer = match &model.landmarks {
         Some(l) => Layer::annotated(posed, l),
         None => Layer::new(posed),
-    }
+    };
+    layer.with_texture(render::texture::Textured::of(model).map(std::sync::Arc::new))
 }
 
 /// `OUT.png` -> `OUT_007.png` (at least three digits, more for long turntables).

@@ -8,8 +8,9 @@
 
 mod read;
 mod textured;
+mod uv;
 
-use super::{MAX_MODEL_BYTES, model_name, open_bounded};
+use super::{Confine, MAX_MODEL_BYTES, model_name, open_bounded};
 use crate::error::Result;
 use crate::mesh::{Mesh, Normals};
 use crate::model::Model;
@@ -28,10 +29,31 @@ use std::path::Path;
 /// # Performance
 /// One pass; memory is the mesh being built plus one line.
 pub fn read(path: &Path) -> Result<Model> {
+    read_confined(path, &|p| Ok(p.to_path_buf()))
+}
+
+/// [`read`], with the texturing: `vt` corners become the model's layout (a vertex with
+/// several `vt` is split, the mesh keeps one vertex per `v`), `usemtl` runs its parts, and the
+/// `mtllib` files beside it (opened only as `confine` allows) its look, with the `map_Kd`
+/// textures read.
+///
+/// # Errors
+/// As [`read`], and `confine`'s refusal of a material library or texture.
+pub fn read_confined(path: &Path, confine: Confine) -> Result<Model> {
     let file = open_bounded(path, MAX_MODEL_BYTES)?;
     let mut r = std::io::BufReader::with_capacity(1 << 16, file);
-    let mesh = read::parse_stream(&mut r, path, MAX_MODEL_BYTES)?;
-    Ok(Model::new(model_name(path), mesh))
+    let (mesh, tex) = read::parse_textured(&mut r, path, MAX_MODEL_BYTES)?;
+    let mut model = Model::new(model_name(path), mesh);
+    if let Some(tex) = tex {
+        let mut layout = uv::layout(&model.mesh, &tex);
+        let look = uv::look(&tex, path, confine, &mut model.notes)?;
+        if look.is_none() {
+            layout.parts.clear();
+        }
+        model.layout = Some(layout);
+        model.look = look;
+    }
+    Ok(model)
 }
 
 /// The OBJ text of `model` to be written at `path`: with UVs, `vt` and faces `v/vt`, and
@@ -185,6 +207,43 @@ mod tests {
                 .contains("no vertices")
         );
         assert!(p("v 0 0 0\n").unwrap_err().to_string().contains("no faces"));
+    }
+
+    #[test]
+    fn vt_splits_a_vertex_only_in_the_layout_and_round_trips() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("q.obj");
+        // Two quads sharing the edge 2-3; vertex 3 has two UVs (a seam), vertex 2 one.
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n\
+                    f 1/1 2/2 3/3 4/4\nf 4/5 3/3 5/2\n";
+        std::fs::write(&path, text).unwrap();
+        let m = read(&path).unwrap();
+        assert_eq!(m.mesh.vertex_count(), 5, "the mesh keeps one vertex per v");
+        let l = m.layout.as_ref().unwrap();
+        assert_eq!(l.welded, vec![0, 1, 2, 3, 4, 3]);
+        assert_eq!(
+            l.uvs[0][3],
+            [0.0, 0.0],
+            "v 4's first vt (0 1), v flipped to glTF's"
+        );
+        assert_eq!(l.uvs[0][5], [0.5, 0.5]);
+        assert_eq!(l.corners.as_ref().unwrap(), &vec![0, 1, 2, 3, 5, 2, 4]);
+        m.check_layout().unwrap();
+        let out = dir.path().join("r.obj");
+        crate::io::save(&m, &out).unwrap();
+        let back = read(&out).unwrap();
+        assert_eq!(back.mesh.positions, m.mesh.positions);
+        assert_eq!(back.layout, m.layout);
+        let e = parse(
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n",
+            Path::new("t.obj"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("t.obj:5: texture coordinate index 2 is out of range"),
+            "{e}"
+        );
     }
 
     #[test]

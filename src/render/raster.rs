@@ -7,6 +7,7 @@
 //! enough even at 4x supersampling of a 4K image).
 
 use super::setup::Tri;
+use super::texture::Texture;
 use super::{Image, Rgb};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -92,14 +93,19 @@ pub(crate) fn ceil_i(x: f32) -> i32 {
 }
 
 impl Frame {
-    /// Rasterizes `tris` over a vertical `background` gradient (top, bottom). With
+    /// Rasterizes `tris` over a vertical `background` gradient (top, bottom), a textured
+    /// triangle's colour multiplied per pixel by its texture sampled at the corners' UVs
+    /// interpolated across the screen (affine: on a body's small triangles the perspective
+    /// error is far below a pixel). With
     /// `keep_color` the colour buffer comes from (and later returns to) `buffers`; without,
     /// it is allocated to be handed over to the image.
+    #[allow(clippy::too_many_arguments)]
     pub fn draw(
         width: usize,
         height: usize,
         background: (Rgb, Rgb),
         tris: &[Tri],
+        textures: &[&Texture],
         wire: Option<Wire>,
         buffers: &mut Buffers,
         keep_color: bool,
@@ -142,6 +148,7 @@ impl Frame {
                 rows,
                 color: col,
                 depth: dep,
+                textures,
             };
             for &i in bin {
                 band.triangle(&tris[i as usize], wire);
@@ -270,6 +277,7 @@ struct Band<'a> {
     rows: usize,
     color: &'a mut [u8],
     depth: &'a mut [f32],
+    textures: &'a [&'a Texture],
 }
 
 impl Band<'_> {
@@ -329,6 +337,9 @@ impl Band<'_> {
         });
         let k = [a[2], b[2], c[2]];
         let cols = t.c.map(|c| c.map(f32::from));
+        let texture = (t.tex as usize)
+            .checked_sub(1)
+            .and_then(|k| self.textures.get(k));
         let w = self.width;
         let (x0i, x1i) = (x0 as usize, x1 as usize);
         let last = x1i - x0i;
@@ -374,6 +385,14 @@ impl Band<'_> {
                         let mut rgb = [0f32; 3];
                         for (ch, v) in rgb.iter_mut().enumerate() {
                             *v = b0 * cols[0][ch] + b1 * cols[1][ch] + b2 * cols[2][ch];
+                        }
+                        if let Some(tex) = texture {
+                            let uv =
+                                [0, 1].map(|q| b0 * t.uv[0][q] + b1 * t.uv[1][q] + b2 * t.uv[2][q]);
+                            let s = tex.sample(uv);
+                            for ch in 0..3 {
+                                rgb[ch] *= s[ch] * (1.0 / 255.0);
+                            }
                         }
                         if let Some((wire, inv_len)) = &wire {
                             let ws = [w0, w1, w2];

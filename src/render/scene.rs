@@ -6,6 +6,7 @@ use super::normals::shading_normals;
 use super::overlay::Overlay;
 use super::raster::{Frame, Scratch, Wire, with_scratch};
 use super::setup::{self, Lights, LitMesh, Projector, Tri};
+use super::texture::{Texture, Textured};
 use super::{Floor, Image, RenderOptions, Rgb};
 use crate::error::Result;
 use crate::geom::{Aabb, Vec3};
@@ -13,6 +14,7 @@ use crate::landmarks::Landmarks;
 use crate::mesh::Mesh;
 use crate::model::Model;
 use std::borrow::Cow;
+use std::sync::Arc;
 
 /// One mesh of a scene, with its colour, placement and overlays.
 #[derive(Debug, Clone)]
@@ -27,6 +29,8 @@ pub struct Layer<'a> {
     pub markers: Vec<Vec3>,
     /// Contours (unordered rings of points), in the mesh's space.
     pub contours: Vec<Vec<Vec3>>,
+    /// The base-colour textures and UVs drawn on the mesh ([`RenderOptions::textured`]).
+    pub textured: Option<Arc<Textured>>,
 }
 
 impl<'a> Layer<'a> {
@@ -38,6 +42,7 @@ impl<'a> Layer<'a> {
             offset: Vec3::zeros(),
             markers: Vec::new(),
             contours: Vec::new(),
+            textured: None,
         }
     }
 
@@ -57,12 +62,20 @@ impl<'a> Layer<'a> {
         }
     }
 
-    /// The model's mesh with its landmarks and contours, when it has them.
+    /// The model's mesh with its landmarks and contours, when it has them, and its base
+    /// colour textures when it has UVs and a textured material.
     pub fn from_model(model: &'a Model) -> Self {
-        match &model.landmarks {
+        let layer = match &model.landmarks {
             Some(l) => Layer::annotated(&model.mesh, l),
             None => Layer::new(&model.mesh),
-        }
+        };
+        layer.with_texture(Textured::of(model).map(Arc::new))
+    }
+
+    /// Sets the textures (a model's [`Textured`], shared between frames of one model).
+    pub fn with_texture(mut self, textured: Option<Arc<Textured>>) -> Self {
+        self.textured = textured;
+        self
     }
 
     /// Sets the colour.
@@ -163,8 +176,17 @@ fn render_with(
     tris.clear();
     floor_tris.clear();
     let placed: Vec<Cow<[Vec3]>> = layers.iter().map(placed_positions).collect();
+    // Every layer's textures in one list; a triangle names its texture by index + 1.
+    let mut textures: Vec<&Texture> = Vec::new();
+    let mut first_texture = Vec::with_capacity(layers.len());
+    for layer in layers {
+        first_texture.push(textures.len());
+        if let Some(t) = layer.textured.as_ref().filter(|_| options.textured) {
+            textures.extend(t.textures.iter().map(|(t, _)| t.as_ref()));
+        }
+    }
     let lit_layers = |tris: &mut Vec<Tri>| {
-        for (layer, pos) in layers.iter().zip(&placed) {
+        for ((layer, pos), &first) in layers.iter().zip(&placed).zip(&first_texture) {
             let normals = shading_normals(pos, &layer.mesh.triangles, options.crease_angle);
             let wire = if options.wireframe {
                 setup::wire_flags(layer.mesh)
@@ -172,6 +194,23 @@ fn render_with(
                 Vec::new()
             };
             let c = layer.color.unwrap_or(options.color);
+            let textured = layer
+                .textured
+                .as_deref()
+                .filter(|t| options.textured && t.uvs.len() == layer.mesh.triangles.len());
+            let (tex, tex_colors): (Vec<u16>, Vec<[f32; 3]>) = match textured {
+                Some(t) => (
+                    t.which
+                        .iter()
+                        .map(|w| w.map_or(0, |k| (first + k as usize + 1) as u16))
+                        .collect(),
+                    // Indexed like the frame's textures: this layer's start at `first`.
+                    std::iter::repeat_n([255.0; 3], first)
+                        .chain(t.textures.iter().map(|(_, f)| f.map(|x| 255.0 * x)))
+                        .collect(),
+                ),
+                None => (Vec::new(), Vec::new()),
+            };
             let m = LitMesh {
                 positions: pos,
                 normals: &normals,
@@ -179,6 +218,9 @@ fn render_with(
                 wire: &wire,
                 color: [c.0 as f32, c.1 as f32, c.2 as f32],
                 cull: options.cull_backfaces,
+                tex: &tex,
+                uvs: textured.map_or(&[], |t| &t.uvs),
+                tex_colors: &tex_colors,
             };
             setup::lit(&m, &proj, &lights, tris);
         }
@@ -202,7 +244,16 @@ fn render_with(
         color: options.wire_color,
         width: s as f32 * (options.height as f32 / 900.0).clamp(0.8, 1.6),
     });
-    let mut frame = Frame::draw(w, h, options.background, tris, wire, buffers, s > 1);
+    let mut frame = Frame::draw(
+        w,
+        h,
+        options.background,
+        tris,
+        &textures,
+        wire,
+        buffers,
+        s > 1,
+    );
     let mut img = frame.resolve(s)?;
     if options.landmarks || options.contours {
         let ov = Overlay {

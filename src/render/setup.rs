@@ -18,6 +18,10 @@ pub(crate) struct Tri {
     pub c: [[u8; 3]; 3],
     /// Bit `i` set: the edge from corner `i` to corner `i + 1` is a wireframe edge.
     pub wire: u8,
+    /// The texture the colour is multiplied by (index + 1 into the frame's textures; 0: none).
+    pub tex: u16,
+    /// Texture coordinates per corner (when `tex` is not 0).
+    pub uv: [[f32; 2]; 3],
 }
 
 /// Maps world points to the screen of a `width` x `height` image.
@@ -136,6 +140,11 @@ pub(crate) struct LitMesh<'a> {
     pub wire: &'a [u8],
     pub color: [f32; 3],
     pub cull: bool,
+    /// Per triangle, the texture it shows (index + 1 into the frame's textures, 0: none),
+    /// its corners' UVs, and per texture the colour it is multiplied by; empty: untextured.
+    pub tex: &'a [u16],
+    pub uvs: &'a [[[f32; 2]; 3]],
+    pub tex_colors: &'a [[f32; 3]],
 }
 
 /// Unlit triangles with per-vertex colours (floor, shadow, ground line).
@@ -151,7 +160,12 @@ struct Corner {
     v: ViewPoint,
     c: [f32; 3],
     wire: bool,
+    uv: [f32; 2],
 }
+
+/// A triangle's texture (index + 1, 0: none) and corner UVs.
+type TexCorners = (u16, [[f32; 2]; 3]);
+const NO_TEX: TexCorners = (0, [[0.0; 2]; 3]);
 
 /// Camera-space and screen positions of every vertex; the screen position is NaN for a
 /// vertex behind the near plane (its triangles go through clipping).
@@ -170,6 +184,7 @@ fn place(
     pv: &[(ViewPoint, [f32; 3]); 3],
     c: [[f32; 3]; 3],
     wire: u8,
+    (tex, uv): TexCorners,
     proj: &Projector,
     slot: &mut Tri,
     extra: &mut Vec<Tri>,
@@ -188,14 +203,17 @@ fn place(
             v: pv.map(|(_, s)| s),
             c: c.map(pack),
             wire,
+            tex,
+            uv,
         };
     } else {
         let corners = [0, 1, 2].map(|j| Corner {
             v: pv[j].0,
             c: c[j],
             wire: wire & (1 << j) != 0,
+            uv: uv[j],
         });
-        emit(&corners, proj, extra);
+        emit(&corners, tex, proj, extra);
     }
 }
 
@@ -207,6 +225,8 @@ impl Tri {
         v: [[f32::NAN; 3]; 3],
         c: [[0; 3]; 3],
         wire: 0,
+        tex: 0,
+        uv: [[0.0; 2]; 3],
     };
 }
 
@@ -284,12 +304,23 @@ pub(crate) fn lit(mesh: &LitMesh, proj: &Projector, lights: &Lights, out: &mut V
             return;
         }
         let side = usize::from(!front);
+        let tex = mesh.tex.get(i).copied().unwrap_or(0);
+        // A textured triangle is lit in its material's colour; the texture multiplies it
+        // per pixel.
+        let base = match tex {
+            0 => mesh.color,
+            k => mesh.tex_colors[k as usize - 1],
+        };
         let cols = mesh.normals.corners(i).map(|k| {
             let s = shade[k as usize][side];
-            mesh.color.map(|x| x * s)
+            base.map(|x| x * s)
         });
         let wire = mesh.wire.get(i).copied().unwrap_or(0);
-        place(&[pv[a], pv[b], pv[c]], cols, wire, proj, slot, extra);
+        let uv = match tex {
+            0 => NO_TEX,
+            k => (k, mesh.uvs[i]),
+        };
+        place(&[pv[a], pv[b], pv[c]], cols, wire, uv, proj, slot, extra);
     });
 }
 
@@ -303,12 +334,12 @@ pub(crate) fn flat(mesh: &Flat, proj: &Projector, out: &mut Vec<Tri>) {
             return;
         }
         let cols = [mesh.colors[a], mesh.colors[b], mesh.colors[c]];
-        place(&[pv[a], pv[b], pv[c]], cols, 0, proj, slot, extra);
+        place(&[pv[a], pv[b], pv[c]], cols, 0, NO_TEX, proj, slot, extra);
     });
 }
 
 /// Clips a camera-space triangle against the near plane and emits its screen triangles.
-fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
+fn emit(corners: &[Corner; 3], tex: u16, proj: &Projector, out: &mut Vec<Tri>) {
     let near = proj.near;
     let inside = corners.iter().filter(|c| c.v[2] >= near).count();
     if inside == 0 || corners.iter().any(|c| !c.v.iter().all(|x| x.is_finite())) {
@@ -322,6 +353,8 @@ fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
                 .iter()
                 .enumerate()
                 .fold(0, |w, (j, c)| w | ((c.wire as u8) << j)),
+            tex,
+            uv: corners.map(|c| c.uv),
         });
         return;
     }
@@ -342,6 +375,7 @@ fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
                 v: [lerp(a.v[0], b.v[0]), lerp(a.v[1], b.v[1]), near],
                 c: [0, 1, 2].map(|k| a.c[k] + (b.c[k] - a.c[k]) * t as f32),
                 wire: a.wire && !ia,
+                uv: [0, 1].map(|k| a.uv[k] + (b.uv[k] - a.uv[k]) * t as f32),
             });
         }
     }
@@ -359,6 +393,8 @@ fn emit(corners: &[Corner; 3], proj: &Projector, out: &mut Vec<Tri>) {
             v: [a, b, c].map(|x| proj.screen(&x.v)),
             c: [pack(a.c), pack(b.c), pack(c.c)],
             wire: (wa as u8) | ((b.wire as u8) << 1) | ((wc as u8) << 2),
+            tex,
+            uv: [a.uv, b.uv, c.uv],
         });
     }
 }
@@ -429,6 +465,9 @@ mod tests {
             wire: &[0b111],
             color: [200.0; 3],
             cull: false,
+            tex: &[],
+            uvs: &[],
+            tex_colors: &[],
         };
         let mut out = Vec::new();
         lit(&m, &p, &l, &mut out);
@@ -471,6 +510,9 @@ mod tests {
                 wire: &[],
                 color: [200.0; 3],
                 cull,
+                tex: &[],
+                uvs: &[],
+                tex_colors: &[],
             };
             let mut out = Vec::new();
             lit(&m, &p, &l, &mut out);

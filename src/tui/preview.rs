@@ -270,6 +270,12 @@ fn draw_frame(
                 Some(lm) => Layer::annotated(mesh, lm),
                 None => Layer::new(mesh),
             };
+            // The body shows its base-colour texture; a fit drawn beside it stays steel.
+            let l = if *color == Rgb::CLAY {
+                l.with_texture(crate::render::texture::Textured::of(m).map(Arc::new))
+            } else {
+                l
+            };
             l.with_color(*color).with_offset(*off)
         })
         .collect();

@@ -21,5 +21,6 @@ mod robust;
 mod samples;
 mod script;
 mod synth;
+mod textured;
 #[cfg(feature = "tui")]
 mod tui;

@@ -16,9 +16,29 @@ const MAX_NORMALS: usize = 2 * MAX_VERTICES;
 /// Most face corners in all (quads at the face limit).
 const MAX_CORNERS: usize = 4 * MAX_FACES;
 
+/// What an OBJ says about texturing: its `vt` pool, each polygon corner's `vt` (parallel to
+/// the polygons' indices; `u32::MAX` for a corner without one), the `usemtl` runs (first
+/// face, material name) and the `mtllib` files.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(super) struct Texturing {
+    pub uvs: Vec<[f32; 2]>,
+    pub corners: Vec<u32>,
+    pub materials: Vec<(usize, String)>,
+    pub libraries: Vec<String>,
+}
+
 /// Parses OBJ text read from `r`, stopping with [`Error::Limit`] once more than `byte_limit`
 /// bytes came in; `path` labels errors.
 pub(super) fn parse_stream(r: &mut impl BufRead, path: &Path, byte_limit: u64) -> Result<Mesh> {
+    parse_textured(r, path, byte_limit).map(|(m, _)| m)
+}
+
+/// [`parse_stream`], with the texturing when the file has `vt` corners.
+pub(super) fn parse_textured(
+    r: &mut impl BufRead,
+    path: &Path,
+    byte_limit: u64,
+) -> Result<(Mesh, Option<Texturing>)> {
     let mut p = Parser::new(path);
     let mut buf = Vec::with_capacity(256);
     let mut total = 0u64;
@@ -74,6 +94,8 @@ struct Parser<'p> {
     groups: Vec<Group>,
     face: Vec<i64>,
     face_n: Vec<i64>,
+    face_t: Vec<i64>,
+    tex: Texturing,
 }
 
 impl<'p> Parser<'p> {
@@ -89,6 +111,8 @@ impl<'p> Parser<'p> {
             groups: Vec::new(),
             face: Vec::with_capacity(8),
             face_n: Vec::with_capacity(8),
+            face_t: Vec::with_capacity(8),
+            tex: Texturing::default(),
         }
     }
 
@@ -180,8 +204,39 @@ impl<'p> Parser<'p> {
                     face_count: 0,
                 });
             }
-            // Texture coordinates, materials, smoothing groups, lines and points carry nothing
-            // populace uses.
+            "vt" => {
+                let mut uv = [0.0f32; 2];
+                for (k, c) in uv.iter_mut().enumerate() {
+                    let tok = it.next().unwrap_or(if k == 1 { "0" } else { "" });
+                    *c = tok
+                        .parse::<f32>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            self.err(
+                                line_no,
+                                format!("texture coordinate {tok:?} is not a finite number"),
+                                "write `vt u v`; fix or re-export the model's UVs",
+                            )
+                        })?;
+                }
+                if self.tex.uvs.len() >= MAX_NORMALS {
+                    return Err(self.limit("texture coordinates", MAX_NORMALS));
+                }
+                // OBJ's v grows upwards from the image's bottom; populace keeps glTF's.
+                self.tex.uvs.push([uv[0], 1.0 - uv[1]]);
+            }
+            "usemtl" => {
+                let name = line[tag.len()..].trim().to_string();
+                self.tex.materials.push((self.polys.face_count(), name));
+            }
+            "mtllib" => {
+                let name = line[tag.len()..].trim();
+                if !name.is_empty() && self.tex.libraries.len() < 16 {
+                    self.tex.libraries.push(name.to_string());
+                }
+            }
+            // Smoothing groups, lines and points carry nothing populace uses.
             _ => {}
         }
         Ok(())
@@ -195,6 +250,7 @@ impl<'p> Parser<'p> {
     ) -> Result<()> {
         self.face.clear();
         self.face_n.clear();
+        self.face_t.clear();
         for tok in tokens {
             let mut parts = tok.split('/');
             let vi =
@@ -205,7 +261,20 @@ impl<'p> Parser<'p> {
                         "use `f a b c` with 1-based or negative indices",
                     )
                 })?;
-            let _vt = parts.next();
+            match parts.next() {
+                Some(t) if !t.is_empty() => self.face_t.push(
+                    parse_index(t, self.tex.uvs.len())
+                        .filter(|&i| i >= 0)
+                        .ok_or_else(|| {
+                            self.err(
+                                line_no,
+                                format!("texture coordinate index in {tok:?} is not valid"),
+                                "fix the face's vt indices",
+                            )
+                        })?,
+                ),
+                _ => self.face_t.push(-1),
+            }
             let ni = match parts.next() {
                 Some(s) if !s.is_empty() => {
                     Some(parse_index(s, self.normals.len()).ok_or_else(|| {
@@ -266,6 +335,24 @@ impl<'p> Parser<'p> {
         let idx: Vec<u32> = self.face.iter().map(|&i| i as u32).collect();
         self.polys.push(&idx);
         self.face_lines.push(line_no as u32);
+        for &t in &self.face_t {
+            if t >= self.tex.uvs.len() as i64 {
+                return Err(self.err(
+                    line_no,
+                    format!(
+                        "texture coordinate index {} is out of range: {} `vt` lines come before it",
+                        t + 1,
+                        self.tex.uvs.len()
+                    ),
+                    "the face refers to a texture coordinate that does not exist; re-export the model",
+                ));
+            }
+        }
+        self.tex.corners.extend(
+            self.face_t
+                .iter()
+                .map(|&t| u32::try_from(t).unwrap_or(u32::MAX)),
+        );
         if self.face_n.len() == self.face.len() {
             self.corner_normals.extend(
                 self.face_n
@@ -276,7 +363,7 @@ impl<'p> Parser<'p> {
         Ok(())
     }
 
-    fn finish(mut self) -> Result<Mesh> {
+    fn finish(mut self) -> Result<(Mesh, Option<Texturing>)> {
         let path = self.path;
         if let Some(last) = self.groups.last_mut() {
             last.face_count = self.polys.face_count() - last.first_face;
@@ -334,7 +421,8 @@ impl<'p> Parser<'p> {
         }
         mesh.normals = normals;
         mesh.groups = self.groups;
-        Ok(mesh)
+        let has_uv = self.tex.corners.iter().any(|&c| c != u32::MAX);
+        Ok((mesh, has_uv.then_some(self.tex)))
     }
 }
 
