@@ -7,7 +7,14 @@ const validator = require(path.join(__dirname, 'node', 'node_modules', 'gltf-val
   let failed = false;
   for (const f of process.argv.slice(2)) {
     const data = new Uint8Array(fs.readFileSync(f));
-    const r = await validator.validateBytes(data, { maxIssues: 50 });
+    // External resources (a texture beside the GLB) are read from the GLB's folder, so a
+    // missing or broken texture file is an error too.
+    const externalResourceFunction = (uri) =>
+      new Promise((resolve, reject) => {
+        fs.readFile(path.join(path.dirname(f), decodeURIComponent(uri)), (err, d) =>
+          err ? reject(err.toString()) : resolve(new Uint8Array(d)));
+      });
+    const r = await validator.validateBytes(data, { maxIssues: 50, externalResourceFunction });
     const i = r.issues;
     console.log(`${path.basename(f)}: ${i.numErrors} errors, ${i.numWarnings} warnings, ${i.numInfos} infos`);
     for (const m of i.messages) {

@@ -50,6 +50,10 @@ enum Command {
         input: PathBuf,
         /// Output model.
         output: PathBuf,
+        /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+        /// referenced by the URI they came with (embedded images always stay embedded).
+        #[arg(long, value_enum, default_value = "copy")]
+        images: models::ImagesArg,
     },
     /// Pose a rigged model by one of its clips and write the deformed mesh.
     Pose {
@@ -126,7 +130,11 @@ pub fn main() -> ExitCode {
     let result = match command {
         Command::Open(args) => open::run(&args),
         Command::Inspect { file, json } => inspect::run(&file, json),
-        Command::Convert { input, output } => models::convert(&input, &output),
+        Command::Convert {
+            input,
+            output,
+            images,
+        } => models::convert(&input, &output, images),
         Command::Pose {
             reference,
             clip,

@@ -91,7 +91,8 @@ pub fn run(args: &LandmarksArgs) -> Outcome {
     if let Some(old) = &example.landmarks {
         d.landmarks.annotations = old.annotations.clone();
     }
-    io::sidecar::write(&args.out, &d.landmarks)?;
+    // A textured model's sidecar names the file's vertices (the first copy of a split one).
+    io::sidecar::write(&args.out, &io::file_landmarks(&example, &d.landmarks))?;
     if args.json {
         out(&(serde_json::to_string_pretty(&report_json(args, &d))? + "\n"))
     } else {

@@ -4,11 +4,27 @@ use super::{Outcome, out};
 use populace::io;
 use std::path::Path;
 
-/// `populace convert IN OUT`.
-pub fn convert(input: &Path, output: &Path) -> Outcome {
+/// How `convert` stores a textured model's external images.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum ImagesArg {
+    /// Copy each beside the output, named by its file name.
+    Copy,
+    /// Put each inside the GLB.
+    Embed,
+    /// Keep the URI it came with (the output must sit where that URI resolves).
+    Reference,
+}
+
+/// `populace convert IN OUT [--images copy|embed|reference]`.
+pub fn convert(input: &Path, output: &Path, images: ImagesArg) -> Outcome {
     io::format_of(output)?;
     let model = io::load(input)?;
-    io::save(&model, output)?;
+    let policy = match images {
+        ImagesArg::Copy => io::glb::ImagePolicy::Copy,
+        ImagesArg::Embed => io::glb::ImagePolicy::Embed,
+        ImagesArg::Reference => io::glb::ImagePolicy::Reference,
+    };
+    io::save_with(&model, output, policy)?;
     out(&format!(
         "wrote {} ({} vertices, {} faces{})\n",
         output.display(),

@@ -65,31 +65,52 @@ impl Welded {
 
 /// Welds vertices at exactly the same position (bit for bit: the copies a seam makes are
 /// exact, while two distinct vertices of a surface never share a position), numbering the
-/// welded vertices in order of first appearance.
+/// welded vertices in order of first appearance. Vertices that one of `triangles` joins are
+/// never welded (a seam's copies lie on different sides of it; a triangle whose corners
+/// coincide is degenerate geometry, kept as it is).
 ///
 /// # Performance
-/// One hash lookup per vertex: about a millisecond for 15k vertices.
-pub fn weld(positions: &[Vec3]) -> Welded {
+/// Two hash lookups per vertex and a pass over the triangles: about a millisecond for 15k
+/// vertices.
+pub fn weld(positions: &[Vec3], triangles: &[[u32; 3]]) -> Welded {
     let key = |p: &Vec3| {
         // +0.0 and -0.0 are the same point.
         [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
     };
-    let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
-    let mut out = Welded {
-        positions: Vec::with_capacity(positions.len()),
-        map: Vec::with_capacity(positions.len()),
-        first: Vec::with_capacity(positions.len()),
-    };
-    for (i, p) in positions.iter().enumerate() {
-        let next = out.positions.len() as u32;
-        let w = *seen.entry(key(p)).or_insert(next);
-        if w == next {
-            out.positions.push(*p);
-            out.first.push(i as u32);
+    let number = |apart: &dyn Fn(usize, u32) -> bool| {
+        let mut seen: HashMap<([u64; 3], u32), u32> = HashMap::with_capacity(positions.len());
+        let mut out = Welded {
+            positions: Vec::with_capacity(positions.len()),
+            map: Vec::with_capacity(positions.len()),
+            first: Vec::with_capacity(positions.len()),
+        };
+        for (i, p) in positions.iter().enumerate() {
+            let next = out.positions.len() as u32;
+            // A vertex kept apart is its own key.
+            let own = if apart(i, next) { i as u32 } else { u32::MAX };
+            let w = *seen.entry((key(p), own)).or_insert(next);
+            if w == next {
+                out.positions.push(*p);
+                out.first.push(i as u32);
+            }
+            out.map.push(w);
         }
-        out.map.push(w);
+        out
+    };
+    let first = number(&|_, _| false);
+    let mut apart = vec![false; first.positions.len()];
+    for t in triangles {
+        let w = t.map(|v| first.map.get(v as usize).copied().unwrap_or(u32::MAX));
+        for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+            if w[a] == w[b] && t[a] != t[b] && w[a] != u32::MAX {
+                apart[w[a] as usize] = true;
+            }
+        }
     }
-    out
+    if !apart.contains(&true) {
+        return first;
+    }
+    number(&|i, _| apart[first.map[i] as usize])
 }
 
 impl Layout {
@@ -240,12 +261,15 @@ mod tests {
     #[test]
     fn weld_merges_exact_copies_in_first_order() {
         let p = |x: f64| Vec3::new(x, 0.0, 0.0);
-        let w = weld(&[p(1.0), p(2.0), p(1.0), p(-0.0), p(0.0), p(2.0)]);
+        let w = weld(&[p(1.0), p(2.0), p(1.0), p(-0.0), p(0.0), p(2.0)], &[]);
         assert_eq!(w.positions, vec![p(1.0), p(2.0), p(0.0)]);
         assert_eq!(w.map, vec![0, 1, 0, 2, 2, 1]);
         assert_eq!(w.first, vec![0, 1, 3]);
         assert!(!w.is_identity());
-        assert!(weld(&[p(1.0), p(1.0 + 1e-12)]).is_identity());
+        assert!(weld(&[p(1.0), p(1.0 + 1e-12)], &[]).is_identity());
+        // Copies that one triangle joins stay apart; the others still weld.
+        let w = weld(&[p(0.0), p(0.0), p(1.0), p(1.0)], &[[0, 1, 2]]);
+        assert_eq!(w.map, vec![0, 1, 2, 2]);
     }
 
     #[test]

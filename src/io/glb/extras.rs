@@ -127,7 +127,7 @@ pub(super) fn weld_file(
     influences: &mut Vec<Vec<(u16, Real)>>,
     morphs: &mut [Vec<Vec3>],
 ) -> Option<Layout> {
-    let w = weld(positions);
+    let w = weld(positions, triangles);
     if w.is_identity() && !extras.any() {
         return None;
     }
