@@ -11,7 +11,7 @@
 //! - [`landmarks`]: landmarks, contours, annotations; contour planes; automatic placement and hand editing (`landmarks::auto`).
 //! - [`mapping`]: intuitive parameters to components: the thesis's GA, the constrained mapping, artistic parameters.
 //! - [`measure`]: anthropometric measurements (stature, lengths, tape-measure girths, mass, BMI).
-//! - [`model`]: a mesh with its rig, clips, landmarks and morph targets.
+//! - [`model`]: a mesh with its rig, clips, landmarks and morph targets; a textured file's vertex layout (split at UV seams, welded in the mesh) and look (materials, textures, images).
 //! - [`io`]: OBJ, glTF/GLB, X3D, the landmarks sidecar; crash-safe writes.
 //! - [`bvh`]: closest points and ray hits on triangle meshes.
 //! - [`fit`]: the normalizer: similarity + skeleton fit (Powell), mesh fit, back to rest pose.
