@@ -180,3 +180,121 @@ pub(super) fn weld_file(
         parts,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::mesh::fixtures::tetra;
+    use crate::model::{ImageSource, Layout, Look, Model, Part, Picture};
+    use serde_json::json;
+    use std::path::Path;
+    use std::sync::Arc;
+
+    /// A tetrahedron stored as a textured file stores it: vertex 0 twice (a seam), two
+    /// materials, two UV sets and colours.
+    fn textured_tetra() -> Model {
+        let mut m = Model::new("t", tetra());
+        m.layout = Some(Layout {
+            welded: vec![0, 1, 2, 3, 0],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [4, 3, 2], [1, 2, 3]],
+            corners: None,
+            uvs: vec![
+                (0..5).map(|i| [i as f32 * 0.25, 0.5]).collect(),
+                vec![[0.5, 0.5]; 5],
+            ],
+            colors: Some((0..5).map(|i| [1.0, i as f32 * 0.25, 0.0, 1.0]).collect()),
+            parts: vec![
+                Part {
+                    first_triangle: 0,
+                    triangle_count: 3,
+                    material: Some(1),
+                },
+                Part {
+                    first_triangle: 3,
+                    triangle_count: 1,
+                    material: Some(0),
+                },
+            ],
+        });
+        m.look = Some(Look {
+            materials: vec![
+                json!({"name": "a"}),
+                json!({"name": "b", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+            ],
+            textures: vec![json!({"source": 0, "sampler": 0})],
+            samplers: vec![json!({"magFilter": 9729})],
+            images: vec![Picture {
+                name: Some("img".into()),
+                mime: "image/png".into(),
+                bytes: Arc::new(vec![137, 80, 78, 71, 1, 2, 3]),
+                source: ImageSource::Embedded,
+            }],
+            extensions: Vec::new(),
+        });
+        m
+    }
+
+    #[test]
+    fn a_textured_glb_round_trips_welded_with_its_layout_and_look() {
+        let m = textured_tetra();
+        m.check_layout().unwrap();
+        let bytes = crate::io::glb::to_bytes(&m).unwrap();
+        let back = crate::io::glb::parse(&bytes, Path::new("t.glb")).unwrap();
+        assert_eq!(
+            back.mesh.vertex_count(),
+            4,
+            "the seam's copies are one vertex"
+        );
+        assert_eq!(back.mesh.triangles, m.mesh.triangles);
+        // The JSON objects come back with glTF's defaults spelt out; the images as they were.
+        let (la, lb) = (back.look.as_ref().unwrap(), m.look.as_ref().unwrap());
+        assert_eq!(la.images, lb.images);
+        assert_eq!(la.materials[1]["name"], "b");
+        assert_eq!(
+            la.base_color(1).unwrap().texture.unwrap().0.name.as_deref(),
+            Some("img")
+        );
+        // Each primitive holds its own vertices: the file has more of them (the second
+        // material's triangle got copies), but every corner has its UVs and colour, the
+        // parts their materials, and a second round trip changes nothing.
+        let (a, b) = (back.layout.as_ref().unwrap(), m.layout.as_ref().unwrap());
+        assert_eq!(a.parts, b.parts);
+        assert_eq!(a.file_vertex_count(), 8);
+        for (ta, tb) in a.triangles.iter().zip(&b.triangles) {
+            for k in 0..3 {
+                let (fa, fb) = (ta[k] as usize, tb[k] as usize);
+                assert_eq!(a.welded[fa], b.welded[fb]);
+                assert_eq!(a.uvs[0][fa], b.uvs[0][fb]);
+                assert_eq!(a.uvs[1][fa], b.uvs[1][fb]);
+                assert_eq!(
+                    a.colors.as_ref().unwrap()[fa],
+                    b.colors.as_ref().unwrap()[fb]
+                );
+            }
+        }
+        let again = crate::io::glb::parse(
+            &crate::io::glb::to_bytes(&back).unwrap(),
+            Path::new("t.glb"),
+        )
+        .unwrap();
+        assert_eq!(again.layout, back.layout);
+        assert_eq!(again.look, back.look);
+        // Without a layout nothing changes: the plain tetrahedron reads back plain.
+        let plain = Model::new("p", tetra());
+        let back = crate::io::glb::parse(
+            &crate::io::glb::to_bytes(&plain).unwrap(),
+            Path::new("p.glb"),
+        )
+        .unwrap();
+        assert!(back.layout.is_none() && back.look.is_none());
+    }
+
+    #[test]
+    fn a_layout_that_does_not_match_its_mesh_is_refused_on_writing() {
+        let mut m = textured_tetra();
+        if let Some(l) = &mut m.layout {
+            l.triangles[1] = [0, 3, 1];
+        }
+        let e = crate::io::glb::to_bytes(&m).unwrap_err().to_string();
+        assert!(e.contains("file triangle 1 is not mesh triangle 1"), "{e}");
+    }
+}

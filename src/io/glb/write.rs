@@ -85,6 +85,68 @@ impl Bin {
     }
 }
 
+/// Per-vertex data of one attribute.
+enum Data {
+    F(Vec<f32>),
+    U16(Vec<u16>),
+}
+
+/// The vertex attributes: written at once (one primitive) or kept for each primitive to
+/// write the vertices it uses.
+struct Deferred {
+    now: bool,
+    attrs: Vec<(String, Data, usize, &'static str, bool)>,
+    attributes: Value,
+}
+
+impl Deferred {
+    fn add(
+        &mut self,
+        bin: &mut Bin,
+        name: &str,
+        data: Data,
+        width: usize,
+        ty: &'static str,
+        min_max: bool,
+    ) {
+        if self.now {
+            self.attributes[name] = json!(write_data(bin, &data, width, ty, min_max));
+        } else {
+            self.attrs
+                .push((name.to_string(), data, width, ty, min_max));
+        }
+    }
+
+    /// Writes the attributes of vertices `used` (file indices) and returns their names.
+    fn write_subset(&self, bin: &mut Bin, used: &[u32]) -> Value {
+        let mut out = json!({});
+        for (name, data, width, ty, min_max) in &self.attrs {
+            let w = *width;
+            let sub = match data {
+                Data::F(v) => Data::F(
+                    used.iter()
+                        .flat_map(|&i| v[i as usize * w..i as usize * w + w].iter().copied())
+                        .collect(),
+                ),
+                Data::U16(v) => Data::U16(
+                    used.iter()
+                        .flat_map(|&i| v[i as usize * w..i as usize * w + w].iter().copied())
+                        .collect(),
+                ),
+            };
+            out[name.as_str()] = json!(write_data(bin, &sub, w, ty, *min_max));
+        }
+        out
+    }
+}
+
+fn write_data(bin: &mut Bin, data: &Data, width: usize, ty: &str, min_max: bool) -> usize {
+    match data {
+        Data::F(v) => bin.floats(v, width, ty, Some(ARRAY_BUFFER), min_max),
+        Data::U16(v) => bin.u16s(v, ty, v.len() / width, Some(ARRAY_BUFFER)),
+    }
+}
+
 fn v3(out: &mut Vec<f32>, v: &Vec3) {
     out.extend_from_slice(&[v.x as f32, v.y as f32, v.z as f32]);
 }
@@ -142,18 +204,45 @@ pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
         // The validator requires unit normals; a vertex in no triangle gets +Y.
         v3(&mut nrm, &if n.norm() > 0.5 { n } else { Vec3::y() });
     }
-    let a_pos = bin.floats(&pos, 3, "VEC3", Some(ARRAY_BUFFER), true);
-    let a_nrm = bin.floats(&nrm, 3, "VEC3", Some(ARRAY_BUFFER), false);
-    let mut attributes = json!({ "POSITION": a_pos, "NORMAL": a_nrm });
+    // One primitive per material. With one, it holds every file vertex (written here, in
+    // the order populace always wrote them); with several, each holds the vertices its
+    // triangles use, written with it (as Blender writes them: a reader that appends every
+    // primitive's vertices then reads each file vertex once).
+    let (file_triangles, parts) = match layout {
+        Some(l) => (&l.triangles, l.parts_or_whole()),
+        None => (
+            &mesh.triangles,
+            vec![crate::model::Part {
+                first_triangle: 0,
+                triangle_count: mesh.triangles.len(),
+                material: None,
+            }],
+        ),
+    };
+    let parts: Vec<crate::model::Part> =
+        parts.into_iter().filter(|p| p.triangle_count > 0).collect();
+    let mut deferred = Deferred {
+        now: parts.len() <= 1,
+        attrs: Vec::new(),
+        attributes: json!({}),
+    };
+    deferred.add(&mut bin, "POSITION", Data::F(pos), 3, "VEC3", true);
+    deferred.add(&mut bin, "NORMAL", Data::F(nrm), 3, "VEC3", false);
     if let Some(l) = layout {
         for (k, set) in l.uvs.iter().enumerate() {
             let flat: Vec<f32> = set.iter().flatten().copied().collect();
-            attributes[format!("TEXCOORD_{k}")] =
-                json!(bin.floats(&flat, 2, "VEC2", Some(ARRAY_BUFFER), false));
+            deferred.add(
+                &mut bin,
+                &format!("TEXCOORD_{k}"),
+                Data::F(flat),
+                2,
+                "VEC2",
+                false,
+            );
         }
         if let Some(c) = &l.colors {
             let flat: Vec<f32> = c.iter().flatten().copied().collect();
-            attributes["COLOR_0"] = json!(bin.floats(&flat, 4, "VEC4", Some(ARRAY_BUFFER), false));
+            deferred.add(&mut bin, "COLOR_0", Data::F(flat), 4, "VEC4", false);
         }
     }
 
@@ -188,8 +277,8 @@ pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
             joints.extend_from_slice(&j);
             weights.extend_from_slice(&w);
         }
-        attributes["JOINTS_0"] = json!(bin.u16s(&joints, "VEC4", nv, Some(ARRAY_BUFFER)));
-        attributes["WEIGHTS_0"] = json!(bin.floats(&weights, 4, "VEC4", Some(ARRAY_BUFFER), false));
+        deferred.add(&mut bin, "JOINTS_0", Data::U16(joints), 4, "VEC4", false);
+        deferred.add(&mut bin, "WEIGHTS_0", Data::F(weights), 4, "VEC4", false);
         let first_joint = nodes.len() + usize::from(*sk.frame() != Mat4::identity());
         let frame_node = if *sk.frame() != Mat4::identity() {
             let mut m = Vec::new();
@@ -287,6 +376,7 @@ pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
 
     let mut gmesh = json!({ "name": model.name });
     let mut targets = Vec::new();
+    let mut target_data = Vec::new();
     if !model.morphs.is_empty() {
         for m in &model.morphs {
             if m.deltas.len() != nv_welded {
@@ -298,38 +388,56 @@ pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
             }
             let mut d = Vec::with_capacity(nv * 3);
             expand(m.deltas.clone()).iter().for_each(|x| v3(&mut d, x));
-            targets
-                .push(json!({ "POSITION": bin.floats(&d, 3, "VEC3", Some(ARRAY_BUFFER), true) }));
+            if deferred.now {
+                targets.push(
+                    json!({ "POSITION": bin.floats(&d, 3, "VEC3", Some(ARRAY_BUFFER), true) }),
+                );
+            } else {
+                target_data.push(d);
+            }
         }
         gmesh["weights"] = json!(vec![0.0; model.morphs.len()]);
         gmesh["extras"] = json!({ "targetNames": model.morphs.iter().map(|m| m.name.as_str()).collect::<Vec<_>>() });
     }
-    // One primitive per material, all sharing the vertex attributes.
-    let (file_triangles, parts) = match layout {
-        Some(l) => (&l.triangles, l.parts_or_whole()),
-        None => (
-            &mesh.triangles,
-            vec![crate::model::Part {
-                first_triangle: 0,
-                triangle_count: mesh.triangles.len(),
-                material: None,
-            }],
-        ),
-    };
     let mut prims = Vec::new();
-    for part in parts.iter().filter(|p| p.triangle_count > 0) {
-        let idx: Vec<u32> = file_triangles[part.first_triangle..][..part.triangle_count]
+    for part in &parts {
+        let mut idx: Vec<u32> = file_triangles[part.first_triangle..][..part.triangle_count]
             .iter()
             .flatten()
             .copied()
             .collect();
+        let (attributes, part_targets) = if deferred.now {
+            (deferred.attributes.clone(), targets.clone())
+        } else {
+            // This part's vertices, in file order, renumbered from 0.
+            let mut local = vec![u32::MAX; nv];
+            let mut used: Vec<u32> = idx.clone();
+            used.sort_unstable();
+            used.dedup();
+            for (k, &v) in used.iter().enumerate() {
+                local[v as usize] = k as u32;
+            }
+            idx.iter_mut().for_each(|v| *v = local[*v as usize]);
+            let attributes = deferred.write_subset(&mut bin, &used);
+            let t: Vec<Value> = target_data
+                .iter()
+                .map(|d| {
+                    let sub: Vec<f32> = used
+                        .iter()
+                        .flat_map(|&v| d[v as usize * 3..v as usize * 3 + 3].iter().copied())
+                        .collect();
+                    json!({ "POSITION": bin.floats(&sub, 3, "VEC3", Some(ARRAY_BUFFER), true) })
+                })
+                .collect();
+            (attributes, t)
+        };
         let a_idx = bin.u32s(&idx, Some(ELEMENT_ARRAY_BUFFER));
         let mut prim = json!({ "attributes": attributes, "indices": a_idx, "mode": 4 });
         if let Some(m) = part.material {
             prim["material"] = json!(m);
         }
-        if !targets.is_empty() {
-            prim["targets"] = json!(targets);
+        if !part_targets.is_empty() {
+            prim["targets"] = json!(part_targets);
         }
         prims.push(prim);
     }
