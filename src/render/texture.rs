@@ -46,7 +46,8 @@ const MAX_TEXTURE_SIDE: u32 = 16_384;
 type Cache = Vec<(Weak<Vec<u8>>, Option<Arc<Texture>>)>;
 static CACHE: Mutex<Cache> = Mutex::new(Vec::new());
 
-/// The picture decoded (PNG or JPEG), or `None` when it cannot be: the body is then drawn
+/// The picture decoded (PNG: the `image` crate is built with PNG only), or `None` when it
+/// cannot be (a JPEG, a KTX2, a broken file): the body is then drawn
 /// in clay. Decoded once while any model holds the picture's bytes.
 pub fn decode(p: &Picture) -> Option<Arc<Texture>> {
     let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
