@@ -103,7 +103,8 @@ impl Session {
                 )
             })?;
             let side = io::sidecar_path(&path);
-            io::sidecar::write(&side, lm)?;
+            // A textured example's sidecar names the file's vertices, not the welded ones.
+            io::sidecar::write(&side, &io::file_landmarks(model, lm))?;
             self.unsaved_marks.remove(&name);
             let shown = self.show(&side);
             self.info(format!(
