@@ -104,7 +104,7 @@ impl Session {
             })?;
             let side = io::sidecar_path(&path);
             // A textured example's sidecar names the file's vertices, not the welded ones.
-            io::sidecar::write(&side, &io::file_landmarks(model, lm))?;
+            io::sidecar::write(&side, &io::file_landmarks(&model, lm))?;
             self.unsaved_marks.remove(&name);
             let shown = self.show(&side);
             self.info(format!(
