@@ -348,11 +348,19 @@ impl<'p> Parser<'p> {
                 ));
             }
         }
-        self.tex.corners.extend(
-            self.face_t
-                .iter()
-                .map(|&t| u32::try_from(t).unwrap_or(u32::MAX)),
-        );
+        // Texture corners are kept only from the first face that has one (earlier corners get
+        // "none"): an untextured file of millions of faces keeps no per-corner array.
+        if !self.tex.corners.is_empty() || self.face_t.iter().any(|&t| t >= 0) {
+            if self.tex.corners.is_empty() {
+                let before = self.polys.indices.len() - self.face.len();
+                self.tex.corners.resize(before, u32::MAX);
+            }
+            self.tex.corners.extend(
+                self.face_t
+                    .iter()
+                    .map(|&t| u32::try_from(t).unwrap_or(u32::MAX)),
+            );
+        }
         if self.face_n.len() == self.face.len() {
             self.corner_normals.extend(
                 self.face_n

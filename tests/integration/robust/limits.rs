@@ -8,7 +8,7 @@ use std::path::Path;
 /// Refusing must not read the file into memory: a refusal before any geometry is kept stays
 /// under this (a bare `inspect` peaks at about 6 MiB).
 const PEAK_MIB: f64 = 48.0;
-/// The face-limit case keeps 8 million faces before refusing (about 160 MiB measured): at
+/// The face-limit case keeps 8 million faces before refusing (about 315 MiB measured): at
 /// most this, against the 80 MB file read whole plus its faces.
 const FACES_PEAK_MIB: f64 = 400.0;
 
