@@ -75,6 +75,16 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh> {
     read::parse_stream(&mut r, path, u64::MAX)
 }
 
+/// Writes one `TAG x y [z]` line (a `v`, `vt` or `vn`), numbers as [`num`] writes them.
+fn line(out: &mut String, tag: &str, values: &[f64]) {
+    out.push_str(tag);
+    for &x in values {
+        out.push(' ');
+        num(out, x);
+    }
+    out.push('\n');
+}
+
 /// Writes a number with up to 8 decimals, trailing zeros trimmed (10 nm resolution).
 fn num(out: &mut String, x: f64) {
     let start = out.len();
@@ -96,13 +106,7 @@ pub fn to_string(mesh: &Mesh, name: &str) -> String {
     let _ = writeln!(s, "# written by populace {}", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "# model {name}");
     for p in &mesh.positions {
-        s.push_str("v ");
-        num(&mut s, p.x);
-        s.push(' ');
-        num(&mut s, p.y);
-        s.push(' ');
-        num(&mut s, p.z);
-        s.push('\n');
+        line(&mut s, "v", &[p.x, p.y, p.z]);
     }
     let faces = mesh.export_faces();
     let corner_normals = match &mesh.normals {
@@ -116,13 +120,7 @@ pub fn to_string(mesh: &Mesh, name: &str) -> String {
     };
     if let Some((values, _)) = &corner_normals {
         for n in values {
-            s.push_str("vn ");
-            num(&mut s, n.x);
-            s.push(' ');
-            num(&mut s, n.y);
-            s.push(' ');
-            num(&mut s, n.z);
-            s.push('\n');
+            line(&mut s, "vn", &[n.x, n.y, n.z]);
         }
     }
     let mut group_at = std::collections::BTreeMap::new();

@@ -1,7 +1,7 @@
 //! Writing a textured OBJ: `vt` per file vertex, faces `v/vt` (`v/vt/vn` with normals), one
 //! `usemtl` run per material, and the `.mtl` naming each material's base colour texture.
 
-use super::{num, to_string};
+use super::{line, to_string};
 use crate::error::Result;
 use crate::io::glb::look::file_name;
 use crate::mesh::Normals;
@@ -73,21 +73,11 @@ fn obj_text(model: &Model, layout: &Layout, mtl: Option<(&str, &Look)>) -> Strin
         let _ = writeln!(s, "mtllib {name}");
     }
     for p in &mesh.positions {
-        s.push_str("v ");
-        num(&mut s, p.x);
-        s.push(' ');
-        num(&mut s, p.y);
-        s.push(' ');
-        num(&mut s, p.z);
-        s.push('\n');
+        line(&mut s, "v", &[p.x, p.y, p.z]);
     }
     // OBJ's v grows upwards from the image's bottom, glTF's downwards from its top.
     for uv in &layout.uvs[0] {
-        s.push_str("vt ");
-        num(&mut s, uv[0] as f64);
-        s.push(' ');
-        num(&mut s, 1.0 - uv[1] as f64);
-        s.push('\n');
+        line(&mut s, "vt", &[uv[0] as f64, 1.0 - uv[1] as f64]);
     }
     let per_vertex_normals = match &mesh.normals {
         Some(Normals::PerVertex(v)) if v.len() == mesh.vertex_count() => Some(v),
@@ -95,13 +85,7 @@ fn obj_text(model: &Model, layout: &Layout, mtl: Option<(&str, &Look)>) -> Strin
     };
     if let Some(ns) = per_vertex_normals {
         for n in ns {
-            s.push_str("vn ");
-            num(&mut s, n.x);
-            s.push(' ');
-            num(&mut s, n.y);
-            s.push(' ');
-            num(&mut s, n.z);
-            s.push('\n');
+            line(&mut s, "vn", &[n.x, n.y, n.z]);
         }
     }
     // Faces over file vertices (kept polygons, or the triangles), with the triangle each
