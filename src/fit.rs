@@ -238,19 +238,8 @@ pub fn normalize(
     let mf = mesh_fit::fit(&input, &cfg.mesh, job)?;
     let t2 = Instant::now();
 
-    // The pose again, from every fitted vertex; then back to rest, on the reference's ground.
-    let pose = refine::refine(
-        rig,
-        &reference.mesh.positions,
-        &mf.positions,
-        &pf.pose,
-        &pf.markers,
-        &cfg.refine,
-        &cfg.skeleton,
-        job,
-    )?;
-    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
-    let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
+    let back = to_rest(reference, &pf, &mf.positions, cfg, job)?;
+    let (pose, rest, joints) = (back.pose, back.rest, back.joints);
     let (pose_bones, pose_rms) = confidence::pose_confidence(
         rig,
         &reference.mesh.positions,
@@ -258,14 +247,6 @@ pub fn normalize(
         &pose,
         &pf.markers,
     );
-    let mut rest = unpose::unpose(rig, &mf.positions, &pose);
-    blends::relax(rig, &rest_ref, &edges, &mut rest, &cfg.blends);
-    let feet = feet_vertices(rl);
-    let ground = unpose::ground_height(&rest_ref, &feet);
-    unpose::stand_on(&mut rest, &feet, ground);
-    // The normalized body's own joints, from the regressor learned on the reference (the
-    // fitted skeleton's stretches only approximate where its joints are).
-    let joints = regressor.apply(&rest);
 
     // Quality.
     let to_ex: Vec<Real> = bvh
@@ -322,6 +303,62 @@ pub fn normalize(
         annotations: el.annotations.clone(),
         report,
     })
+}
+
+/// A fitted surface brought back to the reference's rest pose (step 4).
+#[derive(Debug, Clone)]
+pub struct BackToRest {
+    /// The pose refined against the fitted surface (what was undone).
+    pub pose: Pose,
+    /// The body at rest, standing on the reference's ground.
+    pub rest: Vec<Vec3>,
+    /// Its joint heads, from the regressor learned on the reference.
+    pub joints: Vec<Vec3>,
+}
+
+/// Step 4 of [`normalize`] for any `fitted` surface in the reference's topology and the skeleton
+/// fit's frame: the pose fitted again to every vertex, inverse skinning, the blend regions, the
+/// reference's ground. Public so that the unposing can be measured alone, from a fitted surface
+/// whose correspondence is known (the pose series in the reference's own topology).
+///
+/// # Errors
+/// [`Error::Invalid`] when the reference has no rig or landmarks; [`Error::Cancelled`].
+pub fn to_rest(
+    reference: &Model,
+    pf: &PoseFit,
+    fitted: &[Vec3],
+    cfg: &FitConfig,
+    job: &Job,
+) -> Result<BackToRest> {
+    let rig = reference.require_rig()?;
+    let rl = reference.require_landmarks()?;
+    let pose = refine::refine(
+        rig,
+        &reference.mesh.positions,
+        fitted,
+        &pf.pose,
+        &pf.markers,
+        &cfg.refine,
+        &cfg.skeleton,
+        job,
+    )?;
+    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
+    let mut rest = unpose::unpose(rig, fitted, &pose);
+    blends::relax(
+        rig,
+        &rest_ref,
+        &reference.mesh.edges(),
+        &mut rest,
+        &cfg.blends,
+    );
+    let feet = feet_vertices(rl);
+    let ground = unpose::ground_height(&rest_ref, &feet);
+    unpose::stand_on(&mut rest, &feet, ground);
+    // The normalized body's own joints, from the regressor learned on the reference (the
+    // fitted skeleton's stretches only approximate where its joints are).
+    let joints = regressor.apply(&rest);
+    Ok(BackToRest { pose, rest, joints })
 }
 
 /// Reference vertices of the heel and toe landmarks (the feet a body stands on).
