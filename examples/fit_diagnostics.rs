@@ -45,6 +45,8 @@ fn config() -> FitConfig {
     c.refine.surface_weight = env("SURFACE_WEIGHT", c.refine.surface_weight);
     c.refine.sweeps = env("REFINE_SWEEPS", c.refine.sweeps as f64) as usize;
     c.blends.enabled = env("BLENDS", 1.0) > 0.0;
+    c.refine.joint = env("JOINT", 1.0) > 0.0;
+    c.refine.solve.iterations = env("GN_ITERATIONS", c.refine.solve.iterations as f64) as usize;
     c
 }
 
@@ -202,6 +204,9 @@ fn series(a: &[String]) -> Result<()> {
     let dir = Path::new(&a[1]);
     let oracle = a.get(2).is_some_and(|s| s == "oracle");
     let cfg = config();
+    let rig = reference.require_rig()?;
+    let dom = rig.skin.dominant();
+    let mut per_bone = vec![(0.0, 0usize); rig.skeleton.bone_count()];
     let (mut spread, mut vs0) = (Vec::new(), Vec::new());
     for body in 0..4 {
         let rests: Vec<Vec<Vec3>> = (0..6)
@@ -230,6 +235,12 @@ fn series(a: &[String]) -> Result<()> {
             .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / 6.0)
             .collect();
         let sp: Vec<f64> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
+        for (i, d) in sp.iter().enumerate() {
+            if let Some(b) = dom[i % n] {
+                per_bone[b as usize].0 += d;
+                per_bone[b as usize].1 += 1;
+            }
+        }
         let v0: Vec<f64> = rests[1..]
             .iter()
             .flat_map(|r| dist_mm(r, &rests[0]))
@@ -240,6 +251,19 @@ fn series(a: &[String]) -> Result<()> {
         );
         spread.extend(sp);
         vs0.extend(v0);
+    }
+    let total: f64 = spread.iter().sum();
+    let mut order: Vec<usize> = (0..per_bone.len()).collect();
+    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
+    for &b in order.iter().take(10) {
+        let (s, c) = per_bone[b];
+        println!(
+            "  {:12} {:5.1}% of the spread, mean {:5.2} mm over {} vertices",
+            rig.skeleton.bones()[b].name,
+            100.0 * s / total,
+            s / c.max(1) as f64,
+            c / 24
+        );
     }
     let ((m, p), (m0, p0)) = (stats(spread), stats(vs0));
     println!("all: spread {m:.2} (p95 {p:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");

@@ -15,6 +15,7 @@ pub mod blends;
 pub mod confidence;
 pub mod markers;
 pub mod mesh_fit;
+pub mod pose_solve;
 pub mod powell;
 pub mod refine;
 pub mod relax;

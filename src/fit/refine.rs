@@ -30,8 +30,13 @@ pub struct RefineConfig {
     /// 40: 3.92 / 4.04 / 5.05 mm from a posed body's result to its unposed one's); the
     /// landmarks only keep a part the mesh fit could not follow from going astray.
     pub surface_weight: Real,
-    /// Sweeps of the skeleton fitter.
+    /// Sweeps of the skeleton fitter (when not `joint`).
     pub sweeps: usize,
+    /// Every bone at once by Gauss-Newton ([`super::pose_solve`]) instead of Powell's method
+    /// bone by bone.
+    pub joint: bool,
+    /// Settings of the joint solve.
+    pub solve: super::pose_solve::SolveConfig,
 }
 
 impl Default for RefineConfig {
@@ -41,6 +46,8 @@ impl Default for RefineConfig {
             max_markers: 1500,
             surface_weight: 4000.0,
             sweeps: 8,
+            joint: true,
+            solve: super::pose_solve::SolveConfig::default(),
         }
     }
 }
@@ -140,6 +147,12 @@ pub fn refine(
     let mut start = pose.clone();
     for bp in &mut start.bones {
         bp.stretch = 1.0;
+    }
+    if cfg.joint {
+        job.check()?;
+        return Ok(super::pose_solve::solve(
+            rig, rest, &all, &start, &cfg.solve,
+        ));
     }
     let cfg = SkeletonFitConfig {
         sweeps: cfg.sweeps,

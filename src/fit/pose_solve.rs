@@ -1,0 +1,372 @@
+//! The pose of every bone at once, by damped Gauss-Newton (Levenberg-Marquardt), for the pose
+//! refinement ([`super::refine`]).
+//!
+//! The skeleton fit ([`super::skeleton`]) fits one bone at a time with Powell's method, top
+//! down, as the thesis does: right for a first pose from a few landmarks, but a coordinate
+//! descent over 53 coupled bones. Against the whole fitted surface it had not settled after its
+//! 8 sweeps: with the exact correspondence (the pose series in the reference's own topology),
+//! one body's six poses came back 2.62 mm apart on average, and 1.77 mm once Powell was given
+//! 30 sweeps (1.3 s a body). Solving all bones together reaches that minimum in a few
+//! iterations, because the Jacobian of linear blend skinning is known in closed form: a small
+//! rotation `d` of bone `b` about its head `p_b` moves a vertex's part carried by `b`'s subtree,
+//! `y`, by `d x (y - p_b)`.
+//!
+//! The objective is the skeleton fit's own (each marker's smoothed distance, eq. 3.9, times its
+//! weight), minimized by reweighted least squares; bones keep their stretch; the roots also
+//! move and scale. Like Powell's per-step penalties, the damping only limits each step.
+
+use super::markers::Marker;
+use crate::geom::{Mat3, Quat, Real, Vec3, transform_point};
+use crate::rig::{Pose, Rig};
+use nalgebra as na;
+use rayon::prelude::*;
+
+/// Settings of [`solve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveConfig {
+    /// Most Gauss-Newton iterations.
+    pub iterations: usize,
+    /// Stop once an iteration lowers the objective by less than this fraction.
+    pub min_improvement: Real,
+}
+
+impl Default for SolveConfig {
+    fn default() -> Self {
+        SolveConfig {
+            iterations: 30,
+            min_improvement: 1e-5,
+        }
+    }
+}
+
+/// Smoothing length of the marker distance (m), as in the skeleton fit.
+const SMOOTHING: Real = 1e-3;
+
+/// Each bone and its ancestors, the bone first.
+fn chains(rig: &Rig) -> Vec<Vec<usize>> {
+    let bones = rig.skeleton.bones();
+    (0..bones.len())
+        .map(|b| {
+            let mut c = vec![b];
+            while let Some(p) = bones[*c.last().unwrap_or(&b)].parent {
+                c.push(p);
+            }
+            c
+        })
+        .collect()
+}
+
+fn rotation_of(m: &na::Matrix4<Real>) -> Mat3 {
+    let mut r: Mat3 = m.fixed_view::<3, 3>(0, 0).into_owned();
+    for mut c in r.column_iter_mut() {
+        let n = c.norm();
+        if n > 0.0 {
+            c /= n;
+        }
+    }
+    r
+}
+
+fn skew(u: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -u.z, u.y, u.z, 0.0, -u.x, -u.y, u.x, 0.0)
+}
+
+/// The objective: every marker's smoothed distance times its weight.
+fn evaluate(rig: &Rig, rest: &[Vec3], markers: &[Marker], pose: &Pose) -> Real {
+    let posed = rig.skeleton.posed(pose);
+    markers
+        .par_iter()
+        .map(|m| {
+            let x = position(rig, rest, m, &posed.skin);
+            let d2 = (x - m.target).norm_squared();
+            m.weight * ((d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING)
+        })
+        .sum()
+}
+
+fn position(rig: &Rig, rest: &[Vec3], m: &Marker, skin: &[na::Matrix4<Real>]) -> Vec3 {
+    let mut p = Vec3::zeros();
+    for &(v, w) in &m.verts {
+        let (js, ws) = rig.skin.influences(v as usize);
+        for (&j, &wj) in js.iter().zip(ws) {
+            p += transform_point(&skin[j as usize], &rest[v as usize]) * (wj * w);
+        }
+    }
+    p
+}
+
+/// `start` refined so that `rig` (bind-space `rest`) best meets `markers`, every bone turning
+/// together, stretches kept.
+pub fn solve(
+    rig: &Rig,
+    rest: &[Vec3],
+    markers: &[Marker],
+    start: &Pose,
+    cfg: &SolveConfig,
+) -> Pose {
+    let sk = &rig.skeleton;
+    let nb = sk.bone_count();
+    let roots: Vec<usize> = (0..nb)
+        .filter(|&b| sk.bones()[b].parent.is_none())
+        .collect();
+    // Unknowns: a world rotation per bone, then per root a translation and a log-scale.
+    let n = 3 * nb + 4 * roots.len();
+    let root_slot = |r: usize| 3 * nb + 4 * roots.iter().position(|&x| x == r).unwrap_or(0);
+    let chain = chains(rig);
+    let mut pose = start.clone();
+    let mut energy = evaluate(rig, rest, markers, &pose);
+    let mut mu = 1e-3;
+    for _ in 0..cfg.iterations {
+        let posed = sk.posed(&pose);
+        let heads = posed.heads();
+        // Normal equations, accumulated marker by marker.
+        let (h, g) = markers
+            .par_iter()
+            .fold(
+                || {
+                    (
+                        na::DMatrix::<Real>::zeros(n, n),
+                        na::DVector::<Real>::zeros(n),
+                    )
+                },
+                |(mut h, mut g), m| {
+                    // u[b]: the marker's part carried by b's subtree, about b's head.
+                    let mut u: Vec<(usize, Vec3)> = Vec::new();
+                    let mut x = Vec3::zeros();
+                    for &(v, w) in &m.verts {
+                        let (js, ws) = rig.skin.influences(v as usize);
+                        for (&j, &wj) in js.iter().zip(ws) {
+                            let y = transform_point(&posed.skin[j as usize], &rest[v as usize]);
+                            let k = wj * w;
+                            x += y * k;
+                            for &b in &chain[j as usize] {
+                                let d = (y - heads[b]) * k;
+                                match u.iter_mut().find(|e| e.0 == b) {
+                                    Some(e) => e.1 += d,
+                                    None => u.push((b, d)),
+                                }
+                            }
+                        }
+                    }
+                    let r = x - m.target;
+                    let c = m.weight / (2.0 * (r.norm_squared() + SMOOTHING * SMOOTHING).sqrt());
+                    // Jacobian blocks (3 x k): rotations -skew(u), root translation I,
+                    // root log-scale (x - p_root) restricted to the root's subtree (= u_root).
+                    let mut blocks: Vec<(usize, na::Matrix3xX<Real>)> = Vec::new();
+                    for (b, ub) in &u {
+                        blocks.push((
+                            3 * b,
+                            na::Matrix3xX::from_column_slice((-skew(ub)).as_slice()),
+                        ));
+                        if sk.bones()[*b].parent.is_none() {
+                            let s = root_slot(*b);
+                            let mut t = na::Matrix3xX::<Real>::zeros(4);
+                            t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+                            t.set_column(3, ub);
+                            blocks.push((s, t));
+                        }
+                    }
+                    for (i, (oi, ji)) in blocks.iter().enumerate() {
+                        let jtr = ji.transpose() * r * c;
+                        for (k, v) in jtr.iter().enumerate() {
+                            g[oi + k] += v;
+                        }
+                        for (k, (oj, jj)) in blocks.iter().enumerate().skip(i) {
+                            let blk = ji.transpose() * jj * c;
+                            for a in 0..blk.nrows() {
+                                for b in 0..blk.ncols() {
+                                    h[(oi + a, oj + b)] += blk[(a, b)];
+                                    if k != i {
+                                        h[(oj + b, oi + a)] += blk[(a, b)];
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    (h, g)
+                },
+            )
+            .reduce(
+                || {
+                    (
+                        na::DMatrix::<Real>::zeros(n, n),
+                        na::DVector::<Real>::zeros(n),
+                    )
+                },
+                |(a, b), (c, d)| (a + c, b + d),
+            );
+        let mut accepted = false;
+        for _ in 0..8 {
+            let mut a = h.clone();
+            for i in 0..n {
+                a[(i, i)] += mu * (h[(i, i)] + 1e-9);
+            }
+            let Some(ch) = a.cholesky() else {
+                mu *= 10.0;
+                continue;
+            };
+            let step = ch.solve(&(-&g));
+            let trial = apply(rig, &posed, &pose, &step, &roots, root_slot);
+            let e = evaluate(rig, rest, markers, &trial);
+            if e < energy {
+                let gain = (energy - e) / energy.max(1e-300);
+                pose = trial;
+                energy = e;
+                mu = (mu / 3.0).max(1e-9);
+                accepted = gain >= cfg.min_improvement;
+                break;
+            }
+            mu *= 4.0;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    pose
+}
+
+/// The pose moved by `step` (world rotations per bone, root translation and log-scale).
+fn apply(
+    rig: &Rig,
+    posed: &crate::rig::PosedSkeleton,
+    pose: &Pose,
+    step: &na::DVector<Real>,
+    roots: &[usize],
+    root_slot: impl Fn(usize) -> usize,
+) -> Pose {
+    let sk = &rig.skeleton;
+    let frame = rotation_of(sk.frame());
+    let frame_lin: Mat3 = sk.frame().fixed_view::<3, 3>(0, 0).into_owned();
+    let frame_inv = frame_lin.try_inverse().unwrap_or_else(Mat3::identity);
+    let mut out = pose.clone();
+    for b in 0..sk.bone_count() {
+        let d = Vec3::new(step[3 * b], step[3 * b + 1], step[3 * b + 2]);
+        let wp = match sk.bones()[b].parent {
+            Some(p) => rotation_of(&posed.world[p]),
+            None => frame,
+        };
+        let local = wp.transpose() * d;
+        out.rotate(b, &Quat::from_scaled_axis(local));
+    }
+    for &r in roots {
+        let s = root_slot(r);
+        let t = Vec3::new(step[s], step[s + 1], step[s + 2]);
+        out.bones[r].translation += frame_inv * t;
+        out.bones[r].scale *= step[s + 3].exp();
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Mat4;
+    use crate::rig::{Bone, Skeleton, SkinWeights, Transform};
+
+    /// A root with a three-bone limb along x, vertices around the limb blended between
+    /// neighbouring bones near each joint, and a few torso vertices on the root.
+    fn limb() -> (Rig, Vec<Vec3>) {
+        let bone = |n: &str, p: Option<usize>, x: f64| Bone {
+            name: n.into(),
+            parent: p,
+            rest: Transform::from_translation(Vec3::new(x, 0.0, 0.0)),
+        };
+        let sk = Skeleton::new(
+            vec![
+                bone("root", None, 0.0),
+                bone("a", Some(0), 0.2),
+                bone("b", Some(1), 0.5),
+                bone("c", Some(2), 0.4),
+            ],
+            Mat4::identity(),
+            None,
+        )
+        .unwrap();
+        let mut rest = Vec::new();
+        let mut rows = Vec::new();
+        for i in 0..=44 {
+            let x = 0.2 + i as f64 * 0.025;
+            for k in 0..6 {
+                let t = k as f64 * std::f64::consts::TAU / 6.0;
+                rest.push(Vec3::new(x, 0.06 * t.cos(), 0.05 * t.sin()));
+                // Blend over 5 cm either side of the joints at x = 0.7 and 1.1.
+                let w = |j: f64| ((x - j) / 0.1 + 0.5).clamp(0.0, 1.0);
+                let (wb, wc) = (w(0.7), w(1.1));
+                rows.push(vec![(1u16, 1.0 - wb), (2, wb * (1.0 - wc)), (3, wb * wc)]);
+            }
+        }
+        for p in [
+            Vec3::new(0.0, 0.3, 0.1),
+            Vec3::new(0.05, -0.3, -0.1),
+            Vec3::new(-0.1, 0.0, 0.2),
+        ] {
+            rest.push(p);
+            rows.push(vec![(0, 1.0)]);
+        }
+        let (skin, _) = SkinWeights::from_influences(rows);
+        (Rig::new(sk, skin).unwrap(), rest)
+    }
+
+    #[test]
+    fn recovers_every_bone_of_a_blended_limb_at_once() {
+        let (rig, rest) = limb();
+        let mut truth = Pose::rest(&rig.skeleton);
+        let q = |x: f64, y: f64, z: f64| Quat::from_scaled_axis(Vec3::new(x, y, z));
+        truth.rotate(0, &q(0.1, -0.2, 0.05));
+        truth.translate(0, &Vec3::new(0.1, -0.05, 0.2));
+        truth.bones[0].scale *= 1.1;
+        truth.rotate(1, &q(0.3, 0.1, 0.5));
+        truth.rotate(2, &q(-0.2, 0.4, 0.6));
+        truth.rotate(3, &q(0.5, 0.0, -0.3));
+        let target = rig.deform(&rest, &truth);
+        let markers: Vec<Marker> = target
+            .iter()
+            .enumerate()
+            .map(|(v, p)| Marker {
+                name: String::new(),
+                verts: vec![(v as u32, 1.0)],
+                target: *p,
+                weight: 1.0,
+                core: false,
+            })
+            .collect();
+        let got = solve(
+            &rig,
+            &rest,
+            &markers,
+            &Pose::rest(&rig.skeleton),
+            &SolveConfig::default(),
+        );
+        let worst = rig
+            .deform(&rest, &got)
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-5, "worst vertex {worst} m");
+        // The limb's twist is seen by the off-axis vertices: the rotations themselves come back.
+        for b in 1..4 {
+            let angle = got.bones[b].rotation.angle_to(&truth.bones[b].rotation);
+            assert!(angle < 1e-4, "bone {b}: {angle} rad");
+        }
+    }
+
+    #[test]
+    fn a_pose_that_already_fits_is_kept() {
+        let (rig, rest) = limb();
+        let pose = Pose::rest(&rig.skeleton);
+        let markers: Vec<Marker> = rest
+            .iter()
+            .enumerate()
+            .map(|(v, p)| Marker {
+                name: String::new(),
+                verts: vec![(v as u32, 1.0)],
+                target: *p,
+                weight: 1.0,
+                core: false,
+            })
+            .collect();
+        let got = solve(&rig, &rest, &markers, &pose, &SolveConfig::default());
+        assert_eq!(got, pose);
+    }
+}
