@@ -214,9 +214,10 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
 }
 
 /// [`save`], storing a GLB's external images as `images` says: embedded, copied beside the
-/// output under their file names ([`glb::ImagePolicy::Copy`], also an OBJ's textures), or
-/// referenced by the URI they came with. Embedded images always stay embedded in a GLB (an
-/// OBJ's `.mtl` needs files: they are written beside it).
+/// output under their file names ([`glb::ImagePolicy::Copy`], also an OBJ's textures; an
+/// image already there with the same bytes is not written again), or referenced by the URI
+/// they came with. Embedded images always stay embedded in a GLB (an OBJ's `.mtl` needs
+/// files: they are written beside it whatever `images` says).
 ///
 /// # Errors
 /// As [`save`].
@@ -253,7 +254,8 @@ pub fn save_with(model: &Model, path: impl AsRef<Path>, images: glb::ImagePolicy
 }
 
 /// Writes the look's external images (with `all`, every image) beside `out` under their
-/// file names, skipping a file that is already the source.
+/// file names, skipping a file that already holds the same bytes (the source itself, when
+/// writing beside it, or the copy an earlier body of a batch wrote).
 fn copy_images(model: &Model, out: &Path, all: bool) -> Result<()> {
     let Some(look) = &model.look else {
         return Ok(());
@@ -266,13 +268,11 @@ fn copy_images(model: &Model, out: &Path, all: bool) -> Result<()> {
             None => continue,
         };
         let dst = dir.join(&name);
-        if let crate::model::ImageSource::External { path: src, .. } = &p.source
-            && std::fs::canonicalize(src).ok() == std::fs::canonicalize(&dst).ok()
-            && dst.exists()
-        {
-            continue;
+        let same = std::fs::metadata(&dst).is_ok_and(|m| m.len() == p.bytes.len() as u64)
+            && std::fs::read(&dst).is_ok_and(|b| b == *p.bytes);
+        if !same {
+            write_atomic(&dst, &p.bytes)?;
         }
-        write_atomic(&dst, &p.bytes)?;
     }
     Ok(())
 }

@@ -27,4 +27,5 @@ mod write;
 pub use look::ImagePolicy;
 pub use read::{parse, read};
 pub(crate) use read::{parse_embedded, read_confined};
+pub(crate) use write::to_bytes_remembering_images;
 pub use write::{to_bytes, to_bytes_with};

@@ -42,7 +42,10 @@ pub(super) fn to_bytes(db: &Database) -> Result<Vec<u8>> {
         "reference.triangles",
         Tensor::u32s(vec![reference.mesh.triangles.len(), 3], &tri),
     );
-    put("reference.glb", Tensor::u8s(glb::to_bytes(reference)?));
+    put(
+        "reference.glb",
+        Tensor::u8s(glb::to_bytes_remembering_images(reference)?),
+    );
     let rig = reference.require_rig()?;
     let (mut joints, mut weights) = (Vec::with_capacity(4 * v), Vec::with_capacity(4 * v));
     for i in 0..rig.skin.vertex_count() {

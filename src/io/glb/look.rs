@@ -53,6 +53,14 @@ pub(super) fn read(
         let name = img.name().map(str::to_string);
         let picture = match img.source() {
             gltf::image::Source::View { view, mime_type } => {
+                // A database's reference keeps where an external image came from (see
+                // [`write`]), so bodies made from it can copy or reference it again.
+                let origin = img
+                    .extras()
+                    .as_ref()
+                    .filter(|_| base.is_none())
+                    .and_then(|r| serde_json::from_str::<Value>(r.get()).ok())
+                    .and_then(|v| v.get(ORIGIN_KEY)?.as_str().map(str::to_string));
                 let data = buffers
                     .get(view.buffer().index())
                     .and_then(|b| b.get(view.offset()..view.offset().checked_add(view.length())?));
@@ -68,7 +76,13 @@ pub(super) fn read(
                     name,
                     mime: mime_type.to_string(),
                     bytes: Arc::new(data.to_vec()),
-                    source: ImageSource::Embedded,
+                    source: match origin {
+                        Some(uri) => ImageSource::External {
+                            path: std::path::PathBuf::from(uri_file_name(&uri)),
+                            uri,
+                        },
+                        None => ImageSource::Embedded,
+                    },
                 }
             }
             gltf::image::Source::Uri { uri, mime_type } => {
@@ -92,6 +106,16 @@ pub(super) fn read(
         look.images.push(picture);
     }
     Ok(Some(look))
+}
+
+/// The image `extras` key under which a database's reference records an embedded image's
+/// original URI.
+const ORIGIN_KEY: &str = "populace_uri";
+
+/// The file name at the end of a URI (percent-decoded when it can be).
+fn uri_file_name(uri: &str) -> String {
+    let last = uri.rsplit('/').next().unwrap_or(uri);
+    super::buffers::percent_decode(last).unwrap_or_else(|| last.to_string())
 }
 
 /// Extensions of materials and textures, kept with the look (mesh and geometry extensions
@@ -183,6 +207,44 @@ pub enum ImagePolicy {
     Reference,
 }
 
+impl ImagePolicy {
+    /// The three policies by their names (`copy`, `embed`, `reference`), as the CLI's
+    /// `--images`, the workstation's `images` command and the scripts' `images` option
+    /// spell them.
+    pub const NAMES: [(&'static str, ImagePolicy); 3] = [
+        ("copy", ImagePolicy::Copy),
+        ("embed", ImagePolicy::Embed),
+        ("reference", ImagePolicy::Reference),
+    ];
+
+    /// The policy named `name` (see [`ImagePolicy::NAMES`]).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming `what` (the option or command) and the three names.
+    pub fn parse(name: &str, what: &str) -> Result<ImagePolicy> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, p)| *p)
+            .ok_or_else(|| {
+                Error::invalid(
+                    what,
+                    format!("{name:?} is not an image policy"),
+                    "use copy (external images beside the output), embed (inside the GLB) or reference (the URI they came with)",
+                )
+            })
+    }
+
+    /// The policy's name (see [`ImagePolicy::NAMES`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            ImagePolicy::Copy => "copy",
+            ImagePolicy::Embed => "embed",
+            ImagePolicy::Reference => "reference",
+        }
+    }
+}
+
 /// The file name an external image is written or copied under, beside the output.
 pub fn copied_name(p: &Picture) -> Option<String> {
     match &p.source {
@@ -231,10 +293,14 @@ pub fn file_name(p: &Picture, i: usize) -> String {
 }
 
 /// The look's JSON lists (`materials`, `textures`, `samplers`, `images`) and extensions, with
-/// image bytes appended through `view` (bytes -> buffer view index).
+/// image bytes appended through `view` (bytes -> buffer view index). With `origin`, an
+/// external image embedded keeps its URI in the image's `extras` (the database's reference
+/// does: read back from the database, the image is external again, with the database's
+/// bytes).
 pub(super) fn write(
     look: &Look,
     policy: ImagePolicy,
+    origin: bool,
     view: &mut dyn FnMut(&[u8]) -> usize,
 ) -> Vec<(&'static str, Value)> {
     let mut images = Vec::new();
@@ -244,6 +310,11 @@ pub(super) fn write(
             (ImageSource::External { .. }, ImagePolicy::Copy) => {
                 let name = copied_name(p).unwrap_or_else(|| "texture.png".into());
                 json!({ "uri": percent_encode(&name) })
+            }
+            (ImageSource::External { uri, .. }, ImagePolicy::Embed) if origin => {
+                let mut origin = serde_json::Map::new();
+                origin.insert(ORIGIN_KEY.into(), json!(uri));
+                json!({ "bufferView": view(&p.bytes), "mimeType": p.mime, "extras": origin })
             }
             _ => json!({ "bufferView": view(&p.bytes), "mimeType": p.mime }),
         };
@@ -290,5 +361,17 @@ mod tests {
         assert_eq!(percent_encode("skin tex.png"), "skin%20tex.png");
         assert!(is_look_extension("KHR_texture_transform"));
         assert!(!is_look_extension("KHR_draco_mesh_compression"));
+    }
+
+    #[test]
+    fn policies_read_back_by_name() {
+        for (n, p) in ImagePolicy::NAMES {
+            assert_eq!(ImagePolicy::parse(n, "--images").unwrap(), p);
+            assert_eq!(p.name(), n);
+        }
+        let e = ImagePolicy::parse("inline", "--images")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--images") && e.contains("\"inline\""), "{e}");
     }
 }

@@ -178,6 +178,20 @@ pub fn to_bytes(model: &Model) -> Result<Vec<u8>> {
 /// [`Error::Invalid`] when the model has more than 65,535 bones or vertices whose counts do
 /// not match its skin, morph targets or layout.
 pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
+    write_glb(model, images, false)
+}
+
+/// The GLB bytes of a database's reference: every image embedded, an external one with its
+/// URI in the image's `extras`, so a body made from the database can copy or reference it
+/// as one made from the reference file would ([`crate::io::save_with`]).
+///
+/// # Errors
+/// As [`to_bytes_with`].
+pub(crate) fn to_bytes_remembering_images(model: &Model) -> Result<Vec<u8>> {
+    write_glb(model, ImagePolicy::Embed, true)
+}
+
+fn write_glb(model: &Model, images: ImagePolicy, origin: bool) -> Result<Vec<u8>> {
     let mesh = &model.mesh;
     model.check_layout().map_err(|e| {
         Error::invalid(
@@ -445,7 +459,7 @@ pub fn to_bytes_with(model: &Model, images: ImagePolicy) -> Result<Vec<u8>> {
     let look_lists = match &model.look {
         Some(lk) => {
             let mut embed = |bytes: &[u8]| bin.view(bytes, None);
-            look::write(lk, images, &mut embed)
+            look::write(lk, images, origin, &mut embed)
         }
         None => Vec::new(),
     };
