@@ -10,7 +10,7 @@
 //! undo                 rule min-std 0.7     threshold 0.95       normalize all
 //! analyze
 //! map                  ga stature body_003  save                 export out/a.glb
-//! batch                clear-batch          help
+//! batch                clear-batch          images embed         help
 //! lm body_003 set l_elbow 4127                  lm body_003 set l_elbow 0.31 1.12 -0.05
 //! lm body_003 rename l_elbow r_elbow            lm body_003 delete l_elbow
 //! lm body_003 detect                            lm body_003 save
@@ -87,6 +87,8 @@ pub enum Command {
     /// Move the selection rule's value by this many steps towards keeping more components
     /// (negative: fewer); see [`crate::session::selection::nudge`].
     NudgeSelection(i32),
+    /// How exports, saves and the batch store a textured body's external images.
+    SetImages(crate::io::glb::ImagePolicy),
     /// Start slow work ([`Session::apply`] returns it as [`Effect::Spawn`]).
     Run(Task),
     /// Progress of running work.
@@ -157,6 +159,7 @@ impl fmt::Display for Command {
             Command::SetThreshold(t) => write!(f, "threshold {t:.3}"),
             Command::SetRule(r) => f.write_str(&crate::session::selection::text(r)),
             Command::NudgeSelection(d) => write!(f, "nudge selection {d}"),
+            Command::SetImages(p) => write!(f, "images {}", p.name()),
             Command::Run(t) => f.write_str(&parse::task_text(t)),
             Command::Progress(t, p) => {
                 write!(f, "# {}: {}/{} {}", t.title(), p.done, p.total, p.message)
@@ -240,6 +243,17 @@ impl Session {
             Command::SetRule(rule) => self.set_rule(rule)?,
             Command::NudgeSelection(d) => {
                 self.set_rule(crate::session::selection::nudge(self.selection, d))?;
+            }
+            Command::SetImages(p) => {
+                self.images = p;
+                self.info(format!(
+                    "textured bodies are written with their external images {}",
+                    match p {
+                        crate::io::glb::ImagePolicy::Copy => "copied beside them",
+                        crate::io::glb::ImagePolicy::Embed => "embedded",
+                        crate::io::glb::ImagePolicy::Reference => "referenced by their URIs",
+                    }
+                ));
             }
             Command::Run(task) => {
                 if let Task::MapGa { parameter, .. } = &task {

@@ -145,6 +145,9 @@ pub struct Session {
     pub(crate) log: Vec<LogLine>,
     pub(crate) revision: u64,
     pub(crate) exports: usize,
+    /// How exports, saved normalized models and the batch store a textured body's external
+    /// images (`images copy|embed|reference`; copy by default, as the CLI's `--images`).
+    pub(crate) images: crate::io::glb::ImagePolicy,
     /// Bumped each time a database with new components is installed (an analysis, an opened
     /// file): work computed on an older one (a GA, a constrained mapping) is dropped when it
     /// finishes, rather than applied to components it was not computed for.
@@ -175,10 +178,16 @@ impl Session {
             log: Vec::new(),
             revision: 0,
             exports: 0,
+            images: crate::io::glb::ImagePolicy::Copy,
             pca_generation: 0,
             unsaved_marks: Default::default(),
             conventions: Default::default(),
         }
+    }
+
+    /// How the session's writes store a textured body's external images.
+    pub fn images(&self) -> crate::io::glb::ImagePolicy {
+        self.images
     }
 
     /// The project folder (outputs go to `normalized/`, `export/`, `batch/` under it).

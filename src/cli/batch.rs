@@ -53,6 +53,10 @@ pub struct BatchArgs {
     /// Output format of the bodies.
     #[arg(long, default_value = "glb", value_parser = ["glb", "obj", "x3d"])]
     format: String,
+    /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+    /// referenced by the URI they came with (embedded images always stay embedded).
+    #[arg(long, value_enum, default_value = "copy")]
+    images: super::models::ImagesArg,
     /// Map annotations with the RBF network instead of the database's best mapping (the
     /// one with the smallest leave-one-out error `populace map` reports).
     #[arg(long)]
@@ -224,7 +228,7 @@ pub fn run(args: &BatchArgs) -> Outcome {
                     let status = if complete(&path) {
                         Ok("kept")
                     } else {
-                        synth.synthesize(&p.y, &m.name).and_then(|body| io::save(&body, &path)).map(|_| "made")
+                        synth.synthesize(&p.y, &m.name).and_then(|body| io::save_with(&body, &path, args.images.policy())).map(|_| "made")
                     };
                     match status {
                         Ok(s) => json!({

@@ -4,10 +4,12 @@ use super::{Outcome, out};
 use populace::io;
 use std::path::Path;
 
-/// How `convert` stores a textured model's external images.
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+/// How a command that writes models stores a textured model's external images (`--images`
+/// of `convert`, `normalize`, `synthesize` and `batch`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
 pub enum ImagesArg {
     /// Copy each beside the output, named by its file name.
+    #[default]
     Copy,
     /// Put each inside the GLB.
     Embed,
@@ -15,16 +17,22 @@ pub enum ImagesArg {
     Reference,
 }
 
+impl ImagesArg {
+    /// The library's policy.
+    pub fn policy(self) -> io::glb::ImagePolicy {
+        match self {
+            ImagesArg::Copy => io::glb::ImagePolicy::Copy,
+            ImagesArg::Embed => io::glb::ImagePolicy::Embed,
+            ImagesArg::Reference => io::glb::ImagePolicy::Reference,
+        }
+    }
+}
+
 /// `populace convert IN OUT [--images copy|embed|reference]`.
 pub fn convert(input: &Path, output: &Path, images: ImagesArg) -> Outcome {
     io::format_of(output)?;
     let model = io::load(input)?;
-    let policy = match images {
-        ImagesArg::Copy => io::glb::ImagePolicy::Copy,
-        ImagesArg::Embed => io::glb::ImagePolicy::Embed,
-        ImagesArg::Reference => io::glb::ImagePolicy::Reference,
-    };
-    io::save_with(&model, output, policy)?;
+    io::save_with(&model, output, images.policy())?;
     out(&format!(
         "wrote {} ({} vertices, {} faces{})\n",
         output.display(),

@@ -32,6 +32,10 @@ pub struct NormalizeArgs {
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
     fitted: bool,
+    /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+    /// referenced by the URI they came with (embedded images always stay embedded).
+    #[arg(long, value_enum, default_value = "copy")]
+    images: super::models::ImagesArg,
     /// Print the reports as JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -199,11 +203,12 @@ fn one(
         .normalize(&example, cfg, &Job::silent())
         .with_context(|| format!("normalizing {}", path.display()))?;
     let model = n.model(reference)?;
-    io::save(&model, args.out.join(format!("{}.glb", n.name)))?;
+    let images = args.images.policy();
+    io::save_with(&model, args.out.join(format!("{}.glb", n.name)), images)?;
     if args.obj {
         let mut m = model.clone();
         m.landmarks = None;
-        io::save(&m, args.out.join(format!("{}.obj", n.name)))?;
+        io::save_with(&m, args.out.join(format!("{}.obj", n.name)), images)?;
     }
     if args.fitted {
         let m = populace::Model::new(

@@ -43,6 +43,10 @@ pub struct SynthArgs {
     /// component (scaled by its standard deviation), rigged and animated.
     #[arg(long, conflicts_with_all = ["params", "y"])]
     shape_space: bool,
+    /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+    /// referenced by the URI they came with (embedded images always stay embedded).
+    #[arg(long, value_enum, default_value = "copy")]
+    images: super::models::ImagesArg,
     /// Output model (.glb rigged with every clip of the reference, .obj, .x3d).
     output: PathBuf,
 }
@@ -55,7 +59,7 @@ pub fn run(args: &SynthArgs) -> Outcome {
     let name = io::model_name(&args.output);
     if args.shape_space {
         let m = synth.shape_space_model(&name)?;
-        io::save(&m, &args.output)?;
+        io::save_with(&m, &args.output, args.images.policy())?;
         return out(&format!(
             "wrote {} (mean body + {} morph targets, one sigma each)\n",
             args.output.display(),
@@ -103,7 +107,7 @@ pub fn run(args: &SynthArgs) -> Outcome {
         placed.y
     };
     let m = synth.synthesize(&y, &name)?;
-    io::save(&m, &args.output)?;
+    io::save_with(&m, &args.output, args.images.policy())?;
     let meas = pipeline::measurement_map(&synth, &y);
     let _ = writeln!(
         text,

@@ -28,6 +28,8 @@ commands (the keys build the same ones):
   save               write the database and the normalized models
   export [PATH]      write the body as a rigged GLB (default export/body_NNN.glb)
   batch              write the queued bodies to batch/
+  images copy|embed|reference   how export, save and batch store the external
+                     images of a textured body (default copy; as --images)
   lm EX set NAME V   landmark NAME of example EX to vertex V (or X Y Z: nearest)
   lm EX rename A B / lm EX delete NAME   a landmark or contour of EX
   lm EX detect       place EX's landmarks and contours automatically
@@ -159,6 +161,19 @@ pub(super) fn parse(line: &str, s: &Session) -> Result<Command> {
         "save" => Command::Run(Task::Save),
         "export" => Command::Run(Task::Export(w.next().map(PathBuf::from))),
         "batch" => Command::Run(Task::Batch),
+        "images" => {
+            let name = w.next().ok_or_else(|| {
+                bad(
+                    line,
+                    "the policy is missing",
+                    "e.g. `images embed` (copy, embed or reference)",
+                )
+            })?;
+            Command::SetImages(crate::io::glb::ImagePolicy::parse(
+                name,
+                &format!("command {line:?}"),
+            )?)
+        }
         "lm" => landmark(line, &mut w, s)?,
         "help" | "?" => Command::Help,
         other => {

@@ -25,6 +25,9 @@ fn text_forms_round_trip_without_a_database() {
         "save",
         "export out/a.glb",
         "batch",
+        "images embed",
+        "images reference",
+        "images copy",
         "help",
     ] {
         let c = Command::parse(line, &s).unwrap_or_else(|e| panic!("{line}: {e}"));
@@ -43,6 +46,18 @@ fn bad_lines_say_what_is_wrong() {
     // Parameters need a database to name them.
     assert!(msg("set stature 180").contains("no database"));
     assert!(msg("normalize body_9").contains("no example named"));
+    assert!(msg("images").contains("the policy is missing"));
+    assert!(msg("images inline").contains("\"inline\" is not an image policy"));
+}
+
+#[test]
+fn the_image_policy_is_a_session_setting() {
+    let mut s = Session::empty("/tmp");
+    assert_eq!(s.images(), crate::io::glb::ImagePolicy::Copy, "as --images");
+    let c = Command::parse("images embed", &s).unwrap();
+    s.apply(c).unwrap();
+    assert_eq!(s.images(), crate::io::glb::ImagePolicy::Embed);
+    assert!(s.log().last().unwrap().text.contains("embedded"));
 }
 
 #[test]

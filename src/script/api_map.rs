@@ -245,6 +245,13 @@ fn batch_export(
     let mut o = Opts::new(opts, "batch_export");
     let format = o.string("format")?.unwrap_or_else(|| "glb".into());
     let prefix = o.string("prefix")?.unwrap_or_else(|| "body".into());
+    let images = match o.string("images")? {
+        Some(n) => core(crate::io::glb::ImagePolicy::parse(
+            &n,
+            "batch_export option \"images\"",
+        ))?,
+        None => crate::io::glb::ImagePolicy::Copy,
+    };
     o.finish()?;
     let dir = c.path(folder)?;
     core(std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e)))?;
@@ -280,7 +287,7 @@ fn batch_export(
             .try_for_each(|(y, p)| -> crate::Result<()> {
                 job.check()?;
                 let name = crate::io::model_name(p);
-                crate::io::save(&synth.synthesize(y, &name)?, p)?;
+                crate::io::save_with(&synth.synthesize(y, &name)?, p, images)?;
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 job.progress(n, ys.len(), format!("exported {name}"));
                 Ok(())
@@ -389,7 +396,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "batch_export",
         ["db", "ys", "folder", "options"],
-        "Synthesizes and writes one body per coordinate vector, in parallel, as `folder/body_0000.glb` ... (the folder is created); returns the paths. Options: `format` (\"glb\", \"obj\", \"x3d\"), `prefix` (\"body\").",
+        "Synthesizes and writes one body per coordinate vector, in parallel, as `folder/body_0000.glb` ... (the folder is created); returns the paths. Options: `format` (\"glb\", \"obj\", \"x3d\"), `prefix` (\"body\"), `images` (a textured body's external images: \"copy\" beside the files, the default, \"embed\" in the GLB, or \"reference\" by the URI they came with; as the CLI's `--images`).",
         move |d: ScriptDb, ys: Array, folder: &str, o: Map| batch_export(&c, &d, &ys, folder, &o),
     );
     let c = ctx.clone();

@@ -203,12 +203,13 @@ impl Session {
                         .join(format!("body_{:03}.glb", self.exports))
                 });
                 let shown = self.show(&path);
+                let images = self.images;
                 Box::new(move |job| {
                     job.progress(0, 1, format!("writing {shown}"));
                     mkdir_parent(&path)?;
                     let mut m = (*model).clone();
                     m.name = io::model_name(&path);
-                    io::save(&m, &path)?;
+                    io::save_with(&m, &path, images)?;
                     Ok(Outcome::Wrote(
                         vec![path.clone()],
                         format!("exported {shown}"),
@@ -352,6 +353,7 @@ impl Session {
             .as_ref()
             .map(|s| (s.db.clone(), s.mappings.clone()));
         let db_path = self.db_path.clone();
+        let images = self.images;
         let fits: Vec<Arc<Fit>> = self
             .examples
             .iter()
@@ -388,7 +390,7 @@ impl Session {
                 job.progress(i, total, format!("writing {}", f.model.name));
                 std::fs::create_dir_all(&norm_dir).map_err(|e| Error::io(&norm_dir, e))?;
                 let p = norm_dir.join(format!("{}.glb", f.model.name));
-                io::save(&f.model, &p)?;
+                io::save_with(&f.model, &p, images)?;
                 wrote.push(p);
             }
             if !fits.is_empty() {
@@ -436,6 +438,7 @@ impl Session {
             ));
         }
         let members = self.batch.clone();
+        let images = self.images;
         let dir = self.dir.join(BATCH_DIR);
         let shown = self.show(&dir);
         Ok(Box::new(move |job| {
@@ -448,7 +451,7 @@ impl Session {
                     job.check()?;
                     let m = synth.synthesize(y, name)?;
                     let p = dir.join(format!("{name}.glb"));
-                    io::save(&m, &p)?;
+                    io::save_with(&m, &p, images)?;
                     let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     job.progress(d, n, format!("wrote {name}"));
                     let meas = crate::pipeline::measurement_map(&synth, y);

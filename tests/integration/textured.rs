@@ -2,6 +2,8 @@
 //! texture): it fits like the same surface without seams, and every body written from it is
 //! textured the same way, with its seams closed.
 
+mod images;
+
 use crate::common;
 use populace::fit::{self, FitConfig};
 use populace::geom::Vec3;
@@ -12,7 +14,7 @@ use serde_json::Value;
 use std::collections::HashMap;
 
 /// The JSON chunk of a GLB and its POSITION and NORMAL per file vertex.
-fn glb_json_and_vertices(bytes: &[u8]) -> (Value, Vec<[f32; 3]>, Vec<[f32; 3]>) {
+pub(crate) fn glb_json_and_vertices(bytes: &[u8]) -> (Value, Vec<[f32; 3]>, Vec<[f32; 3]>) {
     let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
     let json: Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
     let bin = &bytes[20 + len + 8..];

@@ -135,6 +135,11 @@ let paths = batch_export(db, ys, "batch");
 check(paths.len() == 5 && paths[4] == "batch/body_0004.glb" && exists(paths[4]), "batch_export");
 let objs = batch_export(db, ys, "batch", #{format: "obj", prefix: "b"});
 check(objs[0] == "batch/b_0000.obj" && load(objs[0]).vertex_count == 2600, "batch_export options");
+let embedded = batch_export(db, [ys[0]], "batch", #{prefix: "e", images: "embed"});
+check(embedded == ["batch/e_0000.glb"] && exists(embedded[0]), "batch_export images");
+let msg = "";
+try { batch_export(db, [ys[0]], "batch", #{images: "inline"}); } catch (e) { msg = e; }
+check(msg.contains("images") && msg.contains("\"inline\" is not an image policy"), msg);
 let ss = shape_space(db);
 check(ss.rigged && ss.vertex_count == 2600, "shape_space");
 let r = db.map_ga("stature", #{population: 30, crossovers: 3, randoms: 3, iterations: 4, example: 2});
