@@ -46,9 +46,9 @@ const MAX_TEXTURE_SIDE: u32 = 16_384;
 type Cache = Vec<(Weak<Vec<u8>>, Option<Arc<Texture>>)>;
 static CACHE: Mutex<Cache> = Mutex::new(Vec::new());
 
-/// The picture decoded (PNG: the `image` crate is built with PNG only), or `None` when it
-/// cannot be (a JPEG, a KTX2, a broken file): the body is then drawn
-/// in clay. Decoded once while any model holds the picture's bytes.
+/// The picture decoded (PNG or JPEG, told apart by their bytes: the `image` crate is built
+/// with those two), or `None` when it cannot be (a KTX2, a WebP, a broken file): the body is
+/// then drawn in clay. Decoded once while any model holds the picture's bytes.
 pub fn decode(p: &Picture) -> Option<Arc<Texture>> {
     let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
     cache.retain(|(w, _)| w.strong_count() > 0);
