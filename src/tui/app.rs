@@ -58,6 +58,8 @@ pub struct Toggles {
     pub wireframe: bool,
     /// Landmark markers.
     pub landmarks: bool,
+    /// Clay instead of the base-colour texture (`render --flat`).
+    pub flat: bool,
     /// Contour rings.
     pub contours: bool,
 }
@@ -421,6 +423,7 @@ impl App {
             Action::Wireframe => self.toggles.wireframe = !self.toggles.wireframe,
             Action::Landmarks => self.toggles.landmarks = !self.toggles.landmarks,
             Action::Contours => self.toggles.contours = !self.toggles.contours,
+            Action::Flat => self.toggles.flat = !self.toggles.flat,
             Action::Play => self.play = if self.play.is_some() { None } else { Some(0.0) },
             Action::CycleSource => self.source = self.source.next(),
             Action::SelectExample(d) => {

@@ -41,6 +41,8 @@ pub enum Action {
     Landmarks,
     /// Contours on or off.
     Contours,
+    /// Clay or the base-colour texture.
+    Flat,
     /// Play or stop the walk clip.
     Play,
     /// What the preview shows: body, example, example vs fit, reference.
@@ -446,6 +448,14 @@ pub const BINDINGS: &[Binding] = &[
     b(K::Char('w'), PREV, A::Wireframe, "w", "wireframe", false),
     b(K::Char('m'), PREV, A::Landmarks, "m", "landmarks", false),
     b(K::Char('c'), PREV, A::Contours, "c", "contours", false),
+    b(
+        K::Char('f'),
+        PREV,
+        A::Flat,
+        "f",
+        "flat (clay) / textured",
+        false,
+    ),
     b(K::Char(' '), PREV, A::Play, "Space", "play walk", false),
     b(
         K::Char('v'),

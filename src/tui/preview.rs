@@ -270,8 +270,9 @@ fn draw_frame(
                 Some(lm) => Layer::annotated(mesh, lm),
                 None => Layer::new(mesh),
             };
-            // The body shows its base-colour texture; a fit drawn beside it stays steel.
-            let l = if *color == Rgb::CLAY {
+            // The body shows its base-colour texture (clay with `f`); a fit drawn beside it
+            // stays steel.
+            let l = if *color == Rgb::CLAY && !app.toggles.flat {
                 l.with_texture(crate::render::texture::Textured::of(m).map(Arc::new))
             } else {
                 l

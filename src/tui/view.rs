@@ -143,6 +143,7 @@ fn render_preview(app: &App, area: Rect, buf: &mut Buffer) {
         (t.wireframe, "wire"),
         (t.landmarks, "landmarks"),
         (t.contours, "contours"),
+        (t.flat, "flat"),
     ]
     .iter()
     .filter(|(on, _)| *on)

@@ -2,6 +2,8 @@
 //! session built on the samples (normalize, analyze, GA, slider moves, all run inline), the
 //! session's commands end to end with their files, and the real binary driven in tmux.
 
+mod textured;
+
 use crate::common;
 use populace::command::Command;
 use populace::job::Job;
