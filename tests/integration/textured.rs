@@ -2,7 +2,7 @@
 //! texture): it fits like the same surface without seams, and every body written from it is
 //! textured the same way, with its seams closed.
 
-mod images;
+pub(crate) mod images;
 
 use crate::common;
 use populace::fit::{self, FitConfig};

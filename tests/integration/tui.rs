@@ -758,7 +758,11 @@ fn finish(s: &mut Session, work: populace::session::task::Work) {
 }
 
 fn spawn(s: &mut Session, task: Task) -> populace::session::task::Work {
-    match s.apply(Command::Run(task)).unwrap() {
+    spawn_command(s, Command::Run(task))
+}
+
+fn spawn_command(s: &mut Session, c: Command) -> populace::session::task::Work {
+    match s.apply(c).unwrap() {
         populace::command::Effect::Spawn(w) => w,
         e => panic!("expected background work, got {e:?}"),
     }

@@ -56,7 +56,7 @@ fn image_of(path: &Path) -> (Value, Option<Vec<u8>>) {
 
 /// `reference-textured.glb` (and its sidecar) as `dir/ref.glb` with its texture moved out to
 /// `dir/textures/skin.png`; returns the texture's bytes.
-fn external_reference(mh: &Path, dir: &Path) -> Vec<u8> {
+pub(crate) fn external_reference(mh: &Path, dir: &Path) -> Vec<u8> {
     let (mut json, bin) = glb_split(&std::fs::read(mh.join("reference-textured.glb")).unwrap());
     let view = &json["bufferViews"][json["images"][0]["bufferView"].as_u64().unwrap() as usize];
     let off = view["byteOffset"].as_u64().unwrap_or(0) as usize;
@@ -75,6 +75,36 @@ fn external_reference(mh: &Path, dir: &Path) -> Vec<u8> {
     png
 }
 
+/// `dir/db.safetensors`: a small database of the reference [`external_reference`] wrote
+/// (which it needs), stretched four ways.
+pub(crate) fn textured_database(dir: &Path) -> PathBuf {
+    let reference = io::load(dir.join("ref.glb")).unwrap();
+    let bodies: Vec<Vec<Vec3>> = (0..4)
+        .map(|k| {
+            let k = k as f64;
+            reference
+                .mesh
+                .positions
+                .iter()
+                .map(|p| {
+                    Vec3::new(
+                        p.x * (1.0 + 0.04 * k),
+                        p.y * (1.0 + 0.01 * (k % 2.0)),
+                        p.z * (1.0 - 0.03 * k + 0.01 * k * k),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let refs: Vec<&[Vec3]> = bodies.iter().map(Vec::as_slice).collect();
+    let pca = populace::pca::Pca::fit(&refs, &Default::default(), &Job::silent()).unwrap();
+    let names = (0..4).map(|i| format!("wide_{i}")).collect();
+    let db = populace::io::db::Database::new(pca, names, reference, None).unwrap();
+    let path = dir.join("db.safetensors");
+    db.save(&path).unwrap();
+    path
+}
+
 /// The PNG files in `dir` (not below it).
 fn pngs(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -89,7 +119,7 @@ fn pngs(dir: &Path) -> Vec<String> {
 
 /// What `--images POLICY` must have written for the body at `glb`: the texture embedded,
 /// copied beside it as `skin.png`, or referenced by its URI with nothing copied.
-fn check_policy(policy: &str, glb: &Path, png: &[u8]) {
+pub(crate) fn check_policy(policy: &str, glb: &Path, png: &[u8]) {
     let (img, embedded) = image_of(glb);
     let folder = glb.parent().unwrap();
     let shown = format!("{policy}: {} {img}", glb.display());
@@ -119,7 +149,7 @@ fn check_policy(policy: &str, glb: &Path, png: &[u8]) {
     }
 }
 
-const POLICIES: [&str; 3] = ["embed", "copy", "reference"];
+pub(crate) const POLICIES: [&str; 3] = ["embed", "copy", "reference"];
 
 #[test]
 fn normalize_stores_an_external_texture_as_asked_and_refuses_a_missing_one() {
@@ -203,30 +233,7 @@ fn synthesize_and_batch_from_a_database_store_its_external_texture_as_asked() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let png = external_reference(&mh, d);
-    let reference = io::load(d.join("ref.glb")).unwrap();
-    // A small database of the reference stretched four ways.
-    let bodies: Vec<Vec<Vec3>> = (0..4)
-        .map(|k| {
-            let k = k as f64;
-            reference
-                .mesh
-                .positions
-                .iter()
-                .map(|p| {
-                    Vec3::new(
-                        p.x * (1.0 + 0.04 * k),
-                        p.y * (1.0 + 0.01 * (k % 2.0)),
-                        p.z * (1.0 - 0.03 * k + 0.01 * k * k),
-                    )
-                })
-                .collect()
-        })
-        .collect();
-    let refs: Vec<&[Vec3]> = bodies.iter().map(Vec::as_slice).collect();
-    let pca = populace::pca::Pca::fit(&refs, &Default::default(), &Job::silent()).unwrap();
-    let names = (0..4).map(|i| format!("wide_{i}")).collect();
-    let db = populace::io::db::Database::new(pca, names, reference, None).unwrap();
-    db.save(d.join("db.safetensors")).unwrap();
+    textured_database(d);
     // The database holds the texture and remembers where it came from.
     let back = populace::io::db::Database::load(d.join("db.safetensors")).unwrap();
     let img = &back.reference().look.as_ref().unwrap().images[0];

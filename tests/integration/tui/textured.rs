@@ -1,6 +1,7 @@
-//! The workstation on a textured project (MakeHuman's `reference-textured.glb` as the
-//! reference and as an example, seams and all): the preview's flat key, and `lm NAME save`
-//! naming the file's own vertices.
+//! The workstation on textured models: a project of MakeHuman's `reference-textured.glb` as
+//! the reference and as an example, seams and all (the preview's flat key, `lm NAME save`
+//! naming the file's own vertices), and a database whose reference's texture is a file
+//! (`images` deciding how export and batch store it).
 
 use super::{app, draw};
 use crate::common;
@@ -189,4 +190,45 @@ fn lm_save_of_a_textured_example_names_the_files_own_vertices() {
         back.landmarks.unwrap().landmarks["head_top"],
         Anchor::Vertex(w as u32)
     );
+}
+
+#[test]
+fn export_and_batch_store_a_textured_body_s_images_as_the_session_says() {
+    use crate::textured::images::{POLICIES, check_policy, external_reference, textured_database};
+    use populace::session::task::Task;
+    let Some(mh) = common::makehuman() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let png = external_reference(&mh, d);
+    let db = textured_database(d);
+    std::fs::remove_file(d.join("textures/skin.png")).unwrap();
+    let mut s = Session::open(&db, None, &Job::silent()).unwrap();
+    assert_eq!(
+        s.images(),
+        populace::io::glb::ImagePolicy::Copy,
+        "the default"
+    );
+    for policy in POLICIES {
+        let c = Command::parse(&format!("images {policy}"), &s).unwrap();
+        s.apply(c).unwrap();
+        let out = d.join(format!("export_{policy}/body.glb"));
+        let c = Command::parse(&format!("export {}", out.display()), &s).unwrap();
+        assert!(matches!(c, Command::Run(Task::Export(_))));
+        let work = super::spawn_command(&mut s, c);
+        super::finish(&mut s, work);
+        check_policy(policy, &out, &png);
+    }
+    // The batch too (into the project's batch/, one policy: the folder is shared).
+    s.apply(Command::SendToBatch).unwrap();
+    let work = super::spawn_command(&mut s, Command::Run(Task::Batch));
+    super::finish(&mut s, work);
+    let body = std::fs::read_dir(d.join("batch"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "glb"))
+        .expect("a body in batch/");
+    check_policy("reference", &body, &png);
 }
