@@ -65,6 +65,10 @@ enum Command {
         /// Time in seconds.
         #[arg(long, default_value_t = 0.0)]
         time: f64,
+        /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+        /// referenced by the URI they came with (embedded images always stay embedded).
+        #[arg(long, value_enum, default_value = "copy")]
+        images: models::ImagesArg,
         /// Output model (.obj, .glb, .x3d).
         output: PathBuf,
     },
@@ -139,8 +143,9 @@ pub fn main() -> ExitCode {
             reference,
             clip,
             time,
+            images,
             output,
-        } => models::pose(&reference, &clip, time, &output),
+        } => models::pose(&reference, &clip, time, &output, images),
         Command::Render(args) => render::render(&args),
         Command::Sheet(args) => render::sheet(&args),
         Command::Samples { out, count, seed } => samples::run(&out, count, seed),

@@ -5,7 +5,7 @@ use populace::io;
 use std::path::Path;
 
 /// How a command that writes models stores a textured model's external images (`--images`
-/// of `convert`, `normalize`, `synthesize` and `batch`).
+/// of `convert`, `pose`, `rig`, `normalize`, `synthesize` and `batch`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
 pub enum ImagesArg {
     /// Copy each beside the output, named by its file name.
@@ -46,8 +46,8 @@ pub fn convert(input: &Path, output: &Path, images: ImagesArg) -> Outcome {
     ))
 }
 
-/// `populace pose REF --clip C --time T OUT`.
-pub fn pose(reference: &Path, clip: &str, time: f64, output: &Path) -> Outcome {
+/// `populace pose REF --clip C --time T OUT [--images copy|embed|reference]`.
+pub fn pose(reference: &Path, clip: &str, time: f64, output: &Path, images: ImagesArg) -> Outcome {
     io::format_of(output)?;
     let model = io::load(reference)?;
     let mesh = model.animated_mesh(clip, time)?;
@@ -56,7 +56,7 @@ pub fn pose(reference: &Path, clip: &str, time: f64, output: &Path) -> Outcome {
     // Posed, the body keeps its split vertices, UVs and materials.
     posed.layout = model.layout.clone();
     posed.look = model.look.clone();
-    io::save(&posed, output)?;
+    io::save_with(&posed, output, images.policy())?;
     out(&format!(
         "wrote {} ({} at {time} s)\n",
         output.display(),

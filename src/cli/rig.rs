@@ -17,6 +17,10 @@ pub struct RigArgs {
     /// The body: an OBJ or GLB with the reference's vertices in the same order (a MakeHuman
     /// export, a morph of the base mesh), at the reference's rest pose.
     body: PathBuf,
+    /// A textured model's external images in a GLB: copied beside it, embedded in it, or
+    /// referenced by the URI they came with (embedded images always stay embedded).
+    #[arg(long, value_enum, default_value = "copy")]
+    images: super::models::ImagesArg,
     /// The rigged body to write (.glb: the reference's skeleton placed at the body's joints,
     /// its skin, every clip and its landmarks).
     output: PathBuf,
@@ -35,7 +39,7 @@ pub fn run(args: &RigArgs) -> Outcome {
     let rigger = Rigger::new(reference).map_err(|e| e.in_file(&args.reference))?;
     let body = io::load(&args.body)?;
     let rigged = rigger.rig_model(&body).map_err(|e| e.in_file(&args.body))?;
-    io::save(&rigged.model, &args.output)?;
+    io::save_with(&rigged.model, &args.output, args.images.policy())?;
     let m = &rigged.model;
     let mut text = format!(
         "wrote {} ({} vertices, {} bones placed by the joint regressor, {} clips)\n",

@@ -1,6 +1,6 @@
 //! `--images copy|embed|reference` end to end: a rigged reference whose texture is a file
-//! (`textures/skin.png` beside it), normalized, put in a database, synthesized and batched
-//! under each policy; a missing texture refused with its name; a JPEG texture drawn.
+//! (`textures/skin.png` beside it), normalized (posed, rigged), put in a database,
+//! synthesized and batched under each policy; a missing texture refused with its name; a JPEG texture drawn.
 
 use crate::common::{self, populace, text};
 use populace::geom::Vec3;
@@ -185,6 +185,24 @@ fn normalize_stores_an_external_texture_as_asked_and_refuses_a_missing_one() {
         );
         assert!(o.status.success(), "{policy}: {:?}", text(&o));
         check_policy(policy, &d.join(&out).join("body_000.glb"), &png);
+    }
+    // `pose` and `rig` take the flag too.
+    for (args, policy, out) in [
+        (
+            vec!["pose", "ref.glb", "--clip", "walk", "--time", "0.25"],
+            "reference",
+            "posed/posed.glb",
+        ),
+        (
+            vec!["rig", "--reference", "ref.glb", "out_copy/body_000.glb"],
+            "embed",
+            "rigged/body_000.glb",
+        ),
+    ] {
+        std::fs::create_dir_all(d.join(out).parent().unwrap()).unwrap();
+        let o = populace(d, &[&args[..], &["--images", policy, out]].concat());
+        assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+        check_policy(policy, &d.join(out), &png);
     }
     // Copied, the body reads back with its texture; referenced from another folder, the URI
     // does not resolve there, and reading it says which texture is missing.
