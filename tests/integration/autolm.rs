@@ -16,6 +16,7 @@ use std::path::Path;
 
 mod learn;
 mod same_topology;
+mod wide;
 
 /// Per-name errors over a set of bodies.
 #[derive(Default)]
@@ -24,6 +25,9 @@ struct Errors {
     landmarks: BTreeMap<String, Vec<Real>>,
     /// Contour plane offsets (mm) and angles (degrees).
     contours: BTreeMap<String, Vec<(Real, Real)>>,
+    /// Girths (`populace measure`'s standard set) through the detected contours minus
+    /// through the given ones (cm).
+    girths: BTreeMap<String, Vec<Real>>,
 }
 
 fn median(v: &[Real]) -> Real {
@@ -71,6 +75,73 @@ impl Errors {
                 .or_default()
                 .push((offset, angle));
         }
+    }
+
+    /// Adds `other`'s errors to these.
+    fn merge(&mut self, other: Errors) {
+        for (k, v) in other.landmarks {
+            self.landmarks.entry(k).or_default().extend(v);
+        }
+        for (k, v) in other.contours {
+            self.contours.entry(k).or_default().extend(v);
+        }
+        for (k, v) in other.girths {
+            self.girths.entry(k).or_default().extend(v);
+        }
+    }
+
+    /// A body the detector refused: every landmark counts as a miss (an infinite distance).
+    fn refused(&mut self) {
+        for name in LANDMARK_NAMES {
+            self.landmarks
+                .entry(name.into())
+                .or_default()
+                .push(Real::INFINITY);
+        }
+    }
+
+    /// Compares the girths `populace measure` takes through the detected contours with those
+    /// through the given ones on `ex` (which carries the given landmarks).
+    fn add_girths(&mut self, d: &Detection, ex: &Model) {
+        use populace::measure::{self, Kind};
+        let defs: Vec<_> = measure::standard()
+            .into_iter()
+            .filter(|d| matches!(d.kind, Kind::Girth(_)))
+            .collect();
+        let given = measure::measure_model(ex, &defs).unwrap();
+        let mut detected = ex.clone();
+        detected.landmarks = Some(d.landmarks.clone());
+        let found = measure::measure_model(&detected, &defs).unwrap();
+        for (k, def) in defs.iter().enumerate() {
+            self.girths
+                .entry(def.name.clone())
+                .or_default()
+                .push(found.values[k] - given.values[k]);
+        }
+    }
+
+    /// Prints the girth table; returns the fraction of (body, girth) pairs within 1.5 cm
+    /// (a refused body's girths are not counted: `report` counts the refusal).
+    fn girth_report(&self, label: &str) -> Real {
+        let (mut ok, mut total) = (0, 0);
+        for (n, v) in &self.girths {
+            let abs: Vec<Real> = v.iter().map(|x| x.abs()).collect();
+            let good = abs.iter().filter(|&&x| x <= 1.5).count();
+            eprintln!(
+                "{label} girth {n:10} |detected - given| median {:4.2} cm, worst {:5.2} cm, within 1.5 cm {good}/{}",
+                median(&abs),
+                abs.iter().copied().fold(0.0, Real::max),
+                v.len()
+            );
+            ok += good;
+            total += v.len();
+        }
+        let f = ok as Real / total.max(1) as Real;
+        eprintln!(
+            "{label}: girths within 1.5 cm of the given contours' {:.1}% ({ok}/{total})",
+            f * 100.0
+        );
+        f
     }
 
     /// Prints the per-name table; returns (fraction within 30 mm, median mm, fraction of
@@ -128,6 +199,7 @@ fn detect_set(mh: &Path, reference: &str, dir: &str) -> Errors {
     let mut e = Errors::default();
     for (d, ex) in &found {
         e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
+        e.add_girths(d, ex);
     }
     e
 }
@@ -140,7 +212,9 @@ fn detect_set(mh: &Path, reference: &str, dir: &str) -> Errors {
 #[test]
 fn makehuman_full_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
-    let (within, med, contours) = detect_set(&mh, "reference.glb", "examples").report("full");
+    let e = detect_set(&mh, "reference.glb", "examples");
+    let (within, med, contours) = e.report("full");
+    e.girth_report("full");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.78, "{contours}");
@@ -149,8 +223,9 @@ fn makehuman_full_topology_meets_the_landmark_bar() {
 #[test]
 fn makehuman_low_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
-    let (within, med, contours) =
-        detect_set(&mh, "reference-low.glb", "examples-low").report("low");
+    let e = detect_set(&mh, "reference-low.glb", "examples-low");
+    let (within, med, contours) = e.report("low");
+    e.girth_report("low");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.76, "{contours}");

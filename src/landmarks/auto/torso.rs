@@ -3,6 +3,8 @@
 //! joins the tracked torso section), the neck (the narrowest section between shoulders and
 //! head top).
 
+mod armpit;
+
 use super::body::{Axis, Feature, MAX_STEPS};
 use super::limbs::Limb;
 use super::section::{Piece, Slicer, around};
@@ -10,6 +12,7 @@ use super::surface::Surface;
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::Plane;
+pub use armpit::Beside;
 
 /// One horizontal section of the torso, neck or head.
 #[derive(Debug, Clone)]
@@ -20,6 +23,8 @@ pub struct Slice {
     pub piece: Piece,
     /// Leftmost (+X) and rightmost extent of the piece.
     pub x_range: [Real; 2],
+    /// The separate piece beside the torso on each side (left, right): an arm cut across.
+    pub beside: [Option<Beside>; 2],
 }
 
 impl Slice {
@@ -59,12 +64,9 @@ pub struct Torso {
     pub crotch_depth: Real,
 }
 
-/// How far (fraction of the height) the torso section's side may move out over
-/// [`ARM_WINDOW`] of height before it counts as an arm joining.
-const ARM_JUMP: Real = 0.05;
-
-/// The height (fraction of the body's) over which the torso section's side is compared.
-const ARM_WINDOW: Real = 0.03;
+/// How far (fraction of the height) a horizontal section reaches from the torso's axis:
+/// past the shoulders and a hanging arm, short of the far side of a T-pose's arms.
+pub const SECTION_REACH: Real = 0.4;
 
 /// Analyzes the torso of `s` given the two traced legs (left, right).
 ///
@@ -87,8 +89,9 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
             point: Vec3::new(center.x, y, center.z),
             normal: Vec3::y(),
         };
-        let pieces = slicer.pieces(s, &plane, &plane.point, 0.4 * h);
+        let pieces = slicer.pieces(s, &plane, &plane.point, SECTION_REACH * h);
         if let Some(k) = around(&pieces, &plane.point) {
+            let beside = [0, 1].map(|side| armpit::beside(&pieces, k, side));
             let piece = pieces[k].clone();
             let (lo, hi) = piece
                 .points
@@ -101,6 +104,7 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
                 y,
                 piece,
                 x_range: [hi, lo],
+                beside,
             });
         }
         y += step;
@@ -113,27 +117,7 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
         ));
     }
     let top_y = s.y_range[1];
-    // Armpits: the first slice (from the hips up) whose side has moved out by more than
-    // ARM_JUMP over the last ARM_WINDOW of height: an arm joining (at once for a hanging arm,
-    // over a few slices for a raised one), not the torso widening towards the chest.
-    let start = crotch.y + 0.1 * h;
-    let mut axilla_y = [None, None];
-    for (i, sl) in slices.iter().enumerate() {
-        if sl.y < start {
-            continue;
-        }
-        for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
-            let below = slices[..i]
-                .iter()
-                .rev()
-                .find(|b| b.y <= sl.y - ARM_WINDOW * h)
-                .unwrap_or(&slices[0]);
-            let out = sign * (sl.x_range[side] - below.x_range[side]);
-            if axilla_y[side].is_none() && out > ARM_JUMP * h {
-                axilla_y[side] = Some(below.y);
-            }
-        }
-    }
+    let axilla_y = armpit::join_heights(&slices, crotch.y + armpit::ARMPIT_SEARCH_START * h, h);
     let mut axillae = [Vec3::zeros(); 2];
     let mut axilla_confidence = [1.0; 2];
     for side in 0..2 {
@@ -147,7 +131,8 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
                 "the detector needs the arms away from the body in an A- or T-pose",
             ));
         };
-        (axillae[side], axilla_confidence[side]) = find_axilla(s, &slicer, &slices, side, ya, h);
+        (axillae[side], axilla_confidence[side]) =
+            armpit::find_axilla(s, &slicer, &slices, side, ya, h);
     }
     let above = axillae[0].y.max(axillae[1].y) + 0.02 * h;
     let neck_y = slices
@@ -275,63 +260,6 @@ fn find_crotch(s: &Surface, legs: [&Limb; 2], y_start: Real) -> Result<(Vec3, Ve
                 "the detector needs a standing humanoid with the legs apart and +Y up",
             )
         })
-}
-
-/// The armpit on `side` (0 left, +X): the highest downward-facing surface above the gap
-/// between the torso and the arm, just below the height `ya` where they join.
-fn find_axilla(
-    s: &Surface,
-    slicer: &Slicer,
-    slices: &[Slice],
-    side: usize,
-    ya: Real,
-    h: Real,
-) -> (Vec3, Real) {
-    let sign = if side == 0 { 1.0 } else { -1.0 };
-    // A little below the join the torso and the arm are separate pieces.
-    let yb = ya - 0.03 * h;
-    let sl = Slice::nearest(slices, yb).expect("slices exist");
-    let plane = Plane {
-        point: sl.piece.centroid,
-        normal: Vec3::y(),
-    };
-    let pieces = slicer.pieces(s, &plane, &plane.point, 0.4 * h);
-    let side_x = sign * sl.x_range[side];
-    // The torso's side point, and the nearest point of another piece beyond it.
-    let torso_side = sl
-        .piece
-        .points
-        .iter()
-        .copied()
-        .max_by(|a, b| (sign * a.x).total_cmp(&(sign * b.x)))
-        .unwrap_or(plane.point);
-    let arm_point = pieces
-        .iter()
-        .filter(|p| (p.centroid - sl.piece.centroid).norm() > 1e-9)
-        .flat_map(|p| p.points.iter().copied())
-        .filter(|p| sign * p.x > side_x)
-        .min_by(|a, b| {
-            (a - torso_side)
-                .norm_squared()
-                .total_cmp(&(b - torso_side).norm_squared())
-        });
-    let gap = match arm_point {
-        Some(a) => (a + torso_side) / 2.0,
-        None => torso_side + Vec3::new(sign * 0.01 * h, 0.0, 0.0),
-    };
-    let mut best: Option<Vec3> = None;
-    for k in -4..=4 {
-        let from = Vec3::new(gap.x, yb - 0.02 * h, gap.z + k as Real * 0.005 * h);
-        if let Some((p, _)) = first_down_facing(s, from, Vec3::y(), 0.15 * h)
-            && best.is_none_or(|b| p.y > b.y)
-        {
-            best = Some(p);
-        }
-    }
-    match best {
-        Some(p) => (p, 1.0),
-        None => (Vec3::new(gap.x, ya, gap.z), 0.5),
-    }
 }
 
 /// The torso's axis: slice centres by height, with the crotch, mean armpit, neck and head top

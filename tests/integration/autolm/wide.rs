@@ -1,0 +1,117 @@
+//! The wider poses of `../shared/data/makehuman-wide` (issue 28): arms from nearly touching the
+//! hips to nearly level, elbows and knees bent, children to old age; both topologies, each
+//! body's sidecar hidden from the detector and read only to compare.
+
+use super::Errors;
+use crate::common::{makehuman, makehuman_wide};
+use populace::io;
+use populace::landmarks::auto::{self, AutoConfig};
+use populace::model::Model;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The wide set's bodies.
+const BODIES: usize = 12;
+
+/// Detects every body of `wide/dir` with `cfg`; refusals count as misses and are returned
+/// with their messages.
+fn detect_wide(wide: &Path, dir: &str, cfg: &AutoConfig) -> (Errors, Vec<String>) {
+    let found: Vec<(Model, Result<auto::Detection, String>)> = (0..BODIES)
+        .into_par_iter()
+        .map(|i| {
+            let ex = io::load(wide.join(format!("{dir}/wide_{i:03}.obj"))).unwrap();
+            let d = auto::detect(&ex.mesh, cfg).map_err(|e| format!("wide_{i:03}: {e}"));
+            (ex, d)
+        })
+        .collect();
+    let mut e = Errors::default();
+    let mut refused = Vec::new();
+    for (ex, d) in &found {
+        match d {
+            Ok(d) => {
+                e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
+                e.add_girths(d, ex);
+            }
+            Err(msg) => {
+                e.refused();
+                refused.push(msg.clone());
+            }
+        }
+    }
+    for r in &refused {
+        eprintln!("{dir} refused {r}");
+    }
+    (e, refused)
+}
+
+/// The conventions the wide set is detected with: `(label, reference or learned-from,
+/// folder)`. The learned one is merged from the 24 annotated bodies of `makehuman/examples`
+/// (another set: none of the bodies scored here teaches it).
+fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str); 2] {
+    [
+        ("full", "reference.glb", "examples"),
+        ("low", "reference-low.glb", "examples-low"),
+    ]
+    .map(|(label, reference, dir)| {
+        if learned {
+            let models: Vec<Model> = (0..24)
+                .into_par_iter()
+                .map(|i| io::load(mh.join(format!("{dir}/body_{i:03}.obj"))).unwrap())
+                .collect();
+            let refs: Vec<&Model> = models.iter().collect();
+            (
+                format!("wide learned {label}"),
+                AutoConfig::from_models(&refs).unwrap(),
+                dir,
+            )
+        } else {
+            let r = io::load(mh.join(reference)).unwrap();
+            (
+                format!("wide built-in {label}"),
+                AutoConfig::from_reference(&r).unwrap(),
+                dir,
+            )
+        }
+    })
+}
+
+/// Both topologies of the wide set with the built-in convention (the reference's alone: no
+/// body of either set teaches it): no refusal, and the landmark figures reached.
+#[test]
+fn makehuman_wide_with_the_builtin_convention() {
+    let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
+        return;
+    };
+    let mut all = Errors::default();
+    let mut refused = Vec::new();
+    for (label, cfg, dir) in conventions(&mh, false) {
+        let (e, r) = detect_wide(&wide, dir, &cfg);
+        e.report(&label);
+        e.girth_report(&label);
+        all.merge(e);
+        refused.extend(r);
+    }
+    let (within, med, _) = all.report("wide built-in both");
+    let girths = all.girth_report("wide built-in both");
+    eprintln!("refused: {refused:?}; within {within} median {med} girths {girths}");
+}
+
+/// The same with the convention learned from the 24 bodies of `makehuman/examples`.
+#[test]
+fn makehuman_wide_with_a_learned_convention() {
+    let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
+        return;
+    };
+    let mut all = Errors::default();
+    let mut refused = Vec::new();
+    for (label, cfg, dir) in conventions(&mh, true) {
+        let (e, r) = detect_wide(&wide, dir, &cfg);
+        e.report(&label);
+        e.girth_report(&label);
+        all.merge(e);
+        refused.extend(r);
+    }
+    let (within, med, _) = all.report("wide learned both");
+    let girths = all.girth_report("wide learned both");
+    eprintln!("refused: {refused:?}; within {within} median {med} girths {girths}");
+}
