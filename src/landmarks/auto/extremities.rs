@@ -6,6 +6,16 @@ use super::surface::Surface;
 use crate::error::{Error, Result};
 use crate::geom::{Real, Vec3};
 
+/// How far (fraction of the height, along the surface) from a foot's pick its foot and ankle
+/// are looked for: past the ankle, short of the other foot.
+const FOOT_REACH: Real = 0.3;
+
+/// The sole: vertices up to this height (fraction of the body's) above the lowest.
+const SOLE_TOP: Real = 0.03;
+
+/// The ankle: vertices between these heights (fractions of the body's) above the lowest.
+const ANKLE_BAND: [Real; 2] = [0.05, 0.08];
+
 /// The labelled extremities.
 #[derive(Debug, Clone)]
 pub struct Extremities {
@@ -74,21 +84,26 @@ pub fn find(s: &Surface) -> Result<Extremities> {
     }
     let lateral = (ah + af).try_normalize(1e-9).unwrap_or(Vec3::x());
     let mut front = lateral.cross(&Vec3::y());
-    // The toes are ahead of the ankles.
+    // The foot reaches farther ahead of the ankle than behind it: the sole's centre is ahead
+    // of the ankle's. (The pick itself may be the heel rather than the toes on a bent leg.)
     let mut ahead = 0.0;
     for f in [&f0, &f1] {
-        let toe = p(f);
-        let (lo, hi) = (s.y_range[0] + 0.05 * h, s.y_range[0] + 0.08 * h);
-        let mut c = Vec3::zeros();
-        let mut w = 0.0;
-        for (v, q) in s.positions.iter().enumerate() {
-            if q.y >= lo && q.y <= hi && f.dist[v] < 0.3 * h {
-                c += q * s.areas[v];
-                w += s.areas[v];
+        let centre = |lo: Real, hi: Real| {
+            let (lo, hi) = (s.y_range[0] + lo * h, s.y_range[0] + hi * h);
+            let mut c = Vec3::zeros();
+            let mut w = 0.0;
+            for (v, q) in s.positions.iter().enumerate() {
+                if q.y >= lo && q.y <= hi && f.dist[v] < FOOT_REACH * h {
+                    c += q * s.areas[v];
+                    w += s.areas[v];
+                }
             }
-        }
-        if w > 0.0 {
-            ahead += flat(toe - c / w).dot(&front);
+            (w > 0.0).then(|| c / w)
+        };
+        if let (Some(sole), Some(ankle)) =
+            (centre(0.0, SOLE_TOP), centre(ANKLE_BAND[0], ANKLE_BAND[1]))
+        {
+            ahead += flat(sole - ankle).dot(&front);
         }
     }
     if ahead < 0.0 {

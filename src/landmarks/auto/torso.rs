@@ -68,6 +68,25 @@ pub struct Torso {
 /// past the shoulders and a hanging arm, short of the far side of a T-pose's arms.
 pub const SECTION_REACH: Real = 0.4;
 
+/// Where (fraction of the height above the lowest point) the ray up to the crotch starts:
+/// between the thighs, below any crotch (at about 0.45 of the height on adults and children).
+const CROTCH_RAY_START: Real = 0.3;
+
+/// The neck is looked for at least this far (fraction of the height) above the higher armpit,
+/// past the shoulders' slope.
+const NECK_ABOVE_ARMPIT: Real = 0.02;
+
+/// ... and at least this far below the head top, short of the skull's narrowing crown.
+const NECK_BELOW_TOP: Real = 0.08;
+
+/// The torso sections whose depth places the crotch ray: this much of the height above the
+/// crotch (the lower belly and buttocks).
+const CROTCH_DEPTH_BAND: Real = 0.08;
+
+/// A surface faces down along a ray when its normal's component against the ray exceeds
+/// this (about 17 degrees of slope): the crotch and the armpit, not a thigh's side.
+const FACING_DOWN: Real = 0.3;
+
 /// Analyzes the torso of `s` given the two traced legs (left, right).
 ///
 /// # Errors
@@ -76,7 +95,7 @@ pub const SECTION_REACH: Real = 0.4;
 pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
     let h = s.height();
     let y0 = s.y_range[0];
-    let (crotch, gap) = find_crotch(s, legs, y0 + 0.3 * h)?;
+    let (crotch, gap) = find_crotch(s, legs, y0 + CROTCH_RAY_START * h)?;
     let slicer = Slicer::new(s, Vec3::y(), step, None);
     let mut slices: Vec<Slice> = Vec::new();
     let mut center = crotch + Vec3::new(0.0, step, 0.0);
@@ -134,10 +153,10 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
         (axillae[side], axilla_confidence[side]) =
             armpit::find_axilla(s, &slicer, &slices, side, ya, h);
     }
-    let above = axillae[0].y.max(axillae[1].y) + 0.02 * h;
+    let above = axillae[0].y.max(axillae[1].y) + NECK_ABOVE_ARMPIT * h;
     let neck_y = slices
         .iter()
-        .filter(|sl| sl.y > above && sl.y < top_y - 0.08 * h)
+        .filter(|sl| sl.y > above && sl.y < top_y - NECK_BELOW_TOP * h)
         .min_by(|a, b| a.piece.girth.total_cmp(&b.piece.girth))
         .map(|sl| sl.y)
         .ok_or_else(|| {
@@ -157,7 +176,7 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
         c / w.max(Real::MIN_POSITIVE)
     };
     let head_center = mean(neck_ends[1], top_y);
-    let crotch_depth = mean(crotch.y, crotch.y + 0.08 * h).z;
+    let crotch_depth = mean(crotch.y, crotch.y + CROTCH_DEPTH_BAND * h).z;
     Ok(Torso {
         neck_ends,
         slices,
@@ -227,7 +246,7 @@ pub fn first_down_facing(s: &Surface, from: Vec3, dir: Vec3, max: Real) -> Optio
         let hit = s.bvh.ray_within(&o, &dir, max - travelled)?;
         let p = o + dir * hit.t;
         let n = s.bvh.face_normal(hit.triangle).unwrap_or(Vec3::zeros());
-        if n.dot(&dir) < -0.3 {
+        if n.dot(&dir) < -FACING_DOWN {
             return Some((p, skipped));
         }
         o = p + dir * 1e-6;
@@ -235,6 +254,12 @@ pub fn first_down_facing(s: &Surface, from: Vec3, dir: Vec3, max: Real) -> Optio
     }
     None
 }
+
+/// Rays either side (in depth) of the first one when looking for the crotch.
+const CROTCH_FAN: u8 = 3;
+
+/// Spacing (fraction of the height) of those rays.
+const CROTCH_FAN_SPACING: Real = 0.01;
 
 /// The crotch: the first downward-facing surface above the midpoint of the legs at height
 /// `y_start`.
@@ -250,9 +275,15 @@ fn find_crotch(s: &Surface, legs: [&Limb; 2], y_start: Real) -> Result<(Vec3, Ve
         ));
     };
     let m = (l + r) / 2.0;
-    let from = Vec3::new(m.x, y_start, m.z);
-    first_down_facing(s, from, Vec3::y(), s.height())
-        .map(|(p, _)| (p, from))
+    let h = s.height();
+    // Thighs that touch or press into each other can leave no straight way up from the
+    // midpoint; a few rays either side in depth find the crotch then.
+    (0..=2 * CROTCH_FAN)
+        .find_map(|k| {
+            let dz = if k % 2 == 0 { 1.0 } else { -1.0 } * Real::from((k + 1) / 2);
+            let from = Vec3::new(m.x, y_start, m.z + dz * CROTCH_FAN_SPACING * h);
+            first_down_facing(s, from, Vec3::y(), h).map(|(p, _)| (p, from))
+        })
         .ok_or_else(|| {
             Error::invalid(
                 "automatic landmarks",
@@ -277,5 +308,61 @@ pub fn axis(t: &Torso) -> Axis {
             (Feature::Jaw, t.neck_ends[1]),
             (Feature::Top, t.top_y),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A slice at height `y` whose piece has girth `g`.
+    fn slice(y: Real, g: Real) -> Slice {
+        let r = g / 8.0;
+        let points = vec![
+            Vec3::new(-r, y, -r),
+            Vec3::new(r, y, -r),
+            Vec3::new(r, y, r),
+            Vec3::new(-r, y, r),
+        ];
+        Slice {
+            y,
+            piece: Piece {
+                points,
+                closed: true,
+                centroid: Vec3::new(0.0, y, 0.0),
+                girth: g,
+            },
+            x_range: [r, -r],
+            beside: [None, None],
+        }
+    }
+
+    #[test]
+    fn the_neck_ends_where_the_girth_reaches_the_factor() {
+        // Girth 0.4 at the neck (y = 1.0), growing by 0.1 per 0.1 of height either way.
+        let slices: Vec<Slice> = (0..11)
+            .map(|k| {
+                let y = 0.5 + 0.1 * k as Real;
+                slice(y, 0.4 + (y - 1.0).abs())
+            })
+            .collect();
+        let [below, above] = neck_ends(&slices, 1.0, NECK_END);
+        // 1.25 x 0.4 = 0.5: 0.1 below and above the neck.
+        assert!((below - 0.9).abs() < 1e-9, "{below}");
+        assert!((above - 1.1).abs() < 1e-9, "{above}");
+    }
+
+    #[test]
+    fn a_neck_that_never_widens_ends_at_itself() {
+        let slices: Vec<Slice> = (0..5).map(|k| slice(k as Real * 0.1, 0.4)).collect();
+        assert_eq!(neck_ends(&slices, 0.2, NECK_END), [0.2, 0.2]);
+    }
+
+    #[test]
+    fn the_nearest_slice_is_the_closest_in_height() {
+        let slices: Vec<Slice> = (0..5).map(|k| slice(k as Real * 0.1, 0.4)).collect();
+        let s = Slice::nearest(&slices, 0.26).unwrap();
+        assert!((s.y - 0.3).abs() < 1e-12);
+        assert!(Slice::nearest(&[], 0.0).is_none());
     }
 }

@@ -29,7 +29,21 @@ fn detect_wide(wide: &Path, dir: &str, cfg: &AutoConfig) -> (Errors, Vec<String>
     for (ex, d) in &found {
         match d {
             Ok(d) => {
-                e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
+                let given = ex.landmarks.as_ref().unwrap();
+                let far: Vec<String> = populace::landmarks::LANDMARK_NAMES
+                    .iter()
+                    .filter_map(|n| {
+                        let err = (d.landmarks.point(n, &[]).unwrap()
+                            - given.point(n, &ex.mesh.positions).unwrap())
+                        .norm()
+                            * 1e3;
+                        (err > 30.0).then(|| format!("{n} {err:.0}"))
+                    })
+                    .collect();
+                if !far.is_empty() {
+                    eprintln!("{dir} {}: over 30 mm: {}", ex.name, far.join(", "));
+                }
+                e.add(d, given, &ex.mesh.positions);
                 e.add_girths(d, ex);
             }
             Err(msg) => {
@@ -76,7 +90,10 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 }
 
 /// Both topologies of the wide set with the built-in convention (the reference's alone: no
-/// body of either set teaches it): no refusal, and the landmark figures reached.
+/// body of either set teaches it): no refusal. The landmark bar (95% within 30 mm,
+/// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
+/// **not met**: the figures reached are asserted with a little margin (BENCHMARKS.md,
+/// `## Automatic landmarks`). Nothing was tuned on these bodies.
 #[test]
 fn makehuman_wide_with_the_builtin_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -93,10 +110,14 @@ fn makehuman_wide_with_the_builtin_convention() {
     }
     let (within, med, _) = all.report("wide built-in both");
     let girths = all.girth_report("wide built-in both");
-    eprintln!("refused: {refused:?}; within {within} median {med} girths {girths}");
+    assert!(refused.is_empty(), "{refused:?}");
+    assert!(within >= 0.80, "{within}");
+    assert!(med <= 11.0, "{med}");
+    assert!(girths >= 0.82, "{girths}");
 }
 
-/// The same with the convention learned from the 24 bodies of `makehuman/examples`.
+/// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
+/// the bodies scored): the bars are not met either; the figures reached are asserted.
 #[test]
 fn makehuman_wide_with_a_learned_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -113,5 +134,8 @@ fn makehuman_wide_with_a_learned_convention() {
     }
     let (within, med, _) = all.report("wide learned both");
     let girths = all.girth_report("wide learned both");
-    eprintln!("refused: {refused:?}; within {within} median {med} girths {girths}");
+    assert!(refused.is_empty(), "{refused:?}");
+    assert!(within >= 0.86, "{within}");
+    assert!(med <= 7.5, "{med}");
+    assert!(girths >= 0.85, "{girths}");
 }
