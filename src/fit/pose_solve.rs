@@ -39,6 +39,9 @@ impl Default for SolveConfig {
     }
 }
 
+/// Markers per parallel piece of the normal equations.
+const CHUNK: usize = 128;
+
 /// Smoothing length of the marker distance (m), as in the skeleton fit.
 const SMOOTHING: Real = 1e-3;
 
@@ -74,14 +77,16 @@ fn skew(u: &Vec3) -> Mat3 {
 /// The objective: every marker's smoothed distance times its weight.
 fn evaluate(rig: &Rig, rest: &[Vec3], markers: &[Marker], pose: &Pose) -> Real {
     let posed = rig.skeleton.posed(pose);
-    markers
+    // Summed in marker order, so that a normalization is the same on any number of threads.
+    let terms: Vec<Real> = markers
         .par_iter()
         .map(|m| {
             let x = position(rig, rest, m, &posed.skin);
             let d2 = (x - m.target).norm_squared();
             m.weight * ((d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING)
         })
-        .sum()
+        .collect();
+    terms.iter().sum()
 }
 
 fn position(rig: &Rig, rest: &[Vec3], m: &Marker, skin: &[na::Matrix4<Real>]) -> Vec3 {
@@ -119,82 +124,84 @@ pub fn solve(
     for _ in 0..cfg.iterations {
         let posed = sk.posed(&pose);
         let heads = posed.heads();
-        // Normal equations, accumulated marker by marker.
-        let (h, g) = markers
-            .par_iter()
-            .fold(
-                || {
+        // Normal equations, accumulated marker by marker in fixed chunks summed in order (the
+        // same result on any number of threads).
+        let parts: Vec<(na::DMatrix<Real>, na::DVector<Real>)> = markers
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                chunk.iter().fold(
                     (
                         na::DMatrix::<Real>::zeros(n, n),
                         na::DVector::<Real>::zeros(n),
-                    )
-                },
-                |(mut h, mut g), m| {
-                    // u[b]: the marker's part carried by b's subtree, about b's head.
-                    let mut u: Vec<(usize, Vec3)> = Vec::new();
-                    let mut x = Vec3::zeros();
-                    for &(v, w) in &m.verts {
-                        let (js, ws) = rig.skin.influences(v as usize);
-                        for (&j, &wj) in js.iter().zip(ws) {
-                            let y = transform_point(&posed.skin[j as usize], &rest[v as usize]);
-                            let k = wj * w;
-                            x += y * k;
-                            for &b in &chain[j as usize] {
-                                let d = (y - heads[b]) * k;
-                                match u.iter_mut().find(|e| e.0 == b) {
-                                    Some(e) => e.1 += d,
-                                    None => u.push((b, d)),
-                                }
-                            }
-                        }
-                    }
-                    let r = x - m.target;
-                    let c = m.weight / (2.0 * (r.norm_squared() + SMOOTHING * SMOOTHING).sqrt());
-                    // Jacobian blocks (3 x k): rotations -skew(u), root translation I,
-                    // root log-scale (x - p_root) restricted to the root's subtree (= u_root).
-                    let mut blocks: Vec<(usize, na::Matrix3xX<Real>)> = Vec::new();
-                    for (b, ub) in &u {
-                        blocks.push((
-                            3 * b,
-                            na::Matrix3xX::from_column_slice((-skew(ub)).as_slice()),
-                        ));
-                        if sk.bones()[*b].parent.is_none() {
-                            let s = root_slot(*b);
-                            let mut t = na::Matrix3xX::<Real>::zeros(4);
-                            t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
-                            t.set_column(3, ub);
-                            blocks.push((s, t));
-                        }
-                    }
-                    for (i, (oi, ji)) in blocks.iter().enumerate() {
-                        let jtr = ji.transpose() * r * c;
-                        for (k, v) in jtr.iter().enumerate() {
-                            g[oi + k] += v;
-                        }
-                        for (k, (oj, jj)) in blocks.iter().enumerate().skip(i) {
-                            let blk = ji.transpose() * jj * c;
-                            for a in 0..blk.nrows() {
-                                for b in 0..blk.ncols() {
-                                    h[(oi + a, oj + b)] += blk[(a, b)];
-                                    if k != i {
-                                        h[(oj + b, oi + a)] += blk[(a, b)];
+                    ),
+                    |(mut h, mut g), m| {
+                        // u[b]: the marker's part carried by b's subtree, about b's head.
+                        let mut u: Vec<(usize, Vec3)> = Vec::new();
+                        let mut x = Vec3::zeros();
+                        for &(v, w) in &m.verts {
+                            let (js, ws) = rig.skin.influences(v as usize);
+                            for (&j, &wj) in js.iter().zip(ws) {
+                                let y = transform_point(&posed.skin[j as usize], &rest[v as usize]);
+                                let k = wj * w;
+                                x += y * k;
+                                for &b in &chain[j as usize] {
+                                    let d = (y - heads[b]) * k;
+                                    match u.iter_mut().find(|e| e.0 == b) {
+                                        Some(e) => e.1 += d,
+                                        None => u.push((b, d)),
                                     }
                                 }
                             }
                         }
-                    }
-                    (h, g)
-                },
-            )
-            .reduce(
-                || {
-                    (
-                        na::DMatrix::<Real>::zeros(n, n),
-                        na::DVector::<Real>::zeros(n),
-                    )
-                },
-                |(a, b), (c, d)| (a + c, b + d),
-            );
+                        let r = x - m.target;
+                        let c =
+                            m.weight / (2.0 * (r.norm_squared() + SMOOTHING * SMOOTHING).sqrt());
+                        // Jacobian blocks (3 x k): rotations -skew(u), root translation I,
+                        // root log-scale (x - p_root) restricted to the root's subtree (= u_root).
+                        let mut blocks: Vec<(usize, na::Matrix3xX<Real>)> = Vec::new();
+                        for (b, ub) in &u {
+                            blocks.push((
+                                3 * b,
+                                na::Matrix3xX::from_column_slice((-skew(ub)).as_slice()),
+                            ));
+                            if sk.bones()[*b].parent.is_none() {
+                                let s = root_slot(*b);
+                                let mut t = na::Matrix3xX::<Real>::zeros(4);
+                                t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+                                t.set_column(3, ub);
+                                blocks.push((s, t));
+                            }
+                        }
+                        for (i, (oi, ji)) in blocks.iter().enumerate() {
+                            let jtr = ji.transpose() * r * c;
+                            for (k, v) in jtr.iter().enumerate() {
+                                g[oi + k] += v;
+                            }
+                            for (k, (oj, jj)) in blocks.iter().enumerate().skip(i) {
+                                let blk = ji.transpose() * jj * c;
+                                for a in 0..blk.nrows() {
+                                    for b in 0..blk.ncols() {
+                                        h[(oi + a, oj + b)] += blk[(a, b)];
+                                        if k != i {
+                                            h[(oj + b, oi + a)] += blk[(a, b)];
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        (h, g)
+                    },
+                )
+            })
+            .collect();
+        let (mut h, mut g) = (
+            na::DMatrix::<Real>::zeros(n, n),
+            na::DVector::<Real>::zeros(n),
+        );
+        for (ph, pg) in parts {
+            h += ph;
+            g += pg;
+        }
         let mut accepted = false;
         for _ in 0..8 {
             let mut a = h.clone();

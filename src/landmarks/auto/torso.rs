@@ -280,7 +280,7 @@ fn find_crotch(s: &Surface, legs: [&Limb; 2], y_start: Real) -> Result<(Vec3, Ve
     // midpoint; a few rays either side in depth find the crotch then.
     (0..=2 * CROTCH_FAN)
         .find_map(|k| {
-            let dz = if k % 2 == 0 { 1.0 } else { -1.0 } * Real::from((k + 1) / 2);
+            let dz = if k % 2 == 0 { 1.0 } else { -1.0 } * Real::from(k.div_ceil(2));
             let from = Vec3::new(m.x, y_start, m.z + dz * CROTCH_FAN_SPACING * h);
             first_down_facing(s, from, Vec3::y(), h).map(|(p, _)| (p, from))
         })
