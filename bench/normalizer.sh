@@ -1,0 +1,33 @@
+#!/bin/bash
+# The normalizer's quality figures of BENCHMARKS.md ("Normalizer"), from examples/fit_diagnostics:
+# correspondence and pose series, with the data set's landmarks and with landmarks in the
+# reference's convention (each example given the same body's sidecar of the reference's topology).
+# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 10 minutes on 2 cores)
+set -e
+D=${1:-../shared/data}; M=$D/makehuman; W=$D/makehuman-wide
+cargo build --release --example fit_diagnostics
+X=./target/release/examples/fit_diagnostics
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+# Pose series meshes of one topology with the other topology's sidecars (same body, same pose).
+mkdir -p "$T/ps-lowlm" "$T/ps-fulllm"
+for f in "$M"/pose-series/*.obj; do
+  b=$(basename "$f" .obj)
+  ln -s "$(realpath "$f")" "$T/ps-lowlm/$b.obj"
+  ln -s "$(realpath "$M/pose-series-low/$b.landmarks.json")" "$T/ps-lowlm/$b.landmarks.json"
+  ln -s "$(realpath "$M/pose-series-low/$b.obj")" "$T/ps-fulllm/$b.obj"
+  ln -s "$(realpath "$M/pose-series/$b.landmarks.json")" "$T/ps-fulllm/$b.landmarks.json"
+done
+run() { echo "== $*"; "$X" "$@" | tail -1; }
+run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low"
+run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples"
+run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low" "$M/examples-low"
+run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples" "$M/examples"
+run correspondence "$M/reference-low.glb" "$W/examples" "$W/examples-low" "$W/examples-low"
+run correspondence "$M/reference.glb" "$W/examples-low" "$W/examples" "$W/examples"
+run series "$M/reference-low.glb" "$M/pose-series"
+run series "$M/reference.glb" "$M/pose-series-low"
+run series "$M/reference-low.glb" "$T/ps-lowlm"
+run series "$M/reference.glb" "$T/ps-fulllm"
+run series "$M/reference-low.glb" "$M/pose-series-low" oracle
+run series "$M/reference.glb" "$M/pose-series" oracle
+SWEEPS=40 run floor "$M/manifest.json" "$M/reference-low.glb" "$M/pose-series-low"
