@@ -16,7 +16,8 @@
 //!
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),
-//! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS` (pose refinement), `BLENDS=0`, `SWEEPS`
+//! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=1` (Gauss-Newton, as `normalize
+//! --joint-pose`), `GN_ITERATIONS` (pose refinement), `BLENDS=0`, `SWEEPS`
 //! (floor's fit).
 
 use anyhow::{Context, Result, bail};
@@ -45,7 +46,7 @@ fn config() -> FitConfig {
     c.refine.surface_weight = env("SURFACE_WEIGHT", c.refine.surface_weight);
     c.refine.sweeps = env("REFINE_SWEEPS", c.refine.sweeps as f64) as usize;
     c.blends.enabled = env("BLENDS", 1.0) > 0.0;
-    c.refine.joint = env("JOINT", 1.0) > 0.0;
+    c.refine.joint = env("JOINT", 0.0) > 0.0;
     c.refine.solve.iterations = env("GN_ITERATIONS", c.refine.solve.iterations as f64) as usize;
     c
 }

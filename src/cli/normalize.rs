@@ -28,6 +28,13 @@ pub struct NormalizeArgs {
     /// Also write each normalized model as OBJ.
     #[arg(long)]
     obj: bool,
+    /// Refit the pose to the fitted surface with every bone at once (Gauss-Newton) instead of
+    /// bone by bone (Powell). Removes pose better (one body's six poses 1.3 mm apart against
+    /// 2.7 on the MakeHuman pose series) but takes each bone to the reference's rest direction
+    /// more strictly (18.3 mm from MakeHuman's own rest against 15.2), and the annotation
+    /// mapping's error rises (21.7 mm against 16.2): off by default until that is understood.
+    #[arg(long)]
+    joint_pose: bool,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
@@ -88,7 +95,8 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
             .progress_chars("=> "),
     );
     bar.set_prefix("normalize");
-    let cfg = FitConfig::default();
+    let mut cfg = FitConfig::default();
+    cfg.refine.joint = args.joint_pose;
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
