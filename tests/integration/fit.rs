@@ -398,3 +398,39 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
     // The one whose report was missing was redone.
     assert!(out.join("body_002.report.json").exists());
 }
+
+/// `normalize --joint-pose` refits the pose with every bone at once: it runs from the command
+/// line, and its pose meets the fitted surface at least as closely as the default's.
+#[test]
+fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
+    let Some(mh) = makehuman() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let r = mh.join("reference-low.glb");
+    let a = mh.join("examples-low/body_003.obj");
+    let rms = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "normalize",
+            "--reference",
+            r.to_str().unwrap(),
+            "--out",
+            out,
+            a.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = crate::common::populace(dir.path(), &args);
+        let (stdout, stderr) = crate::common::text(&o);
+        assert!(o.status.success(), "{stdout}\n{stderr}");
+        let rep: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(dir.path().join(out).join("report.json")).unwrap(),
+        )
+        .unwrap();
+        rep["examples"][0]["pose_surface_rms_mm"].as_f64().unwrap()
+    };
+    let (powell, joint) = (rms("a", &[]), rms("b", &["--joint-pose"]));
+    eprintln!("pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm");
+    assert!(
+        joint <= powell + 1e-6,
+        "joint {joint} mm, Powell {powell} mm"
+    );
+    assert!(dir.path().join("b/body_003.glb").exists());
+}
