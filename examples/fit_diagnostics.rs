@@ -309,13 +309,7 @@ fn floor(a: &[String]) -> Result<()> {
                 let mk: Vec<Marker> = pk
                     .iter()
                     .enumerate()
-                    .map(|(v, p)| Marker {
-                        name: String::new(),
-                        verts: vec![(v as u32, 1.0)],
-                        target: *p,
-                        weight: 1.0,
-                        core: true,
-                    })
+                    .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
                     .collect();
                 let init = Pose::rest(&own.skeleton);
                 let f = fit::skeleton::fit(&own, &p0, &mk, &init, &cfg, &Job::silent())?;

@@ -26,6 +26,39 @@ pub struct Marker {
     pub core: bool,
 }
 
+impl Marker {
+    /// An unnamed, non-core marker on one vertex: the surface markers of the pose refit.
+    pub fn vertex(v: u32, target: Vec3, weight: Real) -> Marker {
+        Marker {
+            name: String::new(),
+            verts: vec![(v, 1.0)],
+            target,
+            weight,
+            core: false,
+        }
+    }
+
+    /// Where `rig` (bind-space `rest`) puts this marker under the skinning matrices `skin`.
+    pub fn skinned(
+        &self,
+        rig: &crate::rig::Rig,
+        rest: &[Vec3],
+        skin: &[crate::geom::Mat4],
+    ) -> Vec3 {
+        let mut p = Vec3::zeros();
+        for &(v, w) in &self.verts {
+            let (js, ws) = rig.skin.influences(v as usize);
+            let r = &rest[v as usize];
+            let mut q = Vec3::zeros();
+            for (&j, &wj) in js.iter().zip(ws) {
+                q += crate::geom::transform_point(&skin[j as usize], r) * wj;
+            }
+            p += q * w;
+        }
+        p
+    }
+}
+
 /// Landmarks of the torso: their layout hardly changes with arm and leg poses.
 const CORE: [&str; 8] = [
     "head_top",

@@ -81,23 +81,12 @@ fn evaluate(rig: &Rig, rest: &[Vec3], markers: &[Marker], pose: &Pose) -> Real {
     let terms: Vec<Real> = markers
         .par_iter()
         .map(|m| {
-            let x = position(rig, rest, m, &posed.skin);
+            let x = m.skinned(rig, rest, &posed.skin);
             let d2 = (x - m.target).norm_squared();
             m.weight * ((d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING)
         })
         .collect();
     terms.iter().sum()
-}
-
-fn position(rig: &Rig, rest: &[Vec3], m: &Marker, skin: &[na::Matrix4<Real>]) -> Vec3 {
-    let mut p = Vec3::zeros();
-    for &(v, w) in &m.verts {
-        let (js, ws) = rig.skin.influences(v as usize);
-        for (&j, &wj) in js.iter().zip(ws) {
-            p += transform_point(&skin[j as usize], &rest[v as usize]) * (wj * w);
-        }
-    }
-    p
 }
 
 /// `start` refined so that `rig` (bind-space `rest`) best meets `markers`, every bone turning
@@ -329,13 +318,7 @@ mod tests {
         let markers: Vec<Marker> = target
             .iter()
             .enumerate()
-            .map(|(v, p)| Marker {
-                name: String::new(),
-                verts: vec![(v as u32, 1.0)],
-                target: *p,
-                weight: 1.0,
-                core: false,
-            })
+            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
             .collect();
         let got = solve(
             &rig,
@@ -365,13 +348,7 @@ mod tests {
         let markers: Vec<Marker> = rest
             .iter()
             .enumerate()
-            .map(|(v, p)| Marker {
-                name: String::new(),
-                verts: vec![(v as u32, 1.0)],
-                target: *p,
-                weight: 1.0,
-                core: false,
-            })
+            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
             .collect();
         let got = solve(&rig, &rest, &markers, &pose, &SolveConfig::default());
         assert_eq!(got, pose);

@@ -69,13 +69,7 @@ pub fn surface_markers(fitted: &[Vec3], max: usize, total: Real) -> Vec<Marker> 
     z_order(fitted)
         .into_iter()
         .step_by(stride)
-        .map(|v| Marker {
-            name: String::new(),
-            verts: vec![(v as u32, 1.0)],
-            target: fitted[v],
-            weight: total / count as Real,
-            core: false,
-        })
+        .map(|v| Marker::vertex(v as u32, fitted[v], total / count as Real))
         .collect()
 }
 

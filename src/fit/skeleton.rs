@@ -95,26 +95,14 @@ struct Fitter<'a> {
 }
 
 impl Fitter<'_> {
-    fn marker_pos(&self, m: &Marker, skin: &[Mat4]) -> Vec3 {
-        let mut p = Vec3::zeros();
-        for &(v, w) in &m.verts {
-            let (js, ws) = self.rig.skin.influences(v as usize);
-            let r = &self.rest[v as usize];
-            let mut q = Vec3::zeros();
-            for (&j, &wj) in js.iter().zip(ws) {
-                q += crate::geom::transform_point(&skin[j as usize], r) * wj;
-            }
-            p += q * w;
-        }
-        p
-    }
-
     fn error_of(&self, which: &[(usize, Real)], skin: &[Mat4]) -> Real {
         which
             .iter()
             .map(|&(i, w)| {
                 let m = &self.markers[i];
-                charbonnier((self.marker_pos(m, skin) - m.target).norm_squared()) * m.weight * w
+                charbonnier((m.skinned(self.rig, self.rest, skin) - m.target).norm_squared())
+                    * m.weight
+                    * w
             })
             .sum()
     }
