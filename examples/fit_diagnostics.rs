@@ -204,6 +204,7 @@ fn series(a: &[String]) -> Result<()> {
     let reference = load(Path::new(&a[0]))?;
     let dir = Path::new(&a[1]);
     let oracle = a.get(2).is_some_and(|s| s == "oracle");
+    let edges = reference.mesh.edges();
     let cfg = config();
     let rig = reference.require_rig()?;
     let dom = rig.skin.dominant();
@@ -228,7 +229,7 @@ fn series(a: &[String]) -> Result<()> {
                     .iter()
                     .map(|p| s.rigid_inverse(p))
                     .collect();
-                Ok(fit::to_rest(&reference, &pf, &f, &cfg, &Job::silent())?.rest)
+                Ok(fit::to_rest(&reference, &edges, &pf, &f, &cfg, &Job::silent())?.rest)
             })
             .collect::<Result<_>>()?;
         let n = rests[0].len();

@@ -239,7 +239,7 @@ pub fn normalize(
     let mf = mesh_fit::fit(&input, &cfg.mesh, job)?;
     let t2 = Instant::now();
 
-    let back = to_rest(reference, &pf, &mf.positions, cfg, job)?;
+    let back = to_rest(reference, &edges, &pf, &mf.positions, cfg, job)?;
     let (pose, rest, joints) = (back.pose, back.rest, back.joints);
     let (pose_bones, pose_rms) = confidence::pose_confidence(
         rig,
@@ -318,7 +318,8 @@ pub struct BackToRest {
 }
 
 /// Step 4 of [`normalize`] for any `fitted` surface in the reference's topology and the skeleton
-/// fit's frame: the pose fitted again to every vertex, inverse skinning, the blend regions, the
+/// fit's frame (`edges`: the reference's, as [`crate::Mesh::edges`] gives them, computed once by
+/// the caller): the pose fitted again to every vertex, inverse skinning, the blend regions, the
 /// reference's ground. Public so that the unposing can be measured alone, from a fitted surface
 /// whose correspondence is known (the pose series in the reference's own topology).
 ///
@@ -326,6 +327,7 @@ pub struct BackToRest {
 /// [`Error::Invalid`] when the reference has no rig or landmarks; [`Error::Cancelled`].
 pub fn to_rest(
     reference: &Model,
+    edges: &[(u32, u32)],
     pf: &PoseFit,
     fitted: &[Vec3],
     cfg: &FitConfig,
@@ -346,13 +348,7 @@ pub fn to_rest(
     let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
     let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
     let mut rest = unpose::unpose(rig, fitted, &pose);
-    blends::relax(
-        rig,
-        &rest_ref,
-        &reference.mesh.edges(),
-        &mut rest,
-        &cfg.blends,
-    );
+    blends::relax(rig, &rest_ref, edges, &mut rest, &cfg.blends);
     let feet = feet_vertices(rl);
     let ground = unpose::ground_height(&rest_ref, &feet);
     unpose::stand_on(&mut rest, &feet, ground);
