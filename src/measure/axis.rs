@@ -27,6 +27,12 @@ const NECK_TILT: Real = 0.35;
 /// The spread (radians) of the first samples of the neck's search, and the rounds it takes.
 const NECK_STEP: Real = 0.1;
 const NECK_ROUNDS: usize = 3;
+/// A section either side of a limb's contour whose girth exceeds the contour's by this factor
+/// has run into another part: a MakeHuman thigh's section 2.5 cm up, 3-10% fuller than its
+/// ring when apart, is 1.8 times it once it reaches the crotch, whose centre then pulled the
+/// axis 15 degrees inwards, and a body growing taller flipped between the two (its thigh
+/// girth jumped 0.8 cm in steps).
+const MERGED_GIRTH: Real = 1.3;
 /// Refinements of the axis: each re-cuts the sections across the last estimate (a second
 /// pass moves it by under a degree on the MakeHuman bodies).
 const AXIS_ITERATIONS: usize = 1;
@@ -337,7 +343,14 @@ fn limb_axis(
     let reach = (AXIS_REACH * girth / std::f64::consts::TAU).clamp(AXIS_REACH_RANGE.0, max_reach);
     let mut n = n0;
     for _ in 0..AXIS_ITERATIONS {
-        let (Some((ahead, _)), Some((behind, _))) = (at(n, reach), at(n, -reach)) else {
+        // A section that has run into another part (a thigh's upper one into the crotch) is
+        // not the limb's: that side's centre is then the contour's own.
+        let side = |s: Real| match at(n, s) {
+            Some((p, g)) if g <= MERGED_GIRTH * girth => Some(p),
+            Some(_) => at(n, 0.0).map(|(p, _)| p),
+            None => None,
+        };
+        let (Some(ahead), Some(behind)) = (side(reach), side(-reach)) else {
             break;
         };
         let Some(m) = (ahead - behind).try_normalize(1e-9) else {
@@ -406,6 +419,46 @@ mod tests {
         };
         let (_, g) = piece_centre(&pts, &plane, &pieces).unwrap();
         assert!((g / (TAU * 0.05) - 1.0).abs() < 1e-3, "{g}");
+    }
+
+    #[test]
+    fn a_section_run_into_another_part_does_not_turn_the_limb_axis() {
+        let axis = Vec3::new(0.1, -1.0, 0.0).normalize();
+        let limb = cylinder(axis, 0.05);
+        // 1.5 cm behind the ring (towards the hip) the section takes in the other leg too: one
+        // wide piece whose centre lies 2 cm inwards.
+        let pieces = |p: &Plane| {
+            if p.point.dot(&axis) < -0.015 {
+                let (u, v) = plane_axes(p);
+                let c = p.point - Vec3::x() * 0.02;
+                vec![
+                    (0..64)
+                        .map(|i| {
+                            let a = i as Real / 64.0 * TAU;
+                            c + (u * a.cos() + v * a.sin()) * 0.16
+                        })
+                        .collect(),
+                ]
+            } else {
+                limb(p)
+            }
+        };
+        let (u, v) = plane_axes(&Plane {
+            point: Vec3::zeros(),
+            normal: axis,
+        });
+        let pts: Vec<Vec3> = (0..12)
+            .map(|i| {
+                let a = i as Real / 12.0 * TAU;
+                (u * a.cos() + v * a.sin()) * 0.05
+            })
+            .collect();
+        let n = limb_axis(&pts, axis, AXIS_REACH_RANGE.1, &pieces);
+        let off = n.angle(&axis).to_degrees();
+        assert!(
+            off < 0.5,
+            "the axis turned {off} degrees towards the other part"
+        );
     }
 
     #[test]
