@@ -17,17 +17,27 @@ for f in "$M"/pose-series/*.obj; do
   ln -s "$(realpath "$M/pose-series-low/$b.obj")" "$T/ps-fulllm/$b.obj"
   ln -s "$(realpath "$M/pose-series/$b.landmarks.json")" "$T/ps-fulllm/$b.landmarks.json"
 done
-run() { echo "== ${JOINT:+JOINT=1 }$*"; "$X" "$@" | tail -1; }
+run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }$*"; "$X" "$@" | tail -1; }
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low"
 run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples"
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low" "$M/examples-low"
 run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples" "$M/examples"
 run correspondence "$M/reference-low.glb" "$W/examples" "$W/examples-low" "$W/examples-low"
 run correspondence "$M/reference.glb" "$W/examples-low" "$W/examples" "$W/examples"
-JOINT=1 run series "$M/reference-low.glb" "$M/pose-series"
-JOINT=1 run series "$M/reference.glb" "$M/pose-series-low"
-JOINT=1 run series "$M/reference-low.glb" "$T/ps-lowlm"
-JOINT=1 run series "$M/reference.glb" "$T/ps-fulllm"
-JOINT=1 run series "$M/reference-low.glb" "$M/pose-series-low" oracle
-JOINT=1 run series "$M/reference.glb" "$M/pose-series" oracle
+run series "$M/reference-low.glb" "$M/pose-series"
+run series "$M/reference.glb" "$M/pose-series-low"
+run series "$M/reference-low.glb" "$T/ps-lowlm"
+run series "$M/reference.glb" "$T/ps-fulllm"
+run series "$M/reference-low.glb" "$M/pose-series-low" oracle
+run series "$M/reference.glb" "$M/pose-series" oracle
+run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+run rest "$M/reference.glb" "$M/examples-low" "$M/truth" .rest
+# What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
+for e in JOINT=0 PRIOR_AXIAL=0; do
+  export $e
+  run series "$M/reference-low.glb" "$M/pose-series"
+  run series "$M/reference.glb" "$M/pose-series-low"
+  run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+  unset ${e%%=*}
+done
 SWEEPS=40 run floor "$M/manifest.json" "$M/reference-low.glb" "$M/pose-series-low"

@@ -28,13 +28,12 @@ pub struct NormalizeArgs {
     /// Also write each normalized model as OBJ.
     #[arg(long)]
     obj: bool,
-    /// Refit the pose to the fitted surface with every bone at once (Gauss-Newton) instead of
-    /// bone by bone (Powell). Removes pose better (one body's six poses 1.3 mm apart against
-    /// 2.7 on the MakeHuman pose series) but takes each bone to the reference's rest direction
-    /// more strictly (18.3 mm from MakeHuman's own rest against 15.2), and the annotation
-    /// mapping's error rises (21.7 mm against 16.2): off by default until that is understood.
-    #[arg(long)]
-    joint_pose: bool,
+    /// How the pose is refitted to the fitted surface before unposing: every bone at once by
+    /// Gauss-Newton, the midline (pelvis, spine, neck, head) held near the landmarks' pose
+    /// (`joint`; one body's six poses 1.3 mm apart on the MakeHuman pose series), or bone by
+    /// bone with Powell's method, as the thesis fits the skeleton (`powell`; 2.7 mm).
+    #[arg(long, value_enum, default_value = "joint")]
+    pose_refit: PoseRefit,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
@@ -96,7 +95,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     );
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
-    cfg.refine.joint = args.joint_pose;
+    cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
@@ -231,4 +230,13 @@ fn one(
         serde_json::to_string_pretty(&n.report)?.as_bytes(),
     )?;
     Ok(n.report)
+}
+
+/// `normalize --pose-refit`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PoseRefit {
+    /// Every bone at once (Gauss-Newton), the midline held near the landmarks' pose.
+    Joint,
+    /// Bone by bone (Powell's method).
+    Powell,
 }

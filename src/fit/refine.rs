@@ -32,10 +32,10 @@ pub struct RefineConfig {
     pub surface_weight: Real,
     /// Sweeps of the skeleton fitter (when not `joint`).
     pub sweeps: usize,
-    /// Every bone at once by Gauss-Newton ([`super::pose_solve`]) instead of Powell's method
-    /// bone by bone (`normalize --joint-pose`). Off by default: it removes pose better (pose
-    /// series spread 2.73 -> 1.32 mm) but moves the bodies further from their own rest (15.2
-    /// -> 18.3 mm) and raises the annotation mapping's LOO error (16.2 -> 21.7 mm).
+    /// Every bone at once by Gauss-Newton ([`super::pose_solve`]), the default, or Powell's
+    /// method bone by bone (`normalize --pose-refit powell`), which had not converged after
+    /// its sweeps: on the MakeHuman pose series one body's six poses come back 1.28 mm apart
+    /// against 2.73.
     pub joint: bool,
     /// Settings of the joint solve.
     pub solve: super::pose_solve::SolveConfig,
@@ -48,7 +48,7 @@ impl Default for RefineConfig {
             max_markers: 1500,
             surface_weight: 4000.0,
             sweeps: 8,
-            joint: false,
+            joint: true,
             solve: super::pose_solve::SolveConfig::default(),
         }
     }

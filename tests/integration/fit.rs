@@ -399,8 +399,9 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
     assert!(out.join("body_002.report.json").exists());
 }
 
-/// `normalize --joint-pose` refits the pose with every bone at once: it runs from the command
-/// line, and its pose meets the fitted surface at least as closely as the default's.
+/// `normalize` refits the pose with every bone at once by default; `--pose-refit powell` goes
+/// bone by bone: both run from the command line, and the default's pose meets the fitted
+/// surface at least as closely.
 #[test]
 fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     let Some(mh) = makehuman() else { return };
@@ -426,7 +427,7 @@ fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
         .unwrap();
         rep["examples"][0]["pose_surface_rms_mm"].as_f64().unwrap()
     };
-    let (powell, joint) = (rms("a", &[]), rms("b", &["--joint-pose"]));
+    let (powell, joint) = (rms("a", &["--pose-refit", "powell"]), rms("b", &[]));
     eprintln!("pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm");
     assert!(
         joint <= powell + 1e-6,

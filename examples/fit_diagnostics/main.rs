@@ -13,12 +13,19 @@
 //! - `floor MANIFEST REF.glb SERIES_DIR`: the reference's skin on each body's own MakeHuman
 //!   joints with its true rest (p0) as bind shape, posed to pK from every vertex: how closely
 //!   linear blend skinning with this rig reproduces the data set's posed bodies.
+//! - `rest REF.glb EXAMPLES_DIR TRUTH_DIR SUFFIX`: each normalized body against the same body
+//!   in MakeHuman's own rest pose (`TRUTH_DIR/NAME{SUFFIX}.obj`), per bone: a figure the input
+//!   does not determine (each body's own rest orientation), reported to see where it moves.
+//! - `made-series POSER.glb TRUTH_DIR SUFFIX MANIFEST REF.glb`: a pose series made by posing
+//!   each truth body with `POSER`'s rig on its own joints (`made.rs`), normalized with `REF`.
 //!
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),
-//! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=1` (Gauss-Newton, as `normalize
-//! --joint-pose`), `GN_ITERATIONS` (pose refinement), `BLENDS=0`, `SWEEPS`
+//! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=0` (Powell, as `normalize
+//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL` (pose refinement), `BLENDS=0`, `SWEEPS`
 //! (floor's fit).
+
+mod made;
 
 use anyhow::{Context, Result, bail};
 use populace::fit::{self, FitConfig, markers::Marker};
@@ -46,8 +53,10 @@ fn config() -> FitConfig {
     c.refine.surface_weight = env("SURFACE_WEIGHT", c.refine.surface_weight);
     c.refine.sweeps = env("REFINE_SWEEPS", c.refine.sweeps as f64) as usize;
     c.blends.enabled = env("BLENDS", 1.0) > 0.0;
-    c.refine.joint = env("JOINT", 0.0) > 0.0;
+    c.refine.joint = env("JOINT", if c.refine.joint { 1.0 } else { 0.0 }) > 0.0;
     c.refine.solve.iterations = env("GN_ITERATIONS", c.refine.solve.iterations as f64) as usize;
+    c.refine.solve.prior = env("PRIOR", c.refine.solve.prior);
+    c.refine.solve.prior_axial = env("PRIOR_AXIAL", c.refine.solve.prior_axial);
     c
 }
 
@@ -75,8 +84,10 @@ fn main() -> Result<()> {
         Some("correspondence") if a.len() >= 4 => correspondence(&a[1..]),
         Some("series") if a.len() >= 3 => series(&a[1..]),
         Some("floor") if a.len() >= 4 => floor(&a[1..]),
+        Some("rest") if a.len() >= 5 => rest(&a[1..]),
+        Some("made-series") if a.len() >= 6 => made::made_series(&a[1..]),
         _ => bail!(
-            "usage: fit_diagnostics correspondence REF EXAMPLES TRUTH [LANDMARKS] | series REF DIR [oracle] | floor MANIFEST REF DIR"
+            "usage: fit_diagnostics correspondence REF EXAMPLES TRUTH [LANDMARKS] | series REF DIR [oracle] | floor MANIFEST REF DIR | rest REF EXAMPLES TRUTH SUFFIX | made-series POSER TRUTH SUFFIX MANIFEST REF"
         ),
     }
 }
@@ -331,6 +342,53 @@ fn floor(a: &[String]) -> Result<()> {
         "all: model residual {:.2} mm, unposed vs p0 {:.2} mm",
         stats(res).0,
         stats(back).0
+    );
+    Ok(())
+}
+
+fn rest(a: &[String]) -> Result<()> {
+    let reference = load(Path::new(&a[0]))?;
+    let (exdir, trdir, suffix) = (Path::new(&a[1]), Path::new(&a[2]), &a[3]);
+    let cfg = config();
+    let rig = reference.require_rig()?;
+    let dom = rig.skin.dominant();
+    let nb = rig.skeleton.bone_count();
+    let rows: Vec<Vec<f64>> = obj_names(exdir)?
+        .par_iter()
+        .map(|n| {
+            let ex = load(&exdir.join(format!("{n}.obj")))?;
+            let truth = load(&trdir.join(format!("{n}{suffix}.obj")))?
+                .mesh
+                .positions;
+            let nz = fit::normalize(&reference, &ex, &cfg, &Job::silent())?;
+            Ok(dist_mm(&nz.rest, &truth))
+        })
+        .collect::<Result<_>>()?;
+    let mut per_bone = vec![(0.0, 0usize); nb];
+    for d in &rows {
+        for (v, x) in d.iter().enumerate() {
+            if let Some(b) = dom[v] {
+                per_bone[b as usize].0 += x;
+                per_bone[b as usize].1 += 1;
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..nb).collect();
+    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
+    for &b in order.iter().take(10) {
+        let (s, c) = per_bone[b];
+        println!(
+            "  {:12} mean {:5.1} mm over {} vertices",
+            rig.skeleton.bones()[b].name,
+            s / c.max(1) as f64,
+            c / rows.len().max(1)
+        );
+    }
+    let means: Vec<f64> = rows.iter().map(|d| stats(d.clone()).0).collect();
+    let (_, p) = stats(rows.concat());
+    println!(
+        "all: against own rest {:.2} mm (mean of bodies), p95 {p:.1} mm",
+        means.iter().sum::<f64>() / means.len().max(1) as f64
     );
     Ok(())
 }

@@ -1,0 +1,156 @@
+//! `made-series`: a pose series made by posing each truth body with the reference's own rig,
+//! for a data set that has none (`makehuman-wide`: arms from nearly at the hips to nearly
+//! level, children to old age).
+
+use super::{dist_mm, load, stats};
+use anyhow::{Context, Result};
+use populace::fit;
+use populace::geom::{Quat, Real, Vec3};
+use populace::job::Job;
+use populace::rig::{Pose, Rig};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Posed copies per body besides the unposed p0.
+const POSES: usize = 5;
+
+/// A small deterministic generator (the same series on every run).
+fn uniform(state: &mut u64) -> Real {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*state >> 11) as Real / (1u64 << 53) as Real
+}
+
+/// Pose `k` of body `body`, in the ranges of the wide set's README (degrees): upper arms
+/// lowered or raised up to 40 in the frontal plane, elbows bent up to 40, legs spread or closed
+/// up to 13 and raised up to 15, knees up to 20, the torso bent up to 10, turned up to 20.
+fn angles(body: usize, k: usize) -> [Real; 8] {
+    let mut s = (body as u64 + 1) * 7919 + k as u64 * 104_729;
+    let mut u = |lo: Real, hi: Real| lo + (hi - lo) * uniform(&mut s);
+    [
+        u(-40.0, 40.0),
+        u(0.0, 40.0),
+        u(-13.0, 13.0),
+        u(-15.0, 15.0),
+        u(0.0, 20.0),
+        u(-10.0, 10.0),
+        u(-20.0, 20.0),
+        u(-40.0, 40.0),
+    ]
+}
+
+/// Turns bone `name` (if the rig has it) by `deg` about the world axis `axis`, at rest.
+fn turn(rig: &Rig, pose: &mut Pose, name: &str, axis: Vec3, deg: Real) {
+    let sk = &rig.skeleton;
+    let Some(b) = sk.bones().iter().position(|x| x.name == name) else {
+        return;
+    };
+    let parent = match sk.bones()[b].parent {
+        Some(p) => sk.rest_world()[p],
+        None => *sk.frame(),
+    };
+    let r: nalgebra::Matrix3<Real> = parent.fixed_view::<3, 3>(0, 0).into_owned();
+    let r = nalgebra::Rotation3::from_matrix(&r);
+    let world = Quat::from_axis_angle(&nalgebra::Unit::new_normalize(axis), deg.to_radians());
+    let local = Quat::from_rotation_matrix(&r).inverse() * world * Quat::from_rotation_matrix(&r);
+    pose.rotate(b, &local);
+}
+
+/// The body posed by `a` ([`angles`]): left and right mirrored, the knees bending backwards.
+fn posed(rig: &Rig, a: &[Real; 8]) -> Pose {
+    let (x, y, z) = (Vec3::x(), Vec3::y(), Vec3::z());
+    let mut p = Pose::rest(&rig.skeleton);
+    for (side, s) in [("l", 1.0), ("r", -1.0)] {
+        turn(rig, &mut p, &format!("upperarm_{side}"), z, s * a[0]);
+        turn(rig, &mut p, &format!("lowerarm_{side}"), x, -a[1]);
+        turn(rig, &mut p, &format!("thigh_{side}"), z, s * a[2]);
+        turn(
+            rig,
+            &mut p,
+            &format!("thigh_{side}"),
+            x,
+            if s > 0.0 { a[3] } else { a[7] * 0.375 },
+        );
+        turn(rig, &mut p, &format!("calf_{side}"), x, a[4]);
+    }
+    turn(rig, &mut p, "spine_02", x, a[5]);
+    turn(rig, &mut p, "pelvis", y, a[6]);
+    p
+}
+
+/// `made-series POSER.glb TRUTH_DIR SUFFIX MANIFEST REF.glb`: each body of `MANIFEST`,
+/// `TRUTH_DIR/NAME{SUFFIX}.obj` (in `POSER`'s vertex order), bound to `POSER`'s skin on its
+/// own MakeHuman joints, posed [`POSES`] ways with `POSER`'s landmarks and contours carried
+/// along, and every copy normalized with `REF`: the spread of each body's results around
+/// their mean and each posed one against the unposed one's. `DUMP=DIR` writes the posed
+/// copies there as OBJ with their landmarks, to look at.
+pub fn made_series(a: &[String]) -> Result<()> {
+    let poser = load(Path::new(&a[0]))?;
+    let (truth, suffix) = (Path::new(&a[1]), &a[2]);
+    let text = std::fs::read_to_string(&a[3]).with_context(|| a[3].clone())?;
+    let m: serde_json::Value = serde_json::from_str(&text).with_context(|| a[3].clone())?;
+    let reference = load(Path::new(&a[4]))?;
+    let rig = poser.require_rig()?;
+    let cfg = super::config();
+    let bodies = m["bodies"]
+        .as_array()
+        .context("no bodies in the manifest")?;
+    let (mut spread, mut vs0) = (Vec::new(), Vec::new());
+    for (i, b) in bodies.iter().enumerate() {
+        let name = b["name"].as_str().context("a body without a name")?;
+        let heads = rig
+            .skeleton
+            .bones()
+            .iter()
+            .map(|bone| {
+                let v = &b["rest_joint_heads_m"][bone.name.as_str()];
+                let c = |i: usize| {
+                    v[i].as_f64()
+                        .with_context(|| format!("{name} {}", bone.name))
+                };
+                Ok(Vec3::new(c(0)?, c(1)?, c(2)?))
+            })
+            .collect::<Result<Vec<Vec3>>>()?;
+        let own = Rig::new(rig.skeleton.with_heads(&heads)?, rig.skin.clone())?;
+        let rest = load(&truth.join(format!("{name}{suffix}.obj")))?
+            .mesh
+            .positions;
+        let rests: Vec<Vec<Vec3>> = (0..=POSES)
+            .into_par_iter()
+            .map(|k| {
+                let pose = if k == 0 {
+                    Pose::rest(&own.skeleton)
+                } else {
+                    posed(&own, &angles(i, k))
+                };
+                let mut ex = poser.clone();
+                ex.name = format!("{name}.p{k}");
+                ex.rig = None;
+                ex.clips.clear();
+                ex.morphs.clear();
+                ex.mesh.positions = own.deform(&rest, &pose);
+                if let Ok(dir) = std::env::var("DUMP") {
+                    populace::io::save(&ex, Path::new(&dir).join(format!("{}.obj", ex.name)))?;
+                }
+                Ok(fit::normalize(&reference, &ex, &cfg, &Job::silent())?.rest)
+            })
+            .collect::<Result<_>>()?;
+        let n = rests[0].len();
+        let mean: Vec<Vec3> = (0..n)
+            .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as Real)
+            .collect();
+        let sp: Vec<Real> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
+        let v0: Vec<Real> = rests[1..]
+            .iter()
+            .flat_map(|r| dist_mm(r, &rests[0]))
+            .collect();
+        let ((ms, ps), (m0, p0)) = (stats(sp.clone()), stats(v0.clone()));
+        println!("{name}: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
+        spread.extend(sp);
+        vs0.extend(v0);
+    }
+    let ((ms, ps), (m0, p0)) = (stats(spread), stats(vs0));
+    println!("all: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
+    Ok(())
+}
