@@ -96,6 +96,9 @@ pub fn made_series(a: &[String]) -> Result<()> {
     let bodies = m["bodies"]
         .as_array()
         .context("no bodies in the manifest")?;
+    let ref_rig = reference.require_rig()?;
+    let dom = ref_rig.skin.dominant();
+    let mut per_bone = vec![(0.0, 0usize); ref_rig.skeleton.bone_count()];
     let (mut spread, mut vs0) = (Vec::new(), Vec::new());
     for (i, b) in bodies.iter().enumerate() {
         let name = b["name"].as_str().context("a body without a name")?;
@@ -141,6 +144,12 @@ pub fn made_series(a: &[String]) -> Result<()> {
             .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as Real)
             .collect();
         let sp: Vec<Real> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
+        for (v, d) in sp.iter().enumerate() {
+            if let Some(b) = dom[v % n] {
+                per_bone[b as usize].0 += d;
+                per_bone[b as usize].1 += 1;
+            }
+        }
         let v0: Vec<Real> = rests[1..]
             .iter()
             .flat_map(|r| dist_mm(r, &rests[0]))
@@ -149,6 +158,18 @@ pub fn made_series(a: &[String]) -> Result<()> {
         println!("{name}: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
         spread.extend(sp);
         vs0.extend(v0);
+    }
+    let total: Real = spread.iter().sum();
+    let mut order: Vec<usize> = (0..per_bone.len()).collect();
+    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
+    for &b in order.iter().take(8) {
+        let (s, c) = per_bone[b];
+        println!(
+            "  {:12} {:5.1}% of the spread, mean {:5.2} mm",
+            ref_rig.skeleton.bones()[b].name,
+            100.0 * s / total,
+            s / c.max(1) as Real
+        );
     }
     let ((ms, ps), (m0, p0)) = (stats(spread), stats(vs0));
     println!("all: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
