@@ -265,7 +265,7 @@ impl Body {
     /// detector can follow (the message says which part failed).
     pub fn analyze(mesh: &Mesh) -> Result<Body> {
         let s = Surface::new(mesh)?;
-        let ex = extremities::find(&s)?;
+        let mut ex = extremities::find(&s)?;
         let s = s.turned(&ex.front)?;
         let h = s.height();
         let step = STEP * h;
@@ -274,10 +274,15 @@ impl Body {
             limbs::trace(&s, &ex.hands[0], seed, step),
             limbs::trace(&s, &ex.hands[1], seed, step),
         ];
-        let legs = [
+        let mut legs = [
             limbs::trace(&s, &ex.feet[0], seed, step),
             limbs::trace(&s, &ex.feet[1], seed, step),
         ];
+        // The toe tips label the legs; feet crossed (legs closed) are told by the thighs.
+        if limbs::crossed(&legs, s.y_range[0] + limbs::THIGH_HEIGHT * h) {
+            legs.swap(0, 1);
+            ex.feet.swap(0, 1);
+        }
         let torso = torso::analyze(&s, [&legs[0], &legs[1]], 0.5 * step)?;
         let (arm_f, arm_q) = paired(&arms, step, h, |p, n| {
             profile::arm_features(p, h, n.map(|n| [n[0], n[1]])).to_vec()

@@ -95,6 +95,30 @@ pub fn trace(s: &Surface, field: &Field, seed: u32, step: Real) -> Limb {
     }
 }
 
+/// Where (fraction of the height above the lowest point) a leg's side is read: on the thigh,
+/// above the knee (about 0.28 of the height) and below the crotch (about 0.45 on adults, 0.4 on
+/// children). Legs closed past the vertical cross at the feet, so the toe tips that label the
+/// legs may lie on the wrong side; the thighs stay on their own side of the body.
+pub const THIGH_HEIGHT: Real = 0.36;
+
+/// The lateral position (x, detector frame: left is +X) of `limb`'s section centre nearest
+/// to height `y`; `None` when it has no sections.
+pub fn x_at_height(limb: &Limb, y: Real) -> Option<Real> {
+    limb.cuts
+        .iter()
+        .min_by(|a, b| (a.center.y - y).abs().total_cmp(&(b.center.y - y).abs()))
+        .map(|c| c.center.x)
+}
+
+/// Whether two limbs labelled left then right (by their extremities) are the other way round
+/// at height `y`: the left one's section lies right of the right one's.
+pub fn crossed(limbs: &[Limb; 2], y: Real) -> bool {
+    match (x_at_height(&limbs[0], y), x_at_height(&limbs[1], y)) {
+        (Some(l), Some(r)) => l < r,
+        _ => false,
+    }
+}
+
 /// Moving average over `2 w + 1` points (shorter at the ends).
 pub fn smooth(p: &[Vec3], w: usize) -> Vec<Vec3> {
     (0..p.len())
@@ -203,5 +227,66 @@ pub fn leg_axis(limb: &Limb, crotch_y: Real, h: Real, [ankle, calf, knee]: [Real
             (Feature::Knee, knee),
             (Feature::CrotchLevel, level),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::landmarks::auto::section::Piece;
+
+    /// A limb whose section centres run straight from `from` to `to` in ten steps.
+    fn limb(from: Vec3, to: Vec3) -> Limb {
+        let cuts = (0..=10)
+            .map(|i| {
+                let f = Real::from(i) / 10.0;
+                let center = from + (to - from) * f;
+                Cut {
+                    s: f,
+                    center,
+                    dir: Vec3::y(),
+                    girth: 0.3,
+                    piece: Piece {
+                        points: Vec::new(),
+                        closed: true,
+                        centroid: center,
+                        girth: 0.3,
+                    },
+                }
+            })
+            .collect();
+        Limb {
+            tip: 0,
+            rough: Vec::new(),
+            rough_perimeter: Vec::new(),
+            cuts,
+        }
+    }
+
+    #[test]
+    fn legs_crossed_at_the_feet_are_told_by_their_thighs() {
+        // Feet crossed: the left-labelled tip (+X) belongs to the leg whose thigh is at -X.
+        let crossed_legs = [
+            limb(Vec3::new(0.04, 0.0, 0.0), Vec3::new(-0.1, 1.0, 0.0)),
+            limb(Vec3::new(-0.04, 0.0, 0.0), Vec3::new(0.1, 1.0, 0.0)),
+        ];
+        assert!(crossed(&crossed_legs, THIGH_HEIGHT));
+        assert!((x_at_height(&crossed_legs[0], 0.5).unwrap() + 0.03).abs() < 1e-9);
+        // Spread: each foot on its thigh's side.
+        let spread = [
+            limb(Vec3::new(0.2, 0.0, 0.0), Vec3::new(0.1, 1.0, 0.0)),
+            limb(Vec3::new(-0.2, 0.0, 0.0), Vec3::new(-0.1, 1.0, 0.0)),
+        ];
+        assert!(!crossed(&spread, THIGH_HEIGHT));
+        assert!(!crossed(
+            &[
+                limb(Vec3::zeros(), Vec3::y()),
+                Limb {
+                    cuts: Vec::new(),
+                    ..limb(Vec3::zeros(), Vec3::y())
+                }
+            ],
+            0.5
+        ));
     }
 }

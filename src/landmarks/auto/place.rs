@@ -11,6 +11,15 @@ use crate::landmarks::Plane;
 /// confidence halves: bodies differ in girth by up to about 1.6x.
 const RADIUS_TOLERANCE: Real = 0.45;
 
+/// How far (fraction of the height) the crotch landmark may lie above or below the torso's
+/// crotch: the crotch's saddle rises about 2% of the height from its lowest point to the
+/// buttocks' crease; a hit farther off is some other surface (the chin above a ray that
+/// missed the crotch).
+const CROTCH_REACH: Real = 0.04;
+
+/// Rays from the landmark's depth to the torso's crotch depth tried in turn, after the first.
+const CROTCH_STEPS: u8 = 4;
+
 impl Body {
     /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
     /// heading (from the toe tip towards the ankle, horizontal), up, and across; for an arm
@@ -77,15 +86,7 @@ impl Body {
         let s = &self.surface;
         let h = s.height();
         match *probe {
-            Probe::Crotch { front } => {
-                let z = self.torso.crotch_depth + front * h;
-                match self.crotch_at(z) {
-                    // Passing other surfaces first means the thighs touch below the crotch.
-                    Some((p, 0)) => (p, self.torso.crotch_confidence),
-                    Some((p, _)) => (p, 0.45 * self.torso.crotch_confidence),
-                    None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),
-                }
-            }
+            Probe::Crotch { front } => self.place_crotch(self.torso.crotch_depth + front * h),
             Probe::Extreme { part, dir, window } => {
                 let f = self.probe_frame(part);
                 let d = f.world(&dir);
@@ -135,6 +136,30 @@ impl Body {
                 }
             }
         }
+    }
+
+    /// The crotch landmark at depth `z` and its confidence: the first downward-facing surface
+    /// above the gap between the legs there, when it lies near the torso's crotch height. A
+    /// ray that slips through the crease between touching thighs would go on up to the chin:
+    /// rays nearer the torso's own crotch depth are tried then, and the torso's crotch last.
+    pub fn place_crotch(&self, z: Real) -> (Vec3, Real) {
+        let h = self.surface.height();
+        let t = &self.torso;
+        let near = |p: &Vec3| (p.y - t.crotch.y).abs() <= CROTCH_REACH * h;
+        for k in 0..=CROTCH_STEPS {
+            let f = Real::from(k) / Real::from(CROTCH_STEPS);
+            let Some((p, skipped)) = self.crotch_at(z + (t.crotch.z - z) * f) else {
+                continue;
+            };
+            if !near(&p) {
+                continue;
+            }
+            // Passing other surfaces first means the thighs touch below the crotch; a ray
+            // moved towards the torso's crotch is less sure of the depth.
+            let c = if skipped == 0 && k == 0 { 1.0 } else { 0.45 };
+            return (p, c * t.crotch_confidence);
+        }
+        (t.crotch, 0.3 * t.crotch_confidence)
     }
 
     /// The first downward-facing surface above the gap between the legs at depth `z`, and

@@ -139,3 +139,35 @@ fn makehuman_wide_with_a_learned_convention() {
     assert!(med <= 7.5, "{med}");
     assert!(girths >= 0.85, "{girths}");
 }
+
+/// Every wide body's front is found within 15 degrees of its turn (the manifest's yaw),
+/// both topologies, with the built-in convention.
+#[test]
+fn the_front_of_every_wide_body_is_found() {
+    let Some(wide) = makehuman_wide() else {
+        return;
+    };
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(wide.join("manifest.json")).unwrap())
+            .unwrap();
+    let bodies = manifest["bodies"].as_array().unwrap();
+    let wide = &wide;
+    let off: Vec<String> = ["examples", "examples-low"]
+        .par_iter()
+        .flat_map(|dir| {
+            bodies.par_iter().filter_map(move |b| {
+                let name = b["name"].as_str().unwrap();
+                let yaw = b["pose_deg"]["yaw"].as_f64().unwrap();
+                let ex = io::load(wide.join(format!("{dir}/{name}.obj"))).unwrap();
+                let d = auto::detect(&ex.mesh, &AutoConfig::default()).unwrap();
+                let diff = (d.yaw_degrees() - yaw + 540.0).rem_euclid(360.0) - 180.0;
+                eprintln!(
+                    "{dir} {name}: yaw {yaw:.1}, detected {:.1}",
+                    d.yaw_degrees()
+                );
+                (diff.abs() > 15.0).then(|| format!("{dir} {name} {diff:.0} deg"))
+            })
+        })
+        .collect();
+    assert!(off.is_empty(), "{off:?}");
+}
