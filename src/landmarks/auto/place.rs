@@ -51,6 +51,39 @@ impl Body {
         }
     }
 
+    /// The frame contours of `part` are learned and cut in at distance `s` along its axis: the
+    /// axis's own for a limb; for the torso, at the axis point but along the trunk's straight
+    /// axis from the crotch to the neck's base. Torso contours are level across the trunk
+    /// (a tape measure's chest and waist), while the centres of horizontal sections wander
+    /// near the armpits, the bust and the belly: on the MakeHuman reference the axis at the
+    /// chest leans 24 degrees from the trunk, and a plane fixed in that frame leaned on bodies
+    /// whose centres wander otherwise.
+    pub fn cut_frame(&self, part: Part, s: Real) -> Frame {
+        let h = self.surface.height();
+        let f = self.axis(part).frame_at_s(s, 0.05 * h);
+        if part != Part::Torso {
+            return f;
+        }
+        Frame::along(f.origin, self.trunk_axis())
+    }
+
+    /// [`Body::cut_frame`] at `part`'s feature `at` (its first axis point when it lacks it).
+    pub fn cut_frame_at(&self, part: Part, at: Feature) -> Frame {
+        let a = self.axis(part);
+        self.cut_frame(part, a.feature(at).unwrap_or(a.s[0]))
+    }
+
+    /// The trunk's direction: from the torso axis at the crotch to it at the neck's base.
+    pub fn trunk_axis(&self) -> Vec3 {
+        let a = self.axis(Part::Torso);
+        let h = self.surface.height();
+        let at = |f: Feature| {
+            a.frame_at_s(a.feature(f).unwrap_or(a.s[0]), 0.05 * h)
+                .origin
+        };
+        at(Feature::NeckBase) - at(Feature::Crotch)
+    }
+
     /// The field of the extremity that ends `part`.
     pub fn extremity(&self, part: Part) -> &super::geodesic::Field {
         let e = &self.extremities;
@@ -202,10 +235,10 @@ impl Body {
     /// when the plane misses the body.
     pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
         let h = self.surface.height();
-        let f = self.axis(cut.part).frame_at_s(self.cut_at(cut), 0.05 * h);
+        let f = self.cut_frame(cut.part, self.cut_at(cut));
         let point = f.origin + f.world(&cut.shift) * h;
         let (frame, local) = match cut.facing {
-            Some(g) => (self.frame(cut.part, g.at, 0.0), g.normal),
+            Some(g) => (self.cut_frame_at(cut.part, g.at), g.normal),
             None => (f, cut.normal),
         };
         let local = match cut.trend {
@@ -234,5 +267,59 @@ impl Body {
             piece.resample(n),
             c * self.feature_confidence(cut.part, cut.anchor),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::Job;
+    use crate::samples::{self, SampleOptions};
+
+    /// The analyzed reference body of the built-in samples.
+    fn body() -> Body {
+        let set = samples::generate(&SampleOptions { count: 1, seed: 1 }, &Job::silent()).unwrap();
+        Body::analyze(&set.reference.model.mesh).unwrap()
+    }
+
+    #[test]
+    fn torso_contours_are_cut_across_the_trunk_and_limb_contours_across_the_limb() {
+        let b = body();
+        let h = b.surface.height();
+        let trunk = b.trunk_axis().normalize();
+        assert!(trunk.y > 0.95, "{trunk:?}");
+        let a = b.axis(Part::Torso);
+        let (lo, hi) = (a.s[0], a.s[a.s.len() - 1]);
+        for k in [0.2, 0.5, 0.8] {
+            let s = lo + k * (hi - lo);
+            let f = b.cut_frame(Part::Torso, s);
+            assert!((f.t - trunk).norm() < 1e-9, "{:?}", f.t);
+            assert!((f.origin - a.frame_at_s(s, 0.05 * h).origin).norm() < 1e-12);
+            assert!(f.v.dot(&f.t).abs() < 1e-9 && f.v.z > 0.9, "{:?}", f.v);
+        }
+        let leg = b.axis(Part::LeftLeg);
+        let s = leg.s[leg.s.len() / 2];
+        assert_eq!(b.cut_frame(Part::LeftLeg, s), leg.frame_at_s(s, 0.05 * h));
+        assert_eq!(
+            b.cut_frame_at(Part::LeftLeg, Feature::Knee),
+            b.frame(Part::LeftLeg, Feature::Knee, 0.0)
+        );
+    }
+
+    #[test]
+    fn the_crotch_landmark_stays_at_the_crotch_whatever_depth_it_is_asked_at() {
+        let b = body();
+        let h = b.surface.height();
+        let t = &b.torso;
+        let (p, c) = b.place_crotch(t.crotch.z);
+        assert!((p - t.crotch).norm() < 0.01 * h, "{p:?} {:?}", t.crotch);
+        assert!(c > 0.99, "{c}");
+        // Rays in front of the belly or behind the buttocks meet no crotch: the landmark is
+        // not the next downward-facing surface above (the chin, an arm), and is less sure.
+        for dz in [-0.3, -0.15, 0.15, 0.3] {
+            let (p, c) = b.place_crotch(t.crotch.z + dz * h);
+            assert!((p.y - t.crotch.y).abs() <= CROTCH_REACH * h, "{dz}: {p:?}");
+            assert!(c < 0.5, "{dz}: {c}");
+        }
     }
 }

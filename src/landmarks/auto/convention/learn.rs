@@ -194,7 +194,8 @@ impl Convention {
                 continue;
             };
             let part = part_of(name).unwrap_or_else(|| body.nearest_part(&plane.point));
-            let (sv, f) = body.nearest_on(part, &plane.point);
+            let (sv, _) = body.nearest_on(part, &plane.point);
+            let f = body.cut_frame(part, sv);
             let (anchor, offset) = body.anchor_for(part, name, sv);
             // Normals have no sign: the one pointing along the axis is kept.
             let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
@@ -212,7 +213,7 @@ impl Convention {
                     normals: features
                         .iter()
                         .map(|&(g, _)| {
-                            let frame = body.frame(part, g, 0.0);
+                            let frame = body.cut_frame_at(part, g);
                             (g, along(frame.local(&plane.normal)))
                         })
                         .collect(),
