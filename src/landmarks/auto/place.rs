@@ -67,6 +67,21 @@ impl Body {
         Frame::along(f.origin, self.trunk_axis())
     }
 
+    /// The frame a ray probe of `part` placed from `anchor` is cast in, given the axis frame
+    /// `f` at its origin: `f` itself, but for the shoulder's rays the trunk's orientation
+    /// ([`Body::trunk_axis`] and the front) at `f`'s origin. The top of the shoulder belongs
+    /// to the trunk's shoulder girdle, not to the arm: an arm lowered or raised by 30-40
+    /// degrees turns its own frame with it, and a ray fixed there met the side of the
+    /// deltoid or the base of the neck (30-40 mm off).
+    pub fn ray_frame(&self, part: Part, anchor: Feature, f: Frame) -> Frame {
+        match (part, anchor) {
+            (Part::LeftArm | Part::RightArm, Feature::Shoulder) => {
+                Frame::along(f.origin, self.trunk_axis())
+            }
+            _ => f,
+        }
+    }
+
     /// [`Body::cut_frame`] at `part`'s feature `at` (its first axis point when it lacks it).
     pub fn cut_frame_at(&self, part: Part, at: Feature) -> Frame {
         let a = self.axis(part);
@@ -150,7 +165,7 @@ impl Body {
                 dir,
                 radius,
             } => {
-                let f = self.frame(part, anchor, offset);
+                let f = self.ray_frame(part, anchor, self.frame(part, anchor, offset));
                 let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
                 let expect = (radius * h).max(1e-3 * h);
                 match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
@@ -304,6 +319,24 @@ mod tests {
             b.cut_frame_at(Part::LeftLeg, Feature::Knee),
             b.frame(Part::LeftLeg, Feature::Knee, 0.0)
         );
+    }
+
+    #[test]
+    fn shoulder_rays_are_cast_in_the_trunks_orientation_and_other_rays_in_their_axis_frame() {
+        let b = body();
+        let trunk = b.trunk_axis().normalize();
+        for part in [Part::LeftArm, Part::RightArm] {
+            let f = b.frame(part, Feature::Shoulder, 0.03);
+            let g = b.ray_frame(part, Feature::Shoulder, f);
+            assert_eq!(g.origin, f.origin);
+            assert!((g.t - trunk).norm() < 1e-9, "{:?}", g.t);
+            // The arm's own frame runs along the arm, far from the trunk's up.
+            assert!(f.t.dot(&trunk) < 0.9, "{:?}", f.t);
+            let w = b.frame(part, Feature::Wrist, 0.0);
+            assert_eq!(b.ray_frame(part, Feature::Wrist, w), w);
+        }
+        let knee = b.frame(Part::LeftLeg, Feature::Knee, 0.0);
+        assert_eq!(b.ray_frame(Part::LeftLeg, Feature::Knee, knee), knee);
     }
 
     #[test]

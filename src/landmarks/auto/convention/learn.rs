@@ -174,6 +174,7 @@ impl Convention {
                 extreme.unwrap_or_else(|| {
                     let (sv, f) = body.nearest_on(part, &p);
                     let (anchor, offset) = body.anchor_for(part, name, sv);
+                    let f = body.ray_frame(part, anchor, f);
                     let d = p - f.origin;
                     let dir = f.local(&d.try_normalize(1e-12).unwrap_or(f.v));
                     Probe::Ray {
