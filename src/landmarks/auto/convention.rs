@@ -34,6 +34,11 @@ pub enum Probe {
         dir: [Real; 3],
         /// Hit distance on the body it was learned from, as a fraction of its height.
         radius: Real,
+        /// More features the origin is placed from, each with the origin's distance past it
+        /// (fraction of height): the origin goes to the mean of all the placements the part
+        /// has ([`also_of`]).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        also: Vec<(Feature, Real)>,
     },
     /// The vertex farthest along `dir` (frame of `part` at its extremity) among the vertices
     /// whose surface distance from the extremity lies in `window` (fractions of height).
@@ -250,6 +255,24 @@ pub fn anchor_of(name: &str) -> Option<Feature> {
         "nape" | "throat" | "neck" => Feature::NeckBase,
         _ => return None,
     })
+}
+
+/// Features a standard landmark's ray origin is placed from besides its [`anchor_of`], the
+/// mean of the placements taken: the ankle's from the toe tip (the steadiest on the MakeHuman
+/// set) and from the leg's narrowest section above the heel. Feet are not in proportion to
+/// the height (children's and short bodies' are longer for it: the toe tip's offset put their
+/// ankle 2-3 cm ahead of the bone), while the narrowest section slips on a smooth ankle with
+/// no waist above the heel (the built-in samples: 4 cm); each halves the other's error.
+pub fn also_of(name: &str) -> &'static [Feature] {
+    let base = if side(name).is_some() {
+        name.get(2..).unwrap_or("")
+    } else {
+        name
+    };
+    match base {
+        "ankle" => &[Feature::Ankle],
+        _ => &[],
+    }
 }
 
 /// Parts in [`Part`] order.

@@ -82,6 +82,25 @@ impl Body {
         }
     }
 
+    /// The axis frame a ray's origin is at: `offset` past `anchor`, or the mean of that and
+    /// the placements `also` (each past its feature) that the part has.
+    pub fn ray_origin(
+        &self,
+        part: Part,
+        anchor: Feature,
+        offset: Real,
+        also: &[(Feature, Real)],
+    ) -> Frame {
+        let a = self.axis(part);
+        let h = self.surface.height();
+        let mut at = vec![a.feature(anchor).unwrap_or(a.s[0]) + offset * h];
+        at.extend(
+            also.iter()
+                .filter_map(|&(g, o)| Some(a.feature(g)? + o * h)),
+        );
+        a.frame_at_s(at.iter().sum::<Real>() / at.len() as Real, 0.05 * h)
+    }
+
     /// [`Body::cut_frame`] at `part`'s feature `at` (its first axis point when it lacks it).
     pub fn cut_frame_at(&self, part: Part, at: Feature) -> Frame {
         let a = self.axis(part);
@@ -164,8 +183,9 @@ impl Body {
                 offset,
                 dir,
                 radius,
+                ref also,
             } => {
-                let f = self.ray_frame(part, anchor, self.frame(part, anchor, offset));
+                let f = self.ray_frame(part, anchor, self.ray_origin(part, anchor, offset, also));
                 let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
                 let expect = (radius * h).max(1e-3 * h);
                 match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
@@ -337,6 +357,26 @@ mod tests {
         }
         let knee = b.frame(Part::LeftLeg, Feature::Knee, 0.0);
         assert_eq!(b.ray_frame(Part::LeftLeg, Feature::Knee, knee), knee);
+    }
+
+    #[test]
+    fn a_ray_placed_from_two_features_starts_halfway_between_their_placements() {
+        let b = body();
+        let h = b.surface.height();
+        let leg = b.axis(Part::LeftLeg);
+        let (tip, ankle) = (0.0, leg.feature(Feature::Ankle).unwrap());
+        assert_eq!(
+            b.ray_origin(Part::LeftLeg, Feature::Tip, 0.09, &[]),
+            b.frame(Part::LeftLeg, Feature::Tip, 0.09)
+        );
+        let f = b.ray_origin(Part::LeftLeg, Feature::Tip, 0.09, &[(Feature::Ankle, 0.01)]);
+        let want = leg.frame_at_s(0.5 * (tip + 0.09 * h + ankle + 0.01 * h), 0.05 * h);
+        assert!((f.origin - want.origin).norm() < 1e-12);
+        // A feature the part lacks places nothing.
+        assert_eq!(
+            b.ray_origin(Part::LeftLeg, Feature::Tip, 0.09, &[(Feature::Wrist, 0.5)]),
+            b.frame(Part::LeftLeg, Feature::Tip, 0.09)
+        );
     }
 
     #[test]

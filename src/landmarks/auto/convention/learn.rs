@@ -2,7 +2,7 @@
 //! placed from the feature nearest to it, each contour a cut.
 
 use super::super::body::{Body, Feature, Frame, Part};
-use super::{Convention, Cut, PARTS, Probe, anchor_of, is_extreme, part_of};
+use super::{Convention, Cut, PARTS, Probe, also_of, anchor_of, is_extreme, part_of};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::{Landmarks, Plane};
 use std::collections::BTreeMap;
@@ -177,12 +177,17 @@ impl Convention {
                     let f = body.ray_frame(part, anchor, f);
                     let d = p - f.origin;
                     let dir = f.local(&d.try_normalize(1e-12).unwrap_or(f.v));
+                    let axis = body.axis(part);
                     Probe::Ray {
                         part,
                         anchor,
                         offset,
                         dir,
                         radius: d.norm() / h,
+                        also: also_of(name)
+                            .iter()
+                            .filter_map(|&g| Some((g, (sv - axis.feature(g)?) / h)))
+                            .collect(),
                     }
                 })
             };

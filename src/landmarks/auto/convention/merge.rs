@@ -8,6 +8,7 @@
 
 use super::{Convention, Probe};
 use crate::geom::{Real, Vec3};
+use crate::landmarks::auto::body::Feature;
 use std::collections::BTreeMap;
 
 mod cuts;
@@ -69,17 +70,22 @@ fn merge_probes(probes: &[&Probe]) -> Probe {
     match kept[0] {
         Probe::Ray { part, anchor, .. } => {
             let (mut offs, mut dirs, mut radii) = (vec![], vec![], vec![]);
+            let mut also: BTreeMap<Feature, Vec<Real>> = BTreeMap::new();
             for p in &kept {
                 if let Probe::Ray {
                     offset,
                     dir,
                     radius,
+                    also: more,
                     ..
                 } = p
                 {
                     offs.push(*offset);
                     dirs.push(*dir);
                     radii.push(*radius);
+                    for (g, o) in more {
+                        also.entry(*g).or_default().push(*o);
+                    }
                 }
             }
             Probe::Ray {
@@ -88,6 +94,12 @@ fn merge_probes(probes: &[&Probe]) -> Probe {
                 offset: mean(offs.into_iter()),
                 dir: mean_dir(&dirs, false),
                 radius: mean(radii.into_iter()),
+                // A feature only some bodies had is not a placement the others agreed on.
+                also: also
+                    .into_iter()
+                    .filter(|(_, o)| o.len() == kept.len())
+                    .map(|(g, o)| (g, mean(o.into_iter())))
+                    .collect(),
             }
         }
         // Which finger, toe or bump stands out on a body varies, and with it the window each
@@ -237,6 +249,7 @@ mod tests {
             offset,
             dir: [0.0, 1.0, 0.0],
             radius,
+            also: vec![],
         };
         let a = conv(
             vec![],
@@ -267,6 +280,37 @@ mod tests {
             }
             p => panic!("{p:?}"),
         }
+    }
+
+    #[test]
+    fn more_placements_of_a_ray_average_and_one_only_some_bodies_have_is_dropped() {
+        let ray = |also: Vec<(Feature, Real)>| Probe::Ray {
+            part: Part::LeftLeg,
+            anchor: Feature::Tip,
+            offset: 0.09,
+            dir: [0.0, 0.0, 1.0],
+            radius: 0.02,
+            also,
+        };
+        let both = |a: Vec<(Feature, Real)>, b: Vec<(Feature, Real)>| {
+            let m = Convention::merge(
+                &[
+                    conv(vec![], vec![("ankle", ray(a))]),
+                    conv(vec![], vec![("ankle", ray(b))]),
+                ],
+                "two",
+            )
+            .unwrap();
+            match &m.landmarks["ankle"] {
+                Probe::Ray { also, .. } => also.clone(),
+                p => panic!("{p:?}"),
+            }
+        };
+        let got = both(vec![(Feature::Ankle, 0.01)], vec![(Feature::Ankle, 0.03)]);
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].0, Feature::Ankle);
+        assert!((got[0].1 - 0.02).abs() < 1e-12);
+        assert!(both(vec![(Feature::Ankle, 0.01)], vec![]).is_empty());
     }
 
     #[test]
