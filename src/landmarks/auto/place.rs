@@ -17,8 +17,12 @@ const RADIUS_TOLERANCE: Real = 0.45;
 /// missed the crotch).
 const CROTCH_REACH: Real = 0.04;
 
-/// Rays from the landmark's depth to the torso's crotch depth tried in turn, after the first.
+/// Rays tried either side of the landmark's depth after the first, nearest first...
 const CROTCH_STEPS: u8 = 4;
+
+/// ... this far apart (fraction of the height): 1.5 cm on an adult, so the farthest, 6 cm
+/// off, still lies within the crotch's saddle from front to back.
+const CROTCH_STEP: Real = 0.01;
 
 impl Body {
     /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
@@ -209,21 +213,22 @@ impl Body {
     /// The crotch landmark at depth `z` and its confidence: the first downward-facing surface
     /// above the gap between the legs there, when it lies near the torso's crotch height. A
     /// ray that slips through the crease between touching thighs would go on up to the chin:
-    /// rays nearer the torso's own crotch depth are tried then, and the torso's crotch last.
+    /// rays at the nearest depths either side are tried then, and the torso's crotch last.
     pub fn place_crotch(&self, z: Real) -> (Vec3, Real) {
         let h = self.surface.height();
         let t = &self.torso;
         let near = |p: &Vec3| (p.y - t.crotch.y).abs() <= CROTCH_REACH * h;
-        for k in 0..=CROTCH_STEPS {
-            let f = Real::from(k) / Real::from(CROTCH_STEPS);
-            let Some((p, skipped)) = self.crotch_at(z + (t.crotch.z - z) * f) else {
+        for k in 0..=2 * CROTCH_STEPS {
+            let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let dz = side * Real::from(k.div_ceil(2)) * CROTCH_STEP * h;
+            let Some((p, skipped)) = self.crotch_at(z + dz) else {
                 continue;
             };
             if !near(&p) {
                 continue;
             }
             // Passing other surfaces first means the thighs touch below the crotch; a ray
-            // moved towards the torso's crotch is less sure of the depth.
+            // moved off the asked depth is less sure of it.
             let c = if skipped == 0 && k == 0 { 1.0 } else { 0.45 };
             return (p, c * t.crotch_confidence);
         }
