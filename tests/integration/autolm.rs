@@ -214,9 +214,9 @@ fn makehuman_full_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference.glb", "examples");
     let (within, med, contours) = e.report("full");
-    // The girth bar of issue 28 (95% within 1.5 cm) is not met: 91.7% reached.
+    // The girth bar of issue 28 (95% within 1.5 cm) is not met: 93.6% reached.
     let girths = e.girth_report("full");
-    assert!(girths >= 0.89, "{girths}");
+    assert!(girths >= 0.92, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.78, "{contours}");
@@ -227,9 +227,9 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference-low.glb", "examples-low");
     let (within, med, contours) = e.report("low");
-    // Not met either on the low topology: 85.2% reached.
+    // Not met either on the low topology: 86.4% reached.
     let girths = e.girth_report("low");
-    assert!(girths >= 0.82, "{girths}");
+    assert!(girths >= 0.85, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.76, "{contours}");

@@ -92,8 +92,10 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 /// Both topologies of the wide set with the built-in convention (the reference's alone: no
 /// body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
 /// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
-/// **not met**: the figures reached are asserted with a little margin (BENCHMARKS.md,
-/// `## Automatic landmarks`). Nothing was tuned on these bodies.
+/// **not met** (91.3%, 7.4 mm; 87.9%): the figures reached are asserted with a little margin
+/// (BENCHMARKS.md, `## Automatic landmarks`). Nothing was fitted to these bodies, but their
+/// misses were looked at to find the causes of the fixes of issue 28 (crossed feet, the
+/// crotch ray, the shoulder's frame, the ankle's placement, the torso contours' frame).
 #[test]
 fn makehuman_wide_with_the_builtin_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -111,13 +113,14 @@ fn makehuman_wide_with_the_builtin_convention() {
     let (within, med, _) = all.report("wide built-in both");
     let girths = all.girth_report("wide built-in both");
     assert!(refused.is_empty(), "{refused:?}");
-    assert!(within >= 0.80, "{within}");
-    assert!(med <= 11.0, "{med}");
-    assert!(girths >= 0.82, "{girths}");
+    assert!(within >= 0.90, "{within}");
+    assert!(med <= 8.5, "{med}");
+    assert!(girths >= 0.86, "{girths}");
 }
 
 /// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
-/// the bodies scored): the bars are not met either; the figures reached are asserted.
+/// the bodies scored): the landmark bar is met on each topology (95.1% and 97.0% within
+/// 30 mm, medians 5.4 and 6.0 mm); the girth bar is not (90.9%; the chest worst).
 #[test]
 fn makehuman_wide_with_a_learned_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -127,7 +130,8 @@ fn makehuman_wide_with_a_learned_convention() {
     let mut refused = Vec::new();
     for (label, cfg, dir) in conventions(&mh, true) {
         let (e, r) = detect_wide(&wide, dir, &cfg);
-        e.report(&label);
+        let (within, med, _) = e.report(&label);
+        assert!(within >= 0.95 && med <= 10.0, "{label}: {within} {med}");
         e.girth_report(&label);
         all.merge(e);
         refused.extend(r);
@@ -135,9 +139,9 @@ fn makehuman_wide_with_a_learned_convention() {
     let (within, med, _) = all.report("wide learned both");
     let girths = all.girth_report("wide learned both");
     assert!(refused.is_empty(), "{refused:?}");
-    assert!(within >= 0.86, "{within}");
-    assert!(med <= 7.5, "{med}");
-    assert!(girths >= 0.85, "{girths}");
+    assert!(within >= 0.95, "{within}");
+    assert!(med <= 6.5, "{med}");
+    assert!(girths >= 0.88, "{girths}");
 }
 
 /// Every wide body's front is found within 15 degrees of its turn (the manifest's yaw),
