@@ -11,6 +11,19 @@ use crate::landmarks::Plane;
 /// confidence halves: bodies differ in girth by up to about 1.6x.
 const RADIUS_TOLERANCE: Real = 0.45;
 
+/// How far (fraction of the height) the crotch landmark may lie above or below the torso's
+/// crotch: the crotch's saddle rises about 2% of the height from its lowest point to the
+/// buttocks' crease; a hit farther off is some other surface (the chin above a ray that
+/// missed the crotch).
+const CROTCH_REACH: Real = 0.04;
+
+/// Rays tried either side of the landmark's depth after the first, nearest first...
+const CROTCH_STEPS: u8 = 4;
+
+/// ... this far apart (fraction of the height): 1.5 cm on an adult, so the farthest, 6 cm
+/// off, still lies within the crotch's saddle from front to back.
+const CROTCH_STEP: Real = 0.01;
+
 impl Body {
     /// The frame an extremity probe of `part` uses, at the extremity: for a leg the foot's
     /// heading (from the toe tip towards the ankle, horizontal), up, and across; for an arm
@@ -40,6 +53,73 @@ impl Body {
                 Frame::along(tip, self.torso.head_center - neck)
             }
         }
+    }
+
+    /// The frame contours of `part` are learned and cut in at distance `s` along its axis: the
+    /// axis's own for a limb; for the torso, at the axis point but along the trunk's straight
+    /// axis from the crotch to the neck's base. Torso contours are level across the trunk
+    /// (a tape measure's chest and waist), while the centres of horizontal sections wander
+    /// near the armpits, the bust and the belly: on the MakeHuman reference the axis at the
+    /// chest leans 24 degrees from the trunk, and a plane fixed in that frame leaned on bodies
+    /// whose centres wander otherwise.
+    pub fn cut_frame(&self, part: Part, s: Real) -> Frame {
+        let h = self.surface.height();
+        let f = self.axis(part).frame_at_s(s, 0.05 * h);
+        if part != Part::Torso {
+            return f;
+        }
+        Frame::along(f.origin, self.trunk_axis())
+    }
+
+    /// The frame a ray probe of `part` placed from `anchor` is cast in, given the axis frame
+    /// `f` at its origin: `f` itself, but for the shoulder's rays the trunk's orientation
+    /// ([`Body::trunk_axis`] and the front) at `f`'s origin. The top of the shoulder belongs
+    /// to the trunk's shoulder girdle, not to the arm: an arm lowered or raised by 30-40
+    /// degrees turns its own frame with it, and a ray fixed there met the side of the
+    /// deltoid or the base of the neck (30-40 mm off).
+    pub fn ray_frame(&self, part: Part, anchor: Feature, f: Frame) -> Frame {
+        match (part, anchor) {
+            (Part::LeftArm | Part::RightArm, Feature::Shoulder) => {
+                Frame::along(f.origin, self.trunk_axis())
+            }
+            _ => f,
+        }
+    }
+
+    /// The axis frame a ray's origin is at: `offset` past `anchor`, or the mean of that and
+    /// the placements `also` (each past its feature) that the part has.
+    pub fn ray_origin(
+        &self,
+        part: Part,
+        anchor: Feature,
+        offset: Real,
+        also: &[(Feature, Real)],
+    ) -> Frame {
+        let a = self.axis(part);
+        let h = self.surface.height();
+        let mut at = vec![a.feature(anchor).unwrap_or(a.s[0]) + offset * h];
+        at.extend(
+            also.iter()
+                .filter_map(|&(g, o)| Some(a.feature(g)? + o * h)),
+        );
+        a.frame_at_s(at.iter().sum::<Real>() / at.len() as Real, 0.05 * h)
+    }
+
+    /// [`Body::cut_frame`] at `part`'s feature `at` (its first axis point when it lacks it).
+    pub fn cut_frame_at(&self, part: Part, at: Feature) -> Frame {
+        let a = self.axis(part);
+        self.cut_frame(part, a.feature(at).unwrap_or(a.s[0]))
+    }
+
+    /// The trunk's direction: from the torso axis at the crotch to it at the neck's base.
+    pub fn trunk_axis(&self) -> Vec3 {
+        let a = self.axis(Part::Torso);
+        let h = self.surface.height();
+        let at = |f: Feature| {
+            a.frame_at_s(a.feature(f).unwrap_or(a.s[0]), 0.05 * h)
+                .origin
+        };
+        at(Feature::NeckBase) - at(Feature::Crotch)
     }
 
     /// The field of the extremity that ends `part`.
@@ -77,15 +157,7 @@ impl Body {
         let s = &self.surface;
         let h = s.height();
         match *probe {
-            Probe::Crotch { front } => {
-                let z = self.torso.crotch_depth + front * h;
-                match self.crotch_at(z) {
-                    // Passing other surfaces first means the thighs touch below the crotch.
-                    Some((p, 0)) => (p, self.torso.crotch_confidence),
-                    Some((p, _)) => (p, 0.45 * self.torso.crotch_confidence),
-                    None => (self.torso.crotch, 0.3 * self.torso.crotch_confidence),
-                }
-            }
+            Probe::Crotch { front } => self.place_crotch(self.torso.crotch_depth + front * h),
             Probe::Extreme { part, dir, window } => {
                 let f = self.probe_frame(part);
                 let d = f.world(&dir);
@@ -115,8 +187,9 @@ impl Body {
                 offset,
                 dir,
                 radius,
+                ref also,
             } => {
-                let f = self.frame(part, anchor, offset);
+                let f = self.ray_frame(part, anchor, self.ray_origin(part, anchor, offset, also));
                 let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
                 let expect = (radius * h).max(1e-3 * h);
                 match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
@@ -135,6 +208,31 @@ impl Body {
                 }
             }
         }
+    }
+
+    /// The crotch landmark at depth `z` and its confidence: the first downward-facing surface
+    /// above the gap between the legs there, when it lies near the torso's crotch height. A
+    /// ray that slips through the crease between touching thighs would go on up to the chin:
+    /// rays at the nearest depths either side are tried then, and the torso's crotch last.
+    pub fn place_crotch(&self, z: Real) -> (Vec3, Real) {
+        let h = self.surface.height();
+        let t = &self.torso;
+        let near = |p: &Vec3| (p.y - t.crotch.y).abs() <= CROTCH_REACH * h;
+        for k in 0..=2 * CROTCH_STEPS {
+            let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let dz = side * Real::from(k.div_ceil(2)) * CROTCH_STEP * h;
+            let Some((p, skipped)) = self.crotch_at(z + dz) else {
+                continue;
+            };
+            if !near(&p) {
+                continue;
+            }
+            // Passing other surfaces first means the thighs touch below the crotch; a ray
+            // moved off the asked depth is less sure of it.
+            let c = if skipped == 0 && k == 0 { 1.0 } else { 0.45 };
+            return (p, c * t.crotch_confidence);
+        }
+        (t.crotch, 0.3 * t.crotch_confidence)
     }
 
     /// The first downward-facing surface above the gap between the legs at depth `z`, and
@@ -177,10 +275,10 @@ impl Body {
     /// when the plane misses the body.
     pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
         let h = self.surface.height();
-        let f = self.axis(cut.part).frame_at_s(self.cut_at(cut), 0.05 * h);
+        let f = self.cut_frame(cut.part, self.cut_at(cut));
         let point = f.origin + f.world(&cut.shift) * h;
         let (frame, local) = match cut.facing {
-            Some(g) => (self.frame(cut.part, g.at, 0.0), g.normal),
+            Some(g) => (self.cut_frame_at(cut.part, g.at), g.normal),
             None => (f, cut.normal),
         };
         let local = match cut.trend {
@@ -211,3 +309,6 @@ impl Body {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -2,7 +2,7 @@
 //! placed from the feature nearest to it, each contour a cut.
 
 use super::super::body::{Body, Feature, Frame, Part};
-use super::{Convention, Cut, PARTS, Probe, anchor_of, is_extreme, part_of};
+use super::{Convention, Cut, PARTS, Probe, also_of, anchor_of, is_extreme, part_of};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::{Landmarks, Plane};
 use std::collections::BTreeMap;
@@ -174,14 +174,20 @@ impl Convention {
                 extreme.unwrap_or_else(|| {
                     let (sv, f) = body.nearest_on(part, &p);
                     let (anchor, offset) = body.anchor_for(part, name, sv);
+                    let f = body.ray_frame(part, anchor, f);
                     let d = p - f.origin;
                     let dir = f.local(&d.try_normalize(1e-12).unwrap_or(f.v));
+                    let axis = body.axis(part);
                     Probe::Ray {
                         part,
                         anchor,
                         offset,
                         dir,
                         radius: d.norm() / h,
+                        also: also_of(name)
+                            .iter()
+                            .filter_map(|&g| Some((g, (sv - axis.feature(g)?) / h)))
+                            .collect(),
                     }
                 })
             };
@@ -194,7 +200,8 @@ impl Convention {
                 continue;
             };
             let part = part_of(name).unwrap_or_else(|| body.nearest_part(&plane.point));
-            let (sv, f) = body.nearest_on(part, &plane.point);
+            let (sv, _) = body.nearest_on(part, &plane.point);
+            let f = body.cut_frame(part, sv);
             let (anchor, offset) = body.anchor_for(part, name, sv);
             // Normals have no sign: the one pointing along the axis is kept.
             let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
@@ -212,7 +219,7 @@ impl Convention {
                     normals: features
                         .iter()
                         .map(|&(g, _)| {
-                            let frame = body.frame(part, g, 0.0);
+                            let frame = body.cut_frame_at(part, g);
                             (g, along(frame.local(&plane.normal)))
                         })
                         .collect(),
