@@ -2,7 +2,7 @@
 # The normalizer's quality figures of BENCHMARKS.md ("Normalizer"), from examples/fit_diagnostics:
 # correspondence and pose series, with the data set's landmarks and with landmarks in the
 # reference's convention (each example given the same body's sidecar of the reference's topology).
-# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 10 minutes on 2 cores)
+# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 20 minutes on 2 cores)
 set -e
 D=${1:-../shared/data}; M=$D/makehuman; W=$D/makehuman-wide
 cargo build --release --example fit_diagnostics
@@ -32,12 +32,16 @@ run series "$M/reference-low.glb" "$M/pose-series-low" oracle
 run series "$M/reference.glb" "$M/pose-series" oracle
 run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
 run rest "$M/reference.glb" "$M/examples-low" "$M/truth" .rest
+# The wide set's pose series, made by posing its truth bodies with the reference's rig.
+run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
 # What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
 for e in JOINT=0 PRIOR_AXIAL=0; do
   export $e
   run series "$M/reference-low.glb" "$M/pose-series"
   run series "$M/reference.glb" "$M/pose-series-low"
   run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+  run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
   unset ${e%%=*}
 done
 SWEEPS=40 run floor "$M/manifest.json" "$M/reference-low.glb" "$M/pose-series-low"
