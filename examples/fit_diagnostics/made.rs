@@ -102,20 +102,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
     let (mut spread, mut vs0) = (Vec::new(), Vec::new());
     for (i, b) in bodies.iter().enumerate() {
         let name = b["name"].as_str().context("a body without a name")?;
-        let heads = rig
-            .skeleton
-            .bones()
-            .iter()
-            .map(|bone| {
-                let v = &b["rest_joint_heads_m"][bone.name.as_str()];
-                let c = |i: usize| {
-                    v[i].as_f64()
-                        .with_context(|| format!("{name} {}", bone.name))
-                };
-                Ok(Vec3::new(c(0)?, c(1)?, c(2)?))
-            })
-            .collect::<Result<Vec<Vec3>>>()?;
-        let own = Rig::new(rig.skeleton.with_heads(&heads)?, rig.skin.clone())?;
+        let own = super::own_rig(rig, b, name)?;
         let rest = load(&truth.join(format!("{name}{suffix}.obj")))?
             .mesh
             .positions;

@@ -283,6 +283,28 @@ fn series(a: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// `rig` with its bones' heads at body `b`'s own MakeHuman joints (the manifest's
+/// `rest_joint_heads_m`), bound there.
+fn own_rig(rig: &Rig, b: &serde_json::Value, name: &str) -> Result<Rig> {
+    let heads = rig
+        .skeleton
+        .bones()
+        .iter()
+        .map(|bone| {
+            let v = &b["rest_joint_heads_m"][bone.name.as_str()];
+            let c = |i: usize| {
+                v[i].as_f64()
+                    .with_context(|| format!("{name} {}", bone.name))
+            };
+            Ok(Vec3::new(c(0)?, c(1)?, c(2)?))
+        })
+        .collect::<Result<Vec<Vec3>>>()?;
+    Ok(Rig::new(
+        rig.skeleton.with_heads(&heads)?,
+        rig.skin.clone(),
+    )?)
+}
+
 fn floor(a: &[String]) -> Result<()> {
     let text = std::fs::read_to_string(&a[0]).with_context(|| a[0].clone())?;
     let m: serde_json::Value = serde_json::from_str(&text).with_context(|| a[0].clone())?;
@@ -299,20 +321,7 @@ fn floor(a: &[String]) -> Result<()> {
             .as_array()
             .and_then(|v| v.iter().find(|b| b["name"] == name.as_str()))
             .with_context(|| format!("{name} not in the manifest"))?;
-        let heads = rig
-            .skeleton
-            .bones()
-            .iter()
-            .map(|bone| {
-                let v = &b["rest_joint_heads_m"][bone.name.as_str()];
-                let c = |i: usize| {
-                    v[i].as_f64()
-                        .with_context(|| format!("{name} {}", bone.name))
-                };
-                Ok(Vec3::new(c(0)?, c(1)?, c(2)?))
-            })
-            .collect::<Result<Vec<Vec3>>>()?;
-        let own = Rig::new(rig.skeleton.with_heads(&heads)?, rig.skin.clone())?;
+        let own = own_rig(rig, b, &name)?;
         let p0 = load(&dir.join(format!("{name}.p0.obj")))?.mesh.positions;
         let rows: Vec<(f64, f64)> = (1..6)
             .into_par_iter()
