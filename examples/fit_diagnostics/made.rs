@@ -2,7 +2,7 @@
 //! for a data set that has none (`makehuman-wide`: arms from nearly at the hips to nearly
 //! level, children to old age).
 
-use super::{dist_mm, load, stats};
+use super::{load, stats};
 use anyhow::{Context, Result};
 use populace::fit;
 use populace::geom::{Quat, Real, Vec3};
@@ -126,21 +126,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 Ok(fit::normalize(&reference, &ex, &cfg, &Job::silent())?.rest)
             })
             .collect::<Result<_>>()?;
-        let n = rests[0].len();
-        let mean: Vec<Vec3> = (0..n)
-            .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as Real)
-            .collect();
-        let sp: Vec<Real> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
-        for (v, d) in sp.iter().enumerate() {
-            if let Some(b) = dom[v % n] {
-                per_bone[b as usize].0 += d;
-                per_bone[b as usize].1 += 1;
-            }
-        }
-        let v0: Vec<Real> = rests[1..]
-            .iter()
-            .flat_map(|r| dist_mm(r, &rests[0]))
-            .collect();
+        let (sp, v0) = super::spread_of(&rests, &dom, &mut per_bone);
         let ((ms, ps), (m0, p0)) = (stats(sp.clone()), stats(v0.clone()));
         println!("{name}: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
         spread.extend(sp);

@@ -211,6 +211,31 @@ fn correspondence(a: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// One body's normalized poses `rests` (p0 first): every vertex's distance to their mean (mm,
+/// added to `per_bone` by `dom`inant bone) and each posed one's to p0's.
+fn spread_of(
+    rests: &[Vec<Vec3>],
+    dom: &[Option<u16>],
+    per_bone: &mut [(f64, usize)],
+) -> (Vec<f64>, Vec<f64>) {
+    let n = rests[0].len();
+    let mean: Vec<Vec3> = (0..n)
+        .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as f64)
+        .collect();
+    let sp: Vec<f64> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
+    for (i, d) in sp.iter().enumerate() {
+        if let Some(b) = dom[i % n] {
+            per_bone[b as usize].0 += d;
+            per_bone[b as usize].1 += 1;
+        }
+    }
+    let v0 = rests[1..]
+        .iter()
+        .flat_map(|r| dist_mm(r, &rests[0]))
+        .collect();
+    (sp, v0)
+}
+
 fn series(a: &[String]) -> Result<()> {
     let reference = load(Path::new(&a[0]))?;
     let dir = Path::new(&a[1]);
@@ -243,21 +268,7 @@ fn series(a: &[String]) -> Result<()> {
                 Ok(fit::to_rest(&reference, &edges, &pf, &f, &cfg, &Job::silent())?.rest)
             })
             .collect::<Result<_>>()?;
-        let n = rests[0].len();
-        let mean: Vec<Vec3> = (0..n)
-            .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / 6.0)
-            .collect();
-        let sp: Vec<f64> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
-        for (i, d) in sp.iter().enumerate() {
-            if let Some(b) = dom[i % n] {
-                per_bone[b as usize].0 += d;
-                per_bone[b as usize].1 += 1;
-            }
-        }
-        let v0: Vec<f64> = rests[1..]
-            .iter()
-            .flat_map(|r| dist_mm(r, &rests[0]))
-            .collect();
+        let (sp, v0) = spread_of(&rests, &dom, &mut per_bone);
         let ((m, p), (m0, p0)) = (stats(sp.clone()), stats(v0.clone()));
         println!(
             "body_{body:03}: spread {m:.2} (p95 {p:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm"

@@ -250,20 +250,14 @@ pub fn solve(
             h += ph;
             g += pg;
         }
-        {
-            // prior * |t_b|^2 with t_b the turn in the parent's frame; a world step d_b turns
-            // it by R_parent^T d_b, so the gradient (halved, as the markers') is
-            // prior * R_parent t_b and the curvature prior * I.
-            for (b, t) in turns(start, &pose).iter().enumerate() {
-                let wp = match sk.bones()[b].parent {
-                    Some(p) => rotation_of(&posed.world[p]),
-                    None => rotation_of(sk.frame()),
-                };
-                let gt = wp * t * prior[b];
-                for k in 0..3 {
-                    g[3 * b + k] += gt[k];
-                    h[(3 * b + k, 3 * b + k)] += prior[b];
-                }
+        // prior * |t_b|^2 with t_b the turn in the parent's frame; a world step d_b turns
+        // it by R_parent^T d_b, so the gradient (halved, as the markers') is
+        // prior * R_parent t_b and the curvature prior * I.
+        for (b, t) in turns(start, &pose).iter().enumerate() {
+            let gt = parent_rotation(rig, &posed, b) * t * prior[b];
+            for k in 0..3 {
+                g[3 * b + k] += gt[k];
+                h[(3 * b + k, 3 * b + k)] += prior[b];
             }
         }
         let mut accepted = false;
@@ -296,6 +290,15 @@ pub fn solve(
     pose
 }
 
+/// The rotation of the frame bone `b` hangs from in `posed`: its parent's, or the skeleton's
+/// frame for a root (the frame a world step of `b` is turned into its local rotation by).
+fn parent_rotation(rig: &Rig, posed: &crate::rig::PosedSkeleton, b: usize) -> Mat3 {
+    match rig.skeleton.bones()[b].parent {
+        Some(p) => rotation_of(&posed.world[p]),
+        None => rotation_of(rig.skeleton.frame()),
+    }
+}
+
 /// The pose moved by `step` (world rotations per bone, root translation and log-scale).
 fn apply(
     rig: &Rig,
@@ -306,17 +309,12 @@ fn apply(
     root_slot: impl Fn(usize) -> usize,
 ) -> Pose {
     let sk = &rig.skeleton;
-    let frame = rotation_of(sk.frame());
     let frame_lin: Mat3 = sk.frame().fixed_view::<3, 3>(0, 0).into_owned();
     let frame_inv = frame_lin.try_inverse().unwrap_or_else(Mat3::identity);
     let mut out = pose.clone();
     for b in 0..sk.bone_count() {
         let d = Vec3::new(step[3 * b], step[3 * b + 1], step[3 * b + 2]);
-        let wp = match sk.bones()[b].parent {
-            Some(p) => rotation_of(&posed.world[p]),
-            None => frame,
-        };
-        let local = wp.transpose() * d;
+        let local = parent_rotation(rig, posed, b).transpose() * d;
         out.rotate(b, &Quat::from_scaled_axis(local));
     }
     for &r in roots {
@@ -378,6 +376,15 @@ mod tests {
         (Rig::new(sk, skin).unwrap(), rest)
     }
 
+    /// One marker of weight 1 on each vertex, at `points`.
+    fn on(points: &[Vec3]) -> Vec<Marker> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
+            .collect()
+    }
+
     #[test]
     fn recovers_every_bone_of_a_blended_limb_at_once() {
         let (rig, rest) = limb();
@@ -390,11 +397,7 @@ mod tests {
         truth.rotate(2, &q(-0.2, 0.4, 0.6));
         truth.rotate(3, &q(0.5, 0.0, -0.3));
         let target = rig.deform(&rest, &truth);
-        let markers: Vec<Marker> = target
-            .iter()
-            .enumerate()
-            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
-            .collect();
+        let markers = on(&target);
         let free = SolveConfig {
             prior_axial: 0.0,
             ..SolveConfig::default()
@@ -428,11 +431,7 @@ mod tests {
         truth.rotate(0, &q(0.0, 0.0, 0.2));
         truth.rotate(2, &q(0.0, 0.0, 0.5));
         let target = rig.deform(&rest, &truth);
-        let markers: Vec<Marker> = target
-            .iter()
-            .enumerate()
-            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
-            .collect();
+        let markers = on(&target);
         let start = Pose::rest(&rig.skeleton);
         let got = solve(&rig, &rest, &markers, &start, &cfg);
         let root_turn = got.bones[0].rotation.angle_to(&start.bones[0].rotation);
@@ -446,11 +445,7 @@ mod tests {
     fn a_pose_that_already_fits_is_kept() {
         let (rig, rest) = limb();
         let pose = Pose::rest(&rig.skeleton);
-        let markers: Vec<Marker> = rest
-            .iter()
-            .enumerate()
-            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
-            .collect();
+        let markers = on(&rest);
         let got = solve(&rig, &rest, &markers, &pose, &SolveConfig::default());
         assert_eq!(got, pose);
     }
