@@ -25,10 +25,11 @@ fn uniform(state: &mut u64) -> Real {
 /// Pose `k` of body `body`, in the ranges of the wide set's README (degrees): upper arms
 /// lowered or raised up to 40 in the frontal plane, elbows bent up to 40, legs spread or closed
 /// up to 13 and raised up to 15, knees up to 20, the torso bent up to 10, turned up to 20.
+/// `MADE_ONLY=i,j,...` keeps only those angles (the others 0): which joint costs the spread.
 fn angles(body: usize, k: usize) -> [Real; 8] {
     let mut s = (body as u64 + 1) * 7919 + k as u64 * 104_729;
     let mut u = |lo: Real, hi: Real| lo + (hi - lo) * uniform(&mut s);
-    [
+    let mut a = [
         u(-40.0, 40.0),
         u(0.0, 40.0),
         u(-13.0, 13.0),
@@ -37,7 +38,16 @@ fn angles(body: usize, k: usize) -> [Real; 8] {
         u(-10.0, 10.0),
         u(-20.0, 20.0),
         u(-40.0, 40.0),
-    ]
+    ];
+    if let Ok(only) = std::env::var("MADE_ONLY") {
+        let keep: Vec<usize> = only.split(',').filter_map(|x| x.parse().ok()).collect();
+        for (i, x) in a.iter_mut().enumerate() {
+            if !keep.contains(&i) {
+                *x = 0.0;
+            }
+        }
+    }
+    a
 }
 
 /// Turns bone `name` (if the rig has it) by `deg` about the world axis `axis`, at rest.
@@ -79,6 +89,28 @@ fn posed(rig: &Rig, a: &[Real; 8]) -> Pose {
     p
 }
 
+/// Per bone: the angle (degrees) by which each posed result's part (the vertices `dom`inated
+/// by the bone) is turned from p0's, added to `acc`: a perfect normalizer turns none.
+fn part_turns(rests: &[Vec<Vec3>], dom: &[Option<u16>], acc: &mut [(Real, usize)]) {
+    for (b, a) in acc.iter_mut().enumerate() {
+        let vs: Vec<usize> = (0..dom.len())
+            .filter(|&v| dom[v] == Some(b as u16))
+            .collect();
+        if vs.len() < 8 {
+            continue;
+        }
+        let p0: Vec<Vec3> = vs.iter().map(|&v| rests[0][v]).collect();
+        for r in &rests[1..] {
+            let pk: Vec<Vec3> = vs.iter().map(|&v| r[v]).collect();
+            if let Some(s) = fit::similarity::fit(&pk, &p0, &[]) {
+                let c = ((s.rotation.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+                a.0 += c.acos().to_degrees();
+                a.1 += 1;
+            }
+        }
+    }
+}
+
 /// `made-series POSER.glb TRUTH_DIR SUFFIX MANIFEST REF.glb`: each body of `MANIFEST`,
 /// `TRUTH_DIR/NAME{SUFFIX}.obj` (in `POSER`'s vertex order), bound to `POSER`'s skin on its
 /// own MakeHuman joints, posed [`POSES`] ways with `POSER`'s landmarks and contours carried
@@ -91,6 +123,10 @@ pub fn made_series(a: &[String]) -> Result<()> {
     let text = std::fs::read_to_string(&a[3]).with_context(|| a[3].clone())?;
     let m: serde_json::Value = serde_json::from_str(&text).with_context(|| a[3].clone())?;
     let reference = load(Path::new(&a[4]))?;
+    let oracle = a.get(5).is_some_and(|s| s == "oracle");
+    if oracle && reference.mesh.vertex_count() != poser.mesh.vertex_count() {
+        anyhow::bail!("oracle needs POSER and REF of one topology");
+    }
     let rig = poser.require_rig()?;
     let cfg = super::config();
     let bodies = m["bodies"]
@@ -99,6 +135,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
     let ref_rig = reference.require_rig()?;
     let dom = ref_rig.skin.dominant();
     let mut per_bone = vec![(0.0, 0usize); ref_rig.skeleton.bone_count()];
+    let mut turned = per_bone.clone();
     let (mut spread, mut vs0) = (Vec::new(), Vec::new());
     for (i, b) in bodies.iter().enumerate() {
         let name = b["name"].as_str().context("a body without a name")?;
@@ -106,6 +143,17 @@ pub fn made_series(a: &[String]) -> Result<()> {
         let rest = load(&truth.join(format!("{name}{suffix}.obj")))?
             .mesh
             .positions;
+        // `CHEAT=joints`: the reference's skeleton on the body's own joints; `CHEAT=both`: and
+        // the body's own rest as its shape (diagnostics of what the pivots alone cost).
+        let mut reference = reference.clone();
+        if let Ok(c) = std::env::var("CHEAT") {
+            let r = super::own_rig(ref_rig, b, name)?;
+            reference.rig = Some(r);
+            if c == "both" {
+                reference.mesh.positions = rest.clone();
+            }
+        }
+        let reference = &reference;
         let rests: Vec<Vec<Vec3>> = (0..=POSES)
             .into_par_iter()
             .map(|k| {
@@ -123,10 +171,23 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 if let Ok(dir) = std::env::var("DUMP") {
                     populace::io::save(&ex, Path::new(&dir).join(format!("{}.obj", ex.name)))?;
                 }
-                Ok(fit::normalize(&reference, &ex, &cfg, &Job::silent())?.rest)
+                if !oracle {
+                    return Ok(fit::normalize(reference, &ex, &cfg, &Job::silent())?.rest);
+                }
+                // The exact correspondence instead of the mesh fit (same topology only).
+                let pf = fit::fit_pose(reference, &ex, &cfg, &Job::silent())?;
+                let f: Vec<Vec3> = ex
+                    .mesh
+                    .positions
+                    .iter()
+                    .map(|p| pf.similarity.rigid_inverse(p))
+                    .collect();
+                let edges = reference.mesh.edges();
+                Ok(fit::to_rest(reference, &edges, &pf, &f, &cfg, &Job::silent())?.rest)
             })
             .collect::<Result<_>>()?;
         let (sp, v0) = super::spread_of(&rests, &dom, &mut per_bone);
+        part_turns(&rests, &dom, &mut turned);
         let ((ms, ps), (m0, p0)) = (stats(sp.clone()), stats(v0.clone()));
         println!("{name}: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
         spread.extend(sp);
@@ -144,6 +205,14 @@ pub fn made_series(a: &[String]) -> Result<()> {
             s / c.max(1) as Real
         );
     }
+    let mean_turn = |b: usize| turned[b].0 / turned[b].1.max(1) as Real;
+    order.sort_by(|&x, &y| mean_turn(y).total_cmp(&mean_turn(x)));
+    let top: Vec<String> = order
+        .iter()
+        .take(12)
+        .map(|&b| format!("{} {:.2}", ref_rig.skeleton.bones()[b].name, mean_turn(b)))
+        .collect();
+    println!("  parts turned from p0's (deg): {}", top.join(", "));
     let ((ms, ps), (m0, p0)) = (stats(spread), stats(vs0));
     println!("all: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
     Ok(())

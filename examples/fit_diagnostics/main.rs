@@ -16,14 +16,18 @@
 //! - `rest REF.glb EXAMPLES_DIR TRUTH_DIR SUFFIX`: each normalized body against the same body
 //!   in MakeHuman's own rest pose (`TRUTH_DIR/NAME{SUFFIX}.obj`), per bone: a figure the input
 //!   does not determine (each body's own rest orientation), reported to see where it moves.
-//! - `made-series POSER.glb TRUTH_DIR SUFFIX MANIFEST REF.glb`: a pose series made by posing
-//!   each truth body with `POSER`'s rig on its own joints (`made.rs`), normalized with `REF`.
+//! - `made-series POSER.glb TRUTH_DIR SUFFIX MANIFEST REF.glb [oracle]`: a pose series made by
+//!   posing each truth body with `POSER`'s rig on its own joints (`made.rs`), normalized with
+//!   `REF`, and how far each part of a posed result is turned from p0's; `oracle` as for
+//!   `series` (`POSER` and `REF` of one topology). `MADE_ONLY=0,4` poses only those angles (see
+//!   `made::angles`), `CHEAT=joints|both` gives `REF` the body's own joints (and shape).
 //!
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),
 //! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=0` (Powell, as `normalize
-//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL` (pose refinement), `BLENDS=0`, `SWEEPS`
-//! (floor's fit).
+//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL` (pose
+//! refinement), `BLENDS=0`, `SWEEPS`
+//! (floor's fit); `RIGID=1` aligns each series result rigidly to the body's mean first.
 
 mod made;
 
@@ -219,9 +223,30 @@ fn spread_of(
     per_bone: &mut [(f64, usize)],
 ) -> (Vec<f64>, Vec<f64>) {
     let n = rests[0].len();
-    let mean: Vec<Vec3> = (0..n)
-        .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as f64)
-        .collect();
+    let mean_of = |rests: &[Vec<Vec3>]| -> Vec<Vec3> {
+        (0..n)
+            .map(|v| rests.iter().fold(Vec3::zeros(), |s, r| s + r[v]) / rests.len() as f64)
+            .collect()
+    };
+    let mut mean = mean_of(rests);
+    // `RIGID=1`: each result rigidly aligned to the mean first, to see how much of the spread
+    // is one rotation of the whole body.
+    let aligned: Vec<Vec<Vec3>>;
+    let rests = if env("RIGID", 0.0) > 0.0 {
+        aligned = rests
+            .iter()
+            .map(|r| {
+                let s = fit::similarity::fit(r, &mean, &[]).expect("a body");
+                let c: Vec3 = r.iter().sum::<Vec3>() / n as f64;
+                let cm: Vec3 = mean.iter().sum::<Vec3>() / n as f64;
+                r.iter().map(|p| s.rotation * (p - c) + cm).collect()
+            })
+            .collect();
+        mean = mean_of(&aligned);
+        &aligned[..]
+    } else {
+        rests
+    };
     let sp: Vec<f64> = rests.iter().flat_map(|r| dist_mm(r, &mean)).collect();
     for (i, d) in sp.iter().enumerate() {
         if let Some(b) = dom[i % n] {
