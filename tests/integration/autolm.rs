@@ -214,9 +214,10 @@ fn makehuman_full_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference.glb", "examples");
     let (within, med, contours) = e.report("full");
-    // The girth bar of issue 28 (95% within 1.5 cm) is not met: 93.6% reached.
+    // The girth bar of issue 28 (95% within 1.5 cm) is not met: 94.7% reached (the chest,
+    // 13 of 24).
     let girths = e.girth_report("full");
-    assert!(girths >= 0.92, "{girths}");
+    assert!(girths >= 0.94, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.78, "{contours}");
@@ -227,9 +228,10 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference-low.glb", "examples-low");
     let (within, med, contours) = e.report("low");
-    // Not met either on the low topology: 86.4% reached.
+    // Not met either on the low topology: 91.7% reached (the chest, 9 of 24; 88.6% when
+    // the low reference's chest was learned in its five points' own plane, across the arms).
     let girths = e.girth_report("low");
-    assert!(girths >= 0.85, "{girths}");
+    assert!(girths >= 0.91, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.76, "{contours}");
@@ -565,7 +567,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let given = wide.join("examples/wide_000.obj");
+    let given = wide.join("examples/wide_008.obj");
     std::fs::copy(&given, dir.path().join("bare.obj")).unwrap();
     assert!(!dir.path().join("bare.landmarks.json").exists());
     let r = mh.join("reference-low.glb");
@@ -597,7 +599,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
             .unwrap_or_else(|| panic!("{n} missing from {rep}"))
             .clone()
     };
-    let (auto, side) = (by_name("bare"), by_name("wide_000"));
+    let (auto, side) = (by_name("bare"), by_name("wide_008"));
     assert_eq!(auto["landmark_source"], "automatic");
     assert_eq!(side["landmark_source"], "sidecar");
     assert_eq!(side["low_confidence"].as_array().unwrap().len(), 0);
@@ -612,7 +614,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
     assert_eq!(listed, d.low);
-    // This body's chest contour is one the detector is unsure of.
+    // This body's head top is one the detector is unsure of.
     assert!(!listed.is_empty(), "{listed:?}");
     assert!(stdout.contains("unsure of"), "{stdout}");
     for n in &listed {
@@ -625,7 +627,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     );
     assert_eq!(auto["flips"], 0);
     // Correspondence with the truth body: automatic within 30% of the sidecar's.
-    let truth = obj_vertices(&wide.join("truth/wide_000.rest-low.obj"));
+    let truth = obj_vertices(&wide.join("truth/wide_008.rest-low.obj"));
     let err = |name: &str| {
         let v = obj_vertices(&dir.path().join(format!("out/{name}.obj")));
         assert_eq!(v.len(), truth.len());
@@ -635,9 +637,9 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
             .sum::<Real>()
             / truth.len() as Real
     };
-    let (a, s) = (err("bare"), err("wide_000"));
+    let (a, s) = (err("bare"), err("wide_008"));
     eprintln!(
-        "cli normalize wide_000: correspondence {:.1} mm automatic, {:.1} mm sidecar",
+        "cli normalize wide_008: correspondence {:.1} mm automatic, {:.1} mm sidecar",
         a * 1e3,
         s * 1e3
     );

@@ -10,6 +10,41 @@ use std::collections::BTreeMap;
 /// Half the width of an extreme probe's window of surface distance (fraction of height).
 const EXTREME_WINDOW: Real = 0.06;
 
+/// A contour whose points spread across their main direction by less than this fraction of
+/// their spread along it lies along a line, and a line fixes no plane: the MakeHuman low
+/// topology's chest is five points in a shallow V across the front (0.07-0.23 on its 36
+/// bodies, the reference's 0.15), whose least-squares plane is set by millimetres of depth and
+/// stood 68 degrees from level on the reference; its hips are two points in front and three
+/// behind (0.21-0.28). Every limb ring of either topology spreads 0.34 or more, every dense
+/// ring 0.62 or more. (The reason is geometric, the value read off those sidecars.)
+const LINE_SPREAD: Real = 0.3;
+
+/// The plane a contour's points fix: their least-squares plane, or for points along a line
+/// ([`LINE_SPREAD`]), the plane through that line that is most nearly across `axis` (the
+/// part's, which is what a tape goes across). `None` when the points fix neither.
+pub(super) fn contour_plane(pts: &[Vec3], axis: &Vec3) -> Option<Plane> {
+    let plane = Plane::fit(pts)?;
+    let c = plane.point;
+    let mut cov = crate::geom::Mat3::zeros();
+    for p in pts {
+        let d = p - c;
+        cov += d * d.transpose();
+    }
+    let e = cov.symmetric_eigen();
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
+    let spread = |k: usize| e.eigenvalues[idx[k]].max(0.0).sqrt();
+    if spread(1) >= LINE_SPREAD * spread(0) {
+        return Some(plane);
+    }
+    let line = e.eigenvectors.column(idx[0]).into_owned();
+    // A line along the axis has no plane across it: the fitted one is all there is.
+    let Some(normal) = (axis - line * line.dot(axis)).try_normalize(1e-6) else {
+        return Some(plane);
+    };
+    Some(Plane { point: c, normal })
+}
+
 /// Two unit vectors completing `n` to an orthonormal frame.
 fn orthonormal(n: &Vec3) -> (Vec3, Vec3) {
     let helper = if n.x.abs() < 0.9 {
@@ -196,12 +231,15 @@ impl Convention {
         let mut cuts = BTreeMap::new();
         for (name, c) in &landmarks.contours {
             let pts: Vec<Vec3> = c.points(positions).iter().map(|p| to_body * p).collect();
-            let Some(plane) = Plane::fit(&pts) else {
+            let Some(fit) = Plane::fit(&pts) else {
                 continue;
             };
-            let part = part_of(name).unwrap_or_else(|| body.nearest_part(&plane.point));
-            let (sv, _) = body.nearest_on(part, &plane.point);
+            let part = part_of(name).unwrap_or_else(|| body.nearest_part(&fit.point));
+            let (sv, _) = body.nearest_on(part, &fit.point);
             let f = body.cut_frame(part, sv);
+            let Some(plane) = contour_plane(&pts, &f.t) else {
+                continue;
+            };
             let (anchor, offset) = body.anchor_for(part, name, sv);
             // Normals have no sign: the one pointing along the axis is kept.
             let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
@@ -237,3 +275,6 @@ impl Convention {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
