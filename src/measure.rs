@@ -27,6 +27,7 @@ use section::Surface;
 use std::collections::BTreeMap;
 use std::fmt;
 
+pub(crate) use axis::front_half_centre;
 pub use measurer::Measurer;
 
 /// Density of the human body used for mass (kg/m^3).

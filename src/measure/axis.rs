@@ -278,8 +278,13 @@ fn narrowest(pts: &[Vec3], n0: Vec3, pieces: &dyn Fn(&Plane) -> Vec<Vec<Vec3>>) 
 /// front, does not follow (on the 24 MakeHuman bodies in both topologies, 92% of the chest
 /// girths agree within 1.5 cm at the front's height, 75% at the centre's).
 fn front_centre(pts: &[Vec3], up: Vec3, landmark: &dyn Fn(&str) -> Option<Vec3>) -> Option<Vec3> {
-    let f = landmark("throat")? - landmark("nape")?;
-    let f = (f - up * f.dot(&up)).try_normalize(1e-9)?;
+    front_half_centre(pts, up, landmark("throat")? - landmark("nape")?)
+}
+
+/// The centre of the points of `pts` in the forward half of their depth along `front` (made
+/// square to `up`): where a torso tape's height is read ([`front_centre`]).
+pub(crate) fn front_half_centre(pts: &[Vec3], up: Vec3, front: Vec3) -> Option<Vec3> {
+    let f = (front - up * front.dot(&up)).try_normalize(1e-9)?;
     let depth: Vec<Real> = pts.iter().map(|p| p.dot(&f)).collect();
     let (lo, hi) = depth
         .iter()

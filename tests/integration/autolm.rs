@@ -228,10 +228,10 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference-low.glb", "examples-low");
     let (within, med, contours) = e.report("low");
-    // Not met either on the low topology: 91.7% reached (the chest, 9 of 24; 88.6% when
+    // Not met either on the low topology: 94.3% reached (the chest, 16 of 24; 88.6% when
     // the low reference's chest was learned in its five points' own plane, across the arms).
     let girths = e.girth_report("low");
-    assert!(girths >= 0.91, "{girths}");
+    assert!(girths >= 0.94, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.76, "{contours}");

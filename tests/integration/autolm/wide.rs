@@ -92,7 +92,7 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 /// Both topologies of the wide set with the built-in convention (the reference's alone: no
 /// body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
 /// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
-/// **not met** (91.3%, 7.4 mm; 87.5%): the figures reached are asserted with a little margin
+/// **not met** (91.3%, 7.4 mm; 88.3%): the figures reached are asserted with a little margin
 /// (BENCHMARKS.md, `## Automatic landmarks`). Nothing was fitted to these bodies, but their
 /// misses were looked at to find the causes of the fixes of issue 28 (crossed feet, the
 /// crotch ray, the shoulder's frame, the ankle's placement, the torso contours' frame).
@@ -115,12 +115,12 @@ fn makehuman_wide_with_the_builtin_convention() {
     assert!(refused.is_empty(), "{refused:?}");
     assert!(within >= 0.90, "{within}");
     assert!(med <= 8.5, "{med}");
-    assert!(girths >= 0.87, "{girths}");
+    assert!(girths >= 0.88, "{girths}");
 }
 
 /// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
 /// the bodies scored): the landmark bar is met on each topology (95.1% and 97.0% within
-/// 30 mm, medians 5.4 and 6.0 mm); the girth bar is not (91.3%; the chest worst).
+/// 30 mm, medians 5.4 and 6.0 mm); the girth bar is not (91.7%; the chest worst).
 #[test]
 fn makehuman_wide_with_a_learned_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {

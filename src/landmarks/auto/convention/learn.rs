@@ -22,7 +22,12 @@ const LINE_SPREAD: Real = 0.3;
 /// The plane a contour's points fix: their least-squares plane, or for points along a line
 /// ([`LINE_SPREAD`]), the plane through that line that is most nearly across `axis` (the
 /// part's, which is what a tape goes across). `None` when the points fix neither.
-pub(super) fn contour_plane(pts: &[Vec3], axis: &Vec3) -> Option<Plane> {
+///
+/// With `front` (a torso contour's), a plane so turned goes through the centre of the front
+/// half of the points instead of their mean: its lean is no longer theirs, and a torso tape's
+/// height is read at the front ([`crate::measure::front_half_centre`]). The low MakeHuman
+/// chest's middle points, in front, sit at the bottom of its V: its mean is 5 mm above them.
+pub(super) fn contour_plane(pts: &[Vec3], axis: &Vec3, front: Option<&Vec3>) -> Option<Plane> {
     let plane = Plane::fit(pts)?;
     let c = plane.point;
     let mut cov = crate::geom::Mat3::zeros();
@@ -42,7 +47,10 @@ pub(super) fn contour_plane(pts: &[Vec3], axis: &Vec3) -> Option<Plane> {
     let Some(normal) = (axis - line * line.dot(axis)).try_normalize(1e-6) else {
         return Some(plane);
     };
-    Some(Plane { point: c, normal })
+    let point = front
+        .and_then(|f| crate::measure::front_half_centre(pts, normal, *f))
+        .unwrap_or(c);
+    Some(Plane { point, normal })
 }
 
 /// Two unit vectors completing `n` to an orthonormal frame.
@@ -237,7 +245,8 @@ impl Convention {
             let part = part_of(name).unwrap_or_else(|| body.nearest_part(&fit.point));
             let (sv, _) = body.nearest_on(part, &fit.point);
             let f = body.cut_frame(part, sv);
-            let Some(plane) = contour_plane(&pts, &f.t) else {
+            let front = (part == Part::Torso).then_some(&f.v);
+            let Some(plane) = contour_plane(&pts, &f.t, front) else {
                 continue;
             };
             let (anchor, offset) = body.anchor_for(part, name, sv);

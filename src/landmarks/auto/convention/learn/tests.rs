@@ -5,14 +5,14 @@ use crate::job::Job;
 use crate::landmarks::Contour;
 use crate::samples::{self, SampleOptions};
 
-/// The MakeHuman low topology's chest on `body_000` (m, about their mean): five vertices in a
-/// shallow V across the front, a few millimetres of height and depth between them.
+/// The MakeHuman low reference's chest (m, about their mean): five vertices in a shallow V
+/// across the front, the middle three lower and further forward by millimetres.
 const LOW_CHEST: [[Real; 3]; 5] = [
-    [-0.087, 0.0086, 0.0126],
-    [0.0002, -0.0004, 0.0016],
-    [-0.034, -0.0084, 0.0076],
-    [0.086, 0.0086, -0.0184],
-    [0.034, -0.0084, -0.0034],
+    [-0.0829, 0.0091, -0.0042],
+    [0.0001, -0.0009, 0.0014],
+    [-0.0321, -0.0086, 0.0035],
+    [0.0829, 0.0091, -0.0042],
+    [0.0321, -0.0086, 0.0035],
 ];
 
 fn low_chest_at(c: Vec3) -> Vec<Vec3> {
@@ -25,7 +25,7 @@ fn points_along_a_line_take_the_plane_through_it_across_the_axis() {
     // Their own least-squares plane stands far from level: millimetres decide it.
     let fit = Plane::fit(&pts).unwrap();
     assert!(fit.normal.angle(&Vec3::y()).to_degrees() > 45.0, "{fit:?}");
-    let plane = contour_plane(&pts, &Vec3::y()).unwrap();
+    let plane = contour_plane(&pts, &Vec3::y(), None).unwrap();
     assert!(
         plane.normal.angle(&Vec3::y()).to_degrees() < 10.0,
         "{plane:?}"
@@ -34,9 +34,16 @@ fn points_along_a_line_take_the_plane_through_it_across_the_axis() {
     // The plane holds the points' line: every point is on it to a centimetre.
     let d: Vec<Real> = pts.iter().map(|p| plane.distance(p)).collect();
     assert!(d.iter().all(|x| x.abs() < 0.01), "{d:?}");
+    // A torso's goes through the front half of the points (the middle three, 6 mm lower),
+    // where a tape's height is read.
+    let front = contour_plane(&pts, &Vec3::y(), Some(&Vec3::z())).unwrap();
+    assert_eq!(front.normal, plane.normal);
+    let middle = (pts[1] + pts[2] + pts[4]) / 3.0;
+    assert!((front.point - middle).norm() < 1e-12, "{front:?}");
+    assert!(front.point.y < fit.point.y - 0.005);
     // Tilted with the axis, the plane follows the axis.
     let axis = Vec3::new(0.0, 1.0, 0.2).normalize();
-    let tilted = contour_plane(&pts, &axis).unwrap();
+    let tilted = contour_plane(&pts, &axis, None).unwrap();
     assert!(tilted.normal.angle(&axis).to_degrees() < 10.0, "{tilted:?}");
 }
 
@@ -49,10 +56,16 @@ fn a_ring_keeps_its_own_plane() {
         })
         .collect();
     let fit = Plane::fit(&ring).unwrap();
-    assert_eq!(contour_plane(&ring, &Vec3::y()), Some(fit));
+    assert_eq!(
+        contour_plane(&ring, &Vec3::y(), Some(&Vec3::z())),
+        Some(fit)
+    );
     // Half a ring on one side of a limb, as a coarse mesh's: its own plane too.
     let arc: Vec<Vec3> = ring[..5].to_vec();
-    assert_eq!(contour_plane(&arc, &Vec3::y()), Plane::fit(&arc));
+    assert_eq!(
+        contour_plane(&arc, &Vec3::y(), Some(&Vec3::z())),
+        Plane::fit(&arc)
+    );
 }
 
 /// Learned from a reference whose chest is five points in a shallow V across the front, the
