@@ -154,6 +154,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
             }
         }
         let reference = &reference;
+        let edges = reference.mesh.edges();
         let rests: Vec<Vec<Vec3>> = (0..=POSES)
             .into_par_iter()
             .map(|k| {
@@ -174,16 +175,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 if !oracle {
                     return Ok(fit::normalize(reference, &ex, &cfg, &Job::silent())?.rest);
                 }
-                // The exact correspondence instead of the mesh fit (same topology only).
-                let pf = fit::fit_pose(reference, &ex, &cfg, &Job::silent())?;
-                let f: Vec<Vec3> = ex
-                    .mesh
-                    .positions
-                    .iter()
-                    .map(|p| pf.similarity.rigid_inverse(p))
-                    .collect();
-                let edges = reference.mesh.edges();
-                Ok(fit::to_rest(reference, &edges, &pf, &f, &cfg, &Job::silent())?.rest)
+                super::oracle_rest(reference, &ex, &edges, &cfg)
             })
             .collect::<Result<_>>()?;
         let (sp, v0) = super::spread_of(&rests, &dom, &mut per_bone);

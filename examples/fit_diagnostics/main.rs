@@ -261,6 +261,24 @@ fn spread_of(
     (sp, v0)
 }
 
+/// `ex` (in `reference`'s topology) brought to rest with the estimated pose and its own
+/// positions as the fit: the exact correspondence instead of the mesh fit.
+fn oracle_rest(
+    reference: &Model,
+    ex: &Model,
+    edges: &[(u32, u32)],
+    cfg: &FitConfig,
+) -> Result<Vec<Vec3>> {
+    let pf = fit::fit_pose(reference, ex, cfg, &Job::silent())?;
+    let f: Vec<Vec3> = ex
+        .mesh
+        .positions
+        .iter()
+        .map(|p| pf.similarity.rigid_inverse(p))
+        .collect();
+    Ok(fit::to_rest(reference, edges, &pf, &f, cfg, &Job::silent())?.rest)
+}
+
 fn series(a: &[String]) -> Result<()> {
     let reference = load(Path::new(&a[0]))?;
     let dir = Path::new(&a[1]);
@@ -282,15 +300,7 @@ fn series(a: &[String]) -> Result<()> {
                 if ex.mesh.vertex_count() != reference.mesh.vertex_count() {
                     bail!("oracle needs the series in the reference's topology");
                 }
-                let pf = fit::fit_pose(&reference, &ex, &cfg, &Job::silent())?;
-                let s = pf.similarity;
-                let f: Vec<Vec3> = ex
-                    .mesh
-                    .positions
-                    .iter()
-                    .map(|p| s.rigid_inverse(p))
-                    .collect();
-                Ok(fit::to_rest(&reference, &edges, &pf, &f, &cfg, &Job::silent())?.rest)
+                oracle_rest(&reference, &ex, &edges, &cfg)
             })
             .collect::<Result<_>>()?;
         let (sp, v0) = spread_of(&rests, &dom, &mut per_bone);
