@@ -2,7 +2,7 @@
 # The normalizer's quality figures of BENCHMARKS.md ("Normalizer"), from examples/fit_diagnostics:
 # correspondence and pose series, with the data set's landmarks and with landmarks in the
 # reference's convention (each example given the same body's sidecar of the reference's topology).
-# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 20 minutes on 2 cores)
+# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 26 minutes on 2 cores)
 set -e
 D=${1:-../shared/data}; M=$D/makehuman; W=$D/makehuman-wide
 cargo build --release --example fit_diagnostics
@@ -17,7 +17,7 @@ for f in "$M"/pose-series/*.obj; do
   ln -s "$(realpath "$M/pose-series-low/$b.obj")" "$T/ps-fulllm/$b.obj"
   ln -s "$(realpath "$M/pose-series/$b.landmarks.json")" "$T/ps-fulllm/$b.landmarks.json"
 done
-run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }$*"; "$X" "$@" | tail -1; }
+run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }${MADE_ONLY:+MADE_ONLY=$MADE_ONLY }${RIGID:+RIGID=$RIGID }$*"; "$X" "$@" | tail -1; }
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low"
 run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples"
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low" "$M/examples-low"
@@ -35,6 +35,16 @@ run rest "$M/reference.glb" "$M/examples-low" "$M/truth" .rest
 # The wide set's pose series, made by posing its truth bodies with the reference's rig.
 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
 run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
+# Where the made series' spread comes from: one kind of joint posed at a time (upper arms, elbows,
+# legs, knees, spine), with the mesh fit and with the exact correspondence (oracle); the knees
+# aligned rigidly to each body's mean.
+for o in 0 1 2,3,7 4 5; do
+  export MADE_ONLY=$o
+  run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+  run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference-low.glb" oracle
+done
+unset MADE_ONLY
+MADE_ONLY=4 RIGID=1 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
 # What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
 for e in JOINT=0 PRIOR_AXIAL=0; do
   export $e
