@@ -185,18 +185,7 @@ pub fn made_series(a: &[String]) -> Result<()> {
         spread.extend(sp);
         vs0.extend(v0);
     }
-    let total: Real = spread.iter().sum();
-    let mut order: Vec<usize> = (0..per_bone.len()).collect();
-    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
-    for &b in order.iter().take(8) {
-        let (s, c) = per_bone[b];
-        println!(
-            "  {:12} {:5.1}% of the spread, mean {:5.2} mm",
-            ref_rig.skeleton.bones()[b].name,
-            100.0 * s / total,
-            s / c.max(1) as Real
-        );
-    }
+    let mut order = super::print_spread_by_bone(ref_rig, &per_bone, spread.iter().sum(), 8);
     let mean_turn = |b: usize| turned[b].0 / turned[b].1.max(1) as Real;
     order.sort_by(|&x, &y| mean_turn(y).total_cmp(&mean_turn(x)));
     let top: Vec<String> = order

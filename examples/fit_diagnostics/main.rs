@@ -279,6 +279,24 @@ fn oracle_rest(
     Ok(fit::to_rest(reference, edges, &pf, &f, cfg, &Job::silent())?.rest)
 }
 
+/// The `k` bones holding most of a series' spread (`per_bone`: summed distances and counts,
+/// from [`spread_of`]), with their share of `total` and their mean; returns the bones in
+/// that order.
+fn print_spread_by_bone(rig: &Rig, per_bone: &[(f64, usize)], total: f64, k: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..per_bone.len()).collect();
+    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
+    for &b in order.iter().take(k) {
+        let (s, c) = per_bone[b];
+        println!(
+            "  {:12} {:5.1}% of the spread, mean {:5.2} mm",
+            rig.skeleton.bones()[b].name,
+            100.0 * s / total,
+            s / c.max(1) as f64
+        );
+    }
+    order
+}
+
 fn series(a: &[String]) -> Result<()> {
     let reference = load(Path::new(&a[0]))?;
     let dir = Path::new(&a[1]);
@@ -311,19 +329,7 @@ fn series(a: &[String]) -> Result<()> {
         spread.extend(sp);
         vs0.extend(v0);
     }
-    let total: f64 = spread.iter().sum();
-    let mut order: Vec<usize> = (0..per_bone.len()).collect();
-    order.sort_by(|&x, &y| per_bone[y].0.total_cmp(&per_bone[x].0));
-    for &b in order.iter().take(10) {
-        let (s, c) = per_bone[b];
-        println!(
-            "  {:12} {:5.1}% of the spread, mean {:5.2} mm over {} vertices",
-            rig.skeleton.bones()[b].name,
-            100.0 * s / total,
-            s / c.max(1) as f64,
-            c / 24
-        );
-    }
+    print_spread_by_bone(rig, &per_bone, spread.iter().sum(), 10);
     let ((m, p), (m0, p0)) = (stats(spread), stats(vs0));
     println!("all: spread {m:.2} (p95 {p:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
     Ok(())
