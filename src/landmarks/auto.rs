@@ -30,6 +30,7 @@ pub mod body;
 pub mod convention;
 pub mod edit;
 pub mod extremities;
+pub mod fold;
 pub mod geodesic;
 pub mod limbs;
 pub mod normalize;

@@ -214,10 +214,11 @@ fn makehuman_full_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference.glb", "examples");
     let (within, med, contours) = e.report("full");
-    // The girth bar of issue 28 (95% within 1.5 cm) is not met: 94.7% reached (the chest,
-    // 13 of 24).
+    // The girth bar of issue 28: 95% within 1.5 cm (95.8% reached; the chest 16 of 24, placed
+    // from the fold under it, which the reference, with little bust, shows 1.8 cm above
+    // its ring where most examples have it 0.8 cm above).
     let girths = e.girth_report("full");
-    assert!(girths >= 0.94, "{girths}");
+    assert!(girths >= 0.95, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.78, "{contours}");
@@ -228,10 +229,10 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     let Some(mh) = makehuman() else { return };
     let e = detect_set(&mh, "reference-low.glb", "examples-low");
     let (within, med, contours) = e.report("low");
-    // Not met either on the low topology: 94.3% reached (the chest, 16 of 24; 88.6% when
-    // the low reference's chest was learned in its five points' own plane, across the arms).
+    // Met on the low topology too: 97.3% (94.3% with the chest placed by proportions alone,
+    // 88.6% when the low reference's chest was learned in its five points' own plane).
     let girths = e.girth_report("low");
-    assert!(girths >= 0.94, "{girths}");
+    assert!(girths >= 0.96, "{girths}");
     assert!(within >= 0.9, "{within}");
     assert!(med < 15.0, "{med}");
     assert!(contours >= 0.76, "{contours}");

@@ -89,6 +89,13 @@ pub struct Cut {
     /// How the normal turns with the body's build.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trend: Option<Trend>,
+    /// A chest's height above the fold under the chest ([`Body::chest_fold`] near where the
+    /// cut's point is placed), fraction of height: the cut's point goes there when the body
+    /// has the fold.
+    ///
+    /// [`Body::chest_fold`]: super::body::Body::chest_fold
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold: Option<Real>,
 }
 
 /// One way of placing a cut along its part's axis.

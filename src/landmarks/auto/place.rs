@@ -276,7 +276,16 @@ impl Body {
     pub fn cut(&self, cut: &Cut, n: usize) -> Option<(Vec<Vec3>, Real)> {
         let h = self.surface.height();
         let f = self.cut_frame(cut.part, self.cut_at(cut));
-        let point = f.origin + f.world(&cut.shift) * h;
+        let mut point = f.origin + f.world(&cut.shift) * h;
+        // A chest placed from the fold under it moves there along the trunk (its point's
+        // height is the tape's: the torso's axis leans, so its distance along the axis is not).
+        if let Some(past) = cut.fold
+            && cut.part == Part::Torso
+            && f.t.y > 0.5
+            && let Some(fold) = self.chest_fold(point.y)
+        {
+            point += f.t * ((fold + past * h - point.y) / f.t.y);
+        }
         let (frame, local) = match cut.facing {
             Some(g) => (self.cut_frame_at(cut.part, g.at), g.normal),
             None => (f, cut.normal),

@@ -273,6 +273,10 @@ impl Convention {
                     along: vec![],
                     facing: None,
                     trend: None,
+                    fold: (name == "chest" && part == Part::Torso)
+                        .then(|| body.chest_fold(plane.point.y))
+                        .flatten()
+                        .map(|fold| (plane.point.y - fold) / h),
                 },
             );
         }

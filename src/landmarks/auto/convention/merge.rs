@@ -190,6 +190,7 @@ mod tests {
             along: vec![],
             facing: None,
             trend: None,
+            fold: None,
         }
     }
 

@@ -258,6 +258,12 @@ pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
         along: if decides { choose_along(&kept) } else { vec![] },
         facing,
         trend,
+        fold: {
+            let f: Vec<Real> = kept.iter().filter_map(|c| c.fold).collect();
+            // Kept when most bodies had the fold: where few did, the rest were placed by
+            // proportions.
+            (2 * f.len() > kept.len()).then(|| mean(f.into_iter()))
+        },
     }
 }
 
