@@ -101,8 +101,9 @@ impl Errors {
     }
 
     /// Compares the girths `populace measure` takes through the detected contours with those
-    /// through the given ones on `ex` (which carries the given landmarks).
-    fn add_girths(&mut self, d: &Detection, ex: &Model) {
+    /// through the given ones on `ex` (which carries the given landmarks); returns those off
+    /// by more than 1.5 cm, as `name +-cm`.
+    fn add_girths(&mut self, d: &Detection, ex: &Model) -> Vec<String> {
         use populace::measure::{self, Kind};
         let defs: Vec<_> = measure::standard()
             .into_iter()
@@ -112,12 +113,15 @@ impl Errors {
         let mut detected = ex.clone();
         detected.landmarks = Some(d.landmarks.clone());
         let found = measure::measure_model(&detected, &defs).unwrap();
+        let mut off = Vec::new();
         for (k, def) in defs.iter().enumerate() {
-            self.girths
-                .entry(def.name.clone())
-                .or_default()
-                .push(found.values[k] - given.values[k]);
+            let diff = found.values[k] - given.values[k];
+            if diff.abs() > 1.5 {
+                off.push(format!("{} {diff:+.1}", def.name));
+            }
+            self.girths.entry(def.name.clone()).or_default().push(diff);
         }
+        off
     }
 
     /// Prints the girth table; returns the fraction of (body, girth) pairs within 1.5 cm
@@ -199,7 +203,10 @@ fn detect_set(mh: &Path, reference: &str, dir: &str) -> Errors {
     let mut e = Errors::default();
     for (d, ex) in &found {
         e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
-        e.add_girths(d, ex);
+        let off = e.add_girths(d, ex);
+        if !off.is_empty() {
+            eprintln!("{dir} {}: girths over 1.5 cm: {}", ex.name, off.join(", "));
+        }
     }
     e
 }

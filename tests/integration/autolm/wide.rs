@@ -44,7 +44,10 @@ fn detect_wide(wide: &Path, dir: &str, cfg: &AutoConfig) -> (Errors, Vec<String>
                     eprintln!("{dir} {}: over 30 mm: {}", ex.name, far.join(", "));
                 }
                 e.add(d, given, &ex.mesh.positions);
-                e.add_girths(d, ex);
+                let off = e.add_girths(d, ex);
+                if !off.is_empty() {
+                    eprintln!("{dir} {}: girths over 1.5 cm: {}", ex.name, off.join(", "));
+                }
             }
             Err(msg) => {
                 e.refused();
