@@ -117,3 +117,69 @@ pub fn farthest_points(s: &Surface, seed: &Field, count: usize) -> Vec<(Field, R
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Vec3;
+    use crate::mesh::Mesh;
+
+    /// A flat `n` x `n` grid of unit squares (two triangles each) in the XY plane, and a
+    /// separate triangle far off (a loose prop: not part of the body).
+    fn grid(n: u32) -> Surface {
+        let mut positions = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                positions.push(Vec3::new(i as Real, j as Real, 0.0));
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let k = positions.len() as u32;
+        positions.extend([
+            Vec3::new(50.0, 0.0, 0.0),
+            Vec3::new(51.0, 0.0, 0.0),
+            Vec3::new(50.0, 1.0, 0.0),
+        ]);
+        triangles.push([k, k + 1, k + 2]);
+        Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap()
+    }
+
+    #[test]
+    fn distances_follow_the_edges_and_paths_lead_back_to_the_source() {
+        let s = grid(10);
+        let f = Field::from(&s, 0);
+        // Along a row the edges are straight; across the grid the diagonals are edges too.
+        assert!((f.dist[10] - 10.0).abs() < 1e-12);
+        assert!((f.dist[(10 * 11 + 10) as usize] - 10.0 * 2f64.sqrt()).abs() < 1e-9);
+        let path = f.path_to(10);
+        assert_eq!((path[0], *path.last().unwrap(), path.len()), (0, 10, 11));
+        // The loose triangle is off the body: unreachable, no path.
+        let off = 11 * 11;
+        assert!(f.dist[off].is_infinite());
+        assert!(f.path_to(off as u32).is_empty());
+    }
+
+    #[test]
+    fn farthest_points_pick_the_corners_in_turn() {
+        let s = grid(10);
+        let seed = Field::from(&s, 0);
+        // From the corner (0, 0): first the opposite corner, then the two others.
+        let picks = farthest_points(&s, &seed, 3);
+        let corner = |v: u32| (v % 11, v / 11);
+        assert_eq!(corner(picks[0].0.source), (10, 10));
+        let mut rest = [corner(picks[1].0.source), corner(picks[2].0.source)];
+        rest.sort();
+        assert_eq!(rest, [(0, 10), (10, 0)]);
+        // Each pick's gap is its distance to the nearest earlier pick or the seed.
+        assert!((picks[0].1 - 10.0 * 2f64.sqrt()).abs() < 1e-9);
+        assert!((picks[1].1 - 10.0).abs() < 1e-9);
+        assert_eq!(farthest_of(&[1.0, Real::INFINITY, 3.0, 2.0]), 2);
+    }
+}

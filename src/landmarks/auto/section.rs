@@ -344,3 +344,115 @@ pub fn around(pieces: &[Piece], p: &Vec3) -> Option<usize> {
             .map(|(i, _)| i)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use std::f64::consts::TAU;
+
+    /// Two open vertical tubes of radius `r`, 1 m tall, centred at x = -0.3 and x = +0.3 (a
+    /// body's legs, 24 sides, 20 rows each).
+    fn legs(r: Real) -> Surface {
+        let (sides, rows) = (24u32, 20u32);
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for cx in [-0.3, 0.3] {
+            let base = positions.len() as u32;
+            for j in 0..=rows {
+                for i in 0..sides {
+                    let a = i as Real / sides as Real * TAU;
+                    let y = j as Real / rows as Real;
+                    positions.push(Vec3::new(cx + r * a.cos(), y, r * a.sin()));
+                }
+            }
+            let at = |i: u32, j: u32| base + j * sides + i % sides;
+            for j in 0..rows {
+                for i in 0..sides {
+                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        }
+        // Joined by one thin strip at the top (one body: the largest piece is kept).
+        let (a, b) = (rows * sides + sides / 2, 2 * (rows + 1) * sides - sides);
+        triangles.push([a, b, b + 1]);
+        Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap()
+    }
+
+    fn level(y: Real) -> Plane {
+        Plane {
+            point: Vec3::new(0.0, y, 0.0),
+            normal: Vec3::y(),
+        }
+    }
+
+    #[test]
+    fn a_level_cut_gives_one_closed_piece_per_tube_with_its_girth() {
+        let s = legs(0.1);
+        let slicer = Slicer::new(&s, Vec3::y(), 0.05, None);
+        let pieces = slicer.pieces(&s, &level(0.52), &Vec3::new(0.0, 0.52, 0.0), 1.0);
+        assert_eq!(pieces.len(), 2);
+        // The hull of a 24-gon inscribed in the circle: 2 n r sin(pi / n).
+        let hull = 2.0 * 24.0 * 0.1 * (std::f64::consts::PI / 24.0).sin();
+        for p in &pieces {
+            assert!(p.closed);
+            assert!((p.girth - hull).abs() < 1e-6, "{}", p.girth);
+            assert!((p.length() - hull).abs() < 1e-6);
+            assert!((p.centroid.x.abs() - 0.3).abs() < 1e-3 && (p.radius() - 0.1).abs() < 1e-3);
+        }
+        // Out of reach, or above the body: nothing.
+        let far = slicer.pieces(&s, &level(0.52), &Vec3::new(3.0, 0.52, 0.0), 0.5);
+        assert!(far.is_empty());
+        assert!(
+            slicer
+                .pieces(&s, &level(1.5), &Vec3::new(0.0, 1.5, 0.0), 1.0)
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn the_piece_around_a_point_is_the_one_enclosing_it_else_the_nearest() {
+        let s = legs(0.1);
+        let slicer = Slicer::new(&s, Vec3::y(), 0.05, None);
+        let pieces = slicer.pieces(&s, &level(0.3), &Vec3::new(0.0, 0.3, 0.0), 1.0);
+        let left = Vec3::new(0.3, 0.3, 0.0);
+        let k = around(&pieces, &left).unwrap();
+        assert!(pieces[k].encloses(&left) && pieces[k].centroid.x > 0.0);
+        // Between the tubes no piece encloses the point: the nearer one is taken.
+        let k = around(&pieces, &Vec3::new(-0.05, 0.3, 0.0)).unwrap();
+        assert!(!pieces[k].encloses(&Vec3::new(-0.05, 0.3, 0.0)) && pieces[k].centroid.x < 0.0);
+        assert_eq!(around(&[], &left), None);
+    }
+
+    #[test]
+    fn a_tilted_cut_is_found_from_the_bins_it_crosses_and_resampled_evenly() {
+        let s = legs(0.1);
+        let slicer = Slicer::new(&s, Vec3::y(), 0.05, None);
+        let tilt: Real = 0.4;
+        let plane = Plane {
+            point: Vec3::new(0.3, 0.5, 0.0),
+            normal: Vec3::new(tilt.sin(), tilt.cos(), 0.0),
+        };
+        let pieces = slicer.pieces(&s, &plane, &plane.point, 0.2);
+        let k = around(&pieces, &plane.point).unwrap();
+        let p = &pieces[k];
+        // An ellipse: the tube's radius across, r / cos(tilt) along the tilt.
+        assert!(
+            p.closed && p.radius() > 0.1 / tilt.cos() - 2e-3,
+            "{}",
+            p.radius()
+        );
+        let ring = p.resample(12);
+        assert_eq!(ring.len(), 12);
+        let gaps: Vec<Real> = (0..12)
+            .map(|i| (ring[(i + 1) % 12] - ring[i]).norm())
+            .collect();
+        let mean = gaps.iter().sum::<Real>() / 12.0;
+        assert!(
+            gaps.iter().all(|g| (g - mean).abs() < 0.25 * mean),
+            "{gaps:?}"
+        );
+        assert!(ring.iter().all(|q| plane.distance(q).abs() < 1e-9));
+    }
+}
