@@ -176,3 +176,81 @@ pub fn least_spread(pts: &[Vec3], c: &Vec3) -> Vec3 {
         .try_normalize(1e-12)
         .unwrap_or(Vec3::y())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use std::f64::consts::TAU;
+
+    /// A tube of radius 0.1, 1 m tall (24 sides, 20 rows), closed at the bottom by a fan
+    /// around a centre vertex (the last one): an extremity, whose surface distance rises
+    /// level by level up the tube.
+    fn finger() -> (Surface, u32) {
+        let (sides, rows) = (24u32, 20u32);
+        let mut positions = Vec::new();
+        for j in 0..=rows {
+            for i in 0..sides {
+                let a = i as Real / sides as Real * TAU;
+                positions.push(Vec3::new(
+                    0.1 * a.cos(),
+                    j as Real / rows as Real,
+                    0.1 * a.sin(),
+                ));
+            }
+        }
+        let at = |i: u32, j: u32| j * sides + i % sides;
+        let mut triangles = Vec::new();
+        for j in 0..rows {
+            for i in 0..sides {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let tip = positions.len() as u32;
+        positions.push(Vec3::zeros());
+        for i in 0..sides {
+            triangles.push([tip, at(i + 1, 0), at(i, 0)]);
+        }
+        (
+            Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap(),
+            tip,
+        )
+    }
+
+    #[test]
+    fn the_rings_of_a_tubes_distance_go_around_it_level_by_level() {
+        let (s, tip) = finger();
+        let f = Field::from(&s, tip);
+        let path = f.path_to(20 * 24);
+        let rings = rings(&s, &f, &path, 0.1, 0.95);
+        // Levels 0.1 (the cap's own ring, inside the rim) to 0.9 (0.8 up the side).
+        assert_eq!(rings.len(), 9);
+        let side = 2.0 * 24.0 * 0.1 * (std::f64::consts::PI / 24.0).sin();
+        for r in &rings[1..] {
+            // Along the side every vertex is the radius plus its height from the tip.
+            assert!((r.centroid.y - (r.level - 0.1)).abs() < 1e-9, "{r:?}");
+            assert!(r.centroid.x.abs() < 1e-9 && r.centroid.z.abs() < 1e-9);
+            assert!((r.perimeter - side).abs() < 1e-9, "{}", r.perimeter);
+            assert!((r.normal - Vec3::y()).norm() < 1e-9, "{:?}", r.normal);
+        }
+    }
+
+    #[test]
+    fn a_bad_step_gives_no_rings_and_a_flat_circle_faces_its_axis() {
+        let (s, tip) = finger();
+        let f = Field::from(&s, tip);
+        let path = f.path_to(20 * 24);
+        for step in [0.0, -0.1, Real::NAN, 2.0] {
+            assert!(rings(&s, &f, &path, step, 0.95).is_empty(), "{step}");
+        }
+        let circle: Vec<Vec3> = (0..8)
+            .map(|i| {
+                let a = i as Real / 8.0 * TAU;
+                Vec3::new(a.cos(), 0.0, a.sin())
+            })
+            .collect();
+        assert!(least_spread(&circle, &Vec3::zeros()).y.abs() > 1.0 - 1e-9);
+        assert_eq!(least_spread(&[], &Vec3::zeros()).norm(), 1.0);
+    }
+}
