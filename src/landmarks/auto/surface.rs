@@ -250,3 +250,116 @@ impl Surface {
         c / w.max(Real::MIN_POSITIVE)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// An upright box-like tube (`w` wide, `d` deep, 1.8 m tall, 16 sides, 12 rows), capped
+    /// top and bottom, plus a loose triangle (an eye, a prop) off to the side.
+    fn column(w: Real, d: Real) -> Mesh {
+        let (sides, rows) = (16u32, 12u32);
+        let mut positions = Vec::new();
+        for j in 0..=rows {
+            for i in 0..sides {
+                let a = i as Real / sides as Real * TAU;
+                positions.push(Vec3::new(
+                    0.5 * w * a.cos(),
+                    1.8 * j as Real / rows as Real,
+                    0.5 * d * a.sin(),
+                ));
+            }
+        }
+        let at = |i: u32, j: u32| j * sides + i % sides;
+        let mut triangles = Vec::new();
+        for j in 0..rows {
+            for i in 0..sides {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let (bottom, top) = (positions.len() as u32, positions.len() as u32 + 1);
+        positions.extend([Vec3::zeros(), Vec3::new(0.0, 1.8, 0.0)]);
+        for i in 0..sides {
+            triangles.push([bottom, at(i + 1, 0), at(i, 0)]);
+            triangles.push([top, at(i, rows), at(i + 1, rows)]);
+        }
+        let k = positions.len() as u32;
+        positions.extend([
+            Vec3::new(3.0, 1.0, 0.0),
+            Vec3::new(3.1, 1.0, 0.0),
+            Vec3::new(3.0, 1.1, 0.0),
+        ]);
+        triangles.push([k, k + 1, k + 2]);
+        Mesh::from_triangles(positions, triangles)
+    }
+
+    fn message(r: Result<Surface>) -> String {
+        r.err().expect("refused").to_string()
+    }
+
+    #[test]
+    fn the_body_is_the_largest_piece_and_its_height_is_along_y() {
+        let m = column(0.4, 0.25);
+        let s = Surface::new(&m).unwrap();
+        assert!((s.height() - 1.8).abs() < 1e-12);
+        let loose = m.positions.len() - 1;
+        assert!(s.is_body(0) && !s.is_body(loose));
+        // Neighbour lists are symmetric and edge lengths match the positions.
+        for v in 0..s.positions.len() {
+            for (k, &u) in s.neighbors_of(v).iter().enumerate() {
+                assert!(s.neighbors_of(u as usize).contains(&(v as u32)));
+                let l = s.lengths[s.offsets[v] as usize + k];
+                assert!((l - (s.positions[u as usize] - s.positions[v]).norm()).abs() < 1e-12);
+            }
+        }
+        let c = s.centroid();
+        assert!(
+            c.x.abs() < 1e-9 && c.z.abs() < 1e-9 && (c.y - 0.9).abs() < 0.05,
+            "{c:?}"
+        );
+        assert_eq!(
+            s.nearest_vertex(&Vec3::new(0.0, 2.5, 0.0)) as usize,
+            m.positions.len() - 4
+        );
+    }
+
+    #[test]
+    fn turning_puts_the_front_on_z_and_to_world_undoes_it() {
+        let m = column(0.4, 0.25);
+        let front = Vec3::new(1.0, 0.3, 1.0);
+        let s = Surface::new(&m).unwrap().turned(&front).unwrap();
+        let f = Vec3::new(1.0, 0.0, 1.0).normalize();
+        for (p, q) in m.positions.iter().zip(&s.positions) {
+            assert!((s.to_world(q) - p).norm() < 1e-12);
+            assert!((q.z - p.dot(&f)).abs() < 1e-12 && (q.y - p.y).abs() < 1e-12);
+        }
+        assert!((s.height() - 1.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn what_is_not_an_upright_body_is_refused_with_the_reason() {
+        assert!(
+            message(Surface::new(&Mesh::from_triangles(vec![], vec![]))).contains("no triangles")
+        );
+        let mut nan = column(0.4, 0.25);
+        nan.positions[5].x = Real::NAN;
+        assert!(message(Surface::new(&nan)).contains("vertex 5"));
+        let mut past = column(0.4, 0.25);
+        past.triangles.push([0, 1, 9999]);
+        assert!(message(Surface::new(&past)).contains("refers past"));
+        let mut lying = column(0.4, 0.25);
+        for p in &mut lying.positions {
+            *p = Vec3::new(p.y, p.x * 0.1, p.z);
+        }
+        assert!(message(Surface::new(&lying)).contains("does not stand along +Y"));
+        let mut flat = column(0.4, 0.25);
+        for p in &mut flat.positions {
+            p.y = 0.0;
+        }
+        assert!(message(Surface::new(&flat)).contains("flat"));
+        let tiny = Mesh::from_triangles(vec![Vec3::zeros(), Vec3::x(), Vec3::y()], vec![[0, 1, 2]]);
+        assert!(message(Surface::new(&tiny)).contains("only 1 triangles"));
+    }
+}
