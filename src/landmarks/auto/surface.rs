@@ -296,7 +296,10 @@ mod tests {
     }
 
     fn message(r: Result<Surface>) -> String {
-        r.err().expect("refused").to_string()
+        match r {
+            Ok(_) => panic!("not refused"),
+            Err(e) => e.to_string(),
+        }
     }
 
     #[test]
