@@ -129,3 +129,62 @@ pub fn find(s: &Surface) -> Result<Extremities> {
         front,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::Job;
+    use crate::samples::{self, SampleOptions};
+
+    /// The built-in samples' reference body (facing +Z, left at +X) turned by `yaw` about +Y.
+    fn sample(yaw: Real) -> (Surface, Vec3) {
+        let set = samples::generate(&SampleOptions { count: 1, seed: 1 }, &Job::silent()).unwrap();
+        let mut mesh = set.reference.model.mesh.clone();
+        let r = crate::geom::Mat3::new(
+            yaw.cos(),
+            0.0,
+            yaw.sin(),
+            0.0,
+            1.0,
+            0.0,
+            -yaw.sin(),
+            0.0,
+            yaw.cos(),
+        );
+        for p in &mut mesh.positions {
+            *p = r * *p;
+        }
+        (Surface::new(&mesh).unwrap(), r * Vec3::z())
+    }
+
+    #[test]
+    fn the_five_ends_are_labelled_and_the_front_found_at_any_turn() {
+        for yaw in [0.0, 1.2, -2.5] {
+            let (s, front) = sample(yaw);
+            let e = find(&s).unwrap();
+            let at = |f: &Field| s.positions[f.source as usize];
+            let h = s.height();
+            // The head's pick is the top, the feet the bottom, the hands between.
+            assert!(at(&e.head).y > s.y_range[1] - 0.02 * h, "{yaw}");
+            for f in &e.feet {
+                assert!(at(f).y < s.y_range[0] + 0.05 * h, "{yaw}");
+            }
+            // Left is the body's own left: +X before the turn, so front x left = +Y.
+            let left = Vec3::y().cross(&front);
+            assert!(
+                at(&e.hands[0]).dot(&left) > at(&e.hands[1]).dot(&left),
+                "{yaw}"
+            );
+            assert!(
+                at(&e.feet[0]).dot(&left) > at(&e.feet[1]).dot(&left),
+                "{yaw}"
+            );
+            assert!(
+                e.front.dot(&front) > 0.97,
+                "{yaw}: {:?} vs {front:?}",
+                e.front
+            );
+            assert!(e.separation > 0.15);
+        }
+    }
+}
