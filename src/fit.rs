@@ -335,17 +335,19 @@ pub fn to_rest(
 ) -> Result<BackToRest> {
     let rig = reference.require_rig()?;
     let rl = reference.require_landmarks()?;
+    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    let knees = refine::knees(rig, rl, &rest_ref);
     let pose = refine::refine(
         rig,
         &reference.mesh.positions,
         fitted,
         &pf.pose,
         &pf.markers,
+        &knees,
         &cfg.refine,
         &cfg.skeleton,
         job,
     )?;
-    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
     let regressor = crate::rig::JointRegressor::learn(rig, &rest_ref);
     let mut rest = unpose::unpose(rig, fitted, &pose);
     blends::relax(rig, &rest_ref, edges, &mut rest, &cfg.blends);

@@ -178,6 +178,27 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 super::oracle_rest(reference, &ex, &edges, &cfg)
             })
             .collect::<Result<_>>()?;
+        if std::env::var("HEIGHTS").is_ok() {
+            let prest = rig.deform(&poser.mesh.positions, &Pose::rest(&rig.skeleton));
+            let geo = populace::rig::JointRegressor::learn(rig, &prest).apply(&rest);
+            let heads = own.skeleton.rest_heads();
+            let off: Vec<String> = ["thigh_l", "calf_l", "foot_l"]
+                .iter()
+                .filter_map(|n| rig.skeleton.find(n))
+                .map(|j| {
+                    let d = (heads[j] - geo[j]) * 1e3;
+                    format!("{:+.0},{:+.0},{:+.0}", d.x, d.y, d.z)
+                })
+                .collect();
+            println!(
+                "    own joints - regressed (mm, hip knee ankle): {}",
+                off.join(" ")
+            );
+            let knees: Vec<Real> = (0..=POSES)
+                .map(|k| if k == 0 { 0.0 } else { angles(i, k)[4] })
+                .collect();
+            heights(reference, &rests, &knees);
+        }
         let (sp, v0) = super::spread_of(&rests, &dom, &mut per_bone);
         part_turns(&rests, &dom, &mut turned);
         let ((ms, ps), (m0, p0)) = (stats(sp.clone()), stats(v0.clone()));
@@ -197,4 +218,47 @@ pub fn made_series(a: &[String]) -> Result<()> {
     let ((ms, ps), (m0, p0)) = (stats(spread), stats(vs0));
     println!("all: spread {ms:.2} (p95 {ps:.1}) mm, posed vs p0 {m0:.2} (p95 {p0:.1}) mm");
     Ok(())
+}
+
+/// `HEIGHTS=1`: per pose (its knees' bend beside it), how far (mm) the result's centroid and some of its joints (from the
+/// regressor) lie above or below the same body's mean over its poses: which part of the leg
+/// chain moves the body vertically.
+fn heights(reference: &populace::Model, rests: &[Vec<Vec3>], knees: &[Real]) {
+    let Ok(rig) = reference.require_rig() else {
+        return;
+    };
+    let rest_ref = rig.deform(&reference.mesh.positions, &Pose::rest(&rig.skeleton));
+    let reg = populace::rig::JointRegressor::learn(rig, &rest_ref);
+    let names = [
+        "ball_l", "foot_l", "calf_l", "thigh_l", "pelvis", "spine_03", "head",
+    ];
+    let idx: Vec<usize> = names.iter().filter_map(|n| rig.skeleton.find(n)).collect();
+    let rows: Vec<Vec<Real>> = rests
+        .iter()
+        .map(|r| {
+            let j = reg.apply(r);
+            let c = r.iter().map(|p| p.y).sum::<Real>() / r.len() as Real;
+            std::iter::once(c)
+                .chain(idx.iter().map(|&b| j[b].y))
+                .collect()
+        })
+        .collect();
+    let n = rows.len() as Real;
+    let mean: Vec<Real> = (0..rows[0].len())
+        .map(|i| rows.iter().map(|r| r[i]).sum::<Real>() / n)
+        .collect();
+    for (k, r) in rows.iter().enumerate() {
+        let d: Vec<String> = r
+            .iter()
+            .zip(&mean)
+            .map(|(a, m)| format!("{:+.1}", (a - m) * 1e3))
+            .collect();
+        println!(
+            "    p{k} knees {:4.1} deg, dy centroid {} / {}: {}",
+            knees.get(k).copied().unwrap_or(0.0),
+            d[0],
+            names.join(" "),
+            d[1..].join(" ")
+        );
+    }
 }

@@ -25,9 +25,10 @@
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),
 //! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=0` (Powell, as `normalize
-//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL` (pose
+//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL`, `PRIOR_KNEE` (pose
 //! refinement), `BLENDS=0`, `SWEEPS`
-//! (floor's fit); `RIGID=1` aligns each series result rigidly to the body's mean first.
+//! (floor's fit); `RIGID=1` aligns each series result rigidly to the body's mean first, `RIGID=2`
+//! only vertically, `RIGID=3` by a translation only.
 
 mod made;
 
@@ -61,6 +62,7 @@ fn config() -> FitConfig {
     c.refine.solve.iterations = env("GN_ITERATIONS", c.refine.solve.iterations as f64) as usize;
     c.refine.solve.prior = env("PRIOR", c.refine.solve.prior);
     c.refine.solve.prior_axial = env("PRIOR_AXIAL", c.refine.solve.prior_axial);
+    c.refine.solve.prior_knee = env("PRIOR_KNEE", c.refine.solve.prior_knee);
     c
 }
 
@@ -230,15 +232,24 @@ fn spread_of(
     };
     let mut mean = mean_of(rests);
     // `RIGID=1`: each result rigidly aligned to the mean first, to see how much of the spread
-    // is one rotation of the whole body.
+    // is one rotation of the whole body; `RIGID=2`: moved only vertically (centroid heights
+    // made equal: what a perfect vertical anchor would leave); `RIGID=3`: moved only.
     let aligned: Vec<Vec<Vec3>>;
-    let rests = if env("RIGID", 0.0) > 0.0 {
+    let rigid = env("RIGID", 0.0);
+    let rests = if rigid > 0.0 {
+        let cm: Vec3 = mean.iter().sum::<Vec3>() / n as f64;
         aligned = rests
             .iter()
             .map(|r| {
-                let s = fit::similarity::fit(r, &mean, &[]).expect("a body");
                 let c: Vec3 = r.iter().sum::<Vec3>() / n as f64;
-                let cm: Vec3 = mean.iter().sum::<Vec3>() / n as f64;
+                if rigid == 2.0 {
+                    let dy = Vec3::new(0.0, cm.y - c.y, 0.0);
+                    return r.iter().map(|p| p + dy).collect();
+                }
+                if rigid == 3.0 {
+                    return r.iter().map(|p| p + (cm - c)).collect();
+                }
+                let s = fit::similarity::fit(r, &mean, &[]).expect("a body");
                 r.iter().map(|p| s.rotation * (p - c) + cm).collect()
             })
             .collect();

@@ -41,6 +41,14 @@ pub struct SolveConfig {
     /// trunk keeps 15.3 while the limbs still settle (pose series spread 1.28 mm against 1.32
     /// free); 10, 30 and 100 give the same within 0.2 mm.
     pub prior_axial: Real,
+    /// The same for the knees ([`solve`]'s `knees`), off by default. On a body whose legs are
+    /// short for its size the reference's leg, kept its length, meets them only by bending,
+    /// more as the knee bends (1.6 times the true bend on the wide set's child), and the
+    /// unposed leg's length then follows the pose. Held near the landmarks' bend (30) the wide
+    /// made series gains (3.44 -> 2.64 mm), but where the knee landmarks follow another
+    /// topology's convention the full reference onto low examples loses (BENCHMARKS.md,
+    /// `PRIOR_KNEE`).
+    pub prior_knee: Real,
 }
 
 impl Default for SolveConfig {
@@ -50,6 +58,7 @@ impl Default for SolveConfig {
             min_improvement: 1e-5,
             prior: 0.0,
             prior_axial: 30.0,
+            prior_knee: 0.0,
         }
     }
 }
@@ -128,8 +137,8 @@ fn evaluate(
 
 /// Each bone's prior weight: [`SolveConfig::prior_axial`] for the bones whose heads lie on
 /// the midline of the rest skeleton (within 1% of its height of the root's sagittal plane),
-/// [`SolveConfig::prior`] for the others.
-pub fn bone_priors(rig: &Rig, cfg: &SolveConfig) -> Vec<Real> {
+/// [`SolveConfig::prior_knee`] for `knees`, [`SolveConfig::prior`] for the others.
+pub fn bone_priors(rig: &Rig, cfg: &SolveConfig, knees: &[usize]) -> Vec<Real> {
     let heads = rig.skeleton.rest_heads();
     let (lo, hi) = heads
         .iter()
@@ -137,9 +146,12 @@ pub fn bone_priors(rig: &Rig, cfg: &SolveConfig) -> Vec<Real> {
     let x0 = heads.first().map_or(0.0, |p| p.x);
     heads
         .iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(b, p)| {
             if (p.x - x0).abs() <= 0.01 * (hi - lo) {
                 cfg.prior_axial
+            } else if knees.contains(&b) {
+                cfg.prior_knee
             } else {
                 cfg.prior
             }
@@ -148,15 +160,16 @@ pub fn bone_priors(rig: &Rig, cfg: &SolveConfig) -> Vec<Real> {
 }
 
 /// `start` refined so that `rig` (bind-space `rest`) best meets `markers`, every bone turning
-/// together, stretches kept.
+/// together, stretches kept; `knees` are the bones [`SolveConfig::prior_knee`] holds.
 pub fn solve(
     rig: &Rig,
     rest: &[Vec3],
     markers: &[Marker],
     start: &Pose,
+    knees: &[usize],
     cfg: &SolveConfig,
 ) -> Pose {
-    let prior = bone_priors(rig, cfg);
+    let prior = bone_priors(rig, cfg, knees);
     let sk = &rig.skeleton;
     let nb = sk.bone_count();
     let roots: Vec<usize> = (0..nb)
@@ -402,7 +415,14 @@ mod tests {
             prior_axial: 0.0,
             ..SolveConfig::default()
         };
-        let got = solve(&rig, &rest, &markers, &Pose::rest(&rig.skeleton), &free);
+        let got = solve(
+            &rig,
+            &rest,
+            &markers,
+            &Pose::rest(&rig.skeleton),
+            &[],
+            &free,
+        );
         let worst = rig
             .deform(&rest, &got)
             .iter()
@@ -425,7 +445,12 @@ mod tests {
             ..SolveConfig::default()
         };
         // Only the root's head lies on its own sagittal plane; the limb runs along x.
-        assert_eq!(bone_priors(&rig, &cfg), vec![1e6, 0.0, 0.0, 0.0]);
+        assert_eq!(bone_priors(&rig, &cfg, &[]), vec![1e6, 0.0, 0.0, 0.0]);
+        let knee = SolveConfig {
+            prior_knee: 5.0,
+            ..cfg
+        };
+        assert_eq!(bone_priors(&rig, &knee, &[2]), vec![1e6, 0.0, 5.0, 0.0]);
         let mut truth = Pose::rest(&rig.skeleton);
         let q = |x: f64, y: f64, z: f64| Quat::from_scaled_axis(Vec3::new(x, y, z));
         truth.rotate(0, &q(0.0, 0.0, 0.2));
@@ -433,7 +458,7 @@ mod tests {
         let target = rig.deform(&rest, &truth);
         let markers = on(&target);
         let start = Pose::rest(&rig.skeleton);
-        let got = solve(&rig, &rest, &markers, &start, &cfg);
+        let got = solve(&rig, &rest, &markers, &start, &[], &cfg);
         let root_turn = got.bones[0].rotation.angle_to(&start.bones[0].rotation);
         assert!(root_turn < 1e-3, "root turned {root_turn} rad");
         // The limb still bends at the elbow, towards the truth's 0.5 rad.
@@ -446,7 +471,7 @@ mod tests {
         let (rig, rest) = limb();
         let pose = Pose::rest(&rig.skeleton);
         let markers = on(&rest);
-        let got = solve(&rig, &rest, &markers, &pose, &SolveConfig::default());
+        let got = solve(&rig, &rest, &markers, &pose, &[], &SolveConfig::default());
         assert_eq!(got, pose);
     }
 }

@@ -16,6 +16,7 @@ use super::skeleton::{self, SkeletonFitConfig};
 use crate::error::Result;
 use crate::geom::{Real, Vec3};
 use crate::job::Job;
+use crate::landmarks::{Anchor, Landmarks};
 use crate::rig::{Pose, Rig};
 
 /// Settings of [`refine`].
@@ -116,7 +117,8 @@ fn z_order(points: &[Vec3]) -> Vec<usize> {
 
 /// The pose of `rig` (bind-space `rest`) fitted to `fitted` (the mesh fit's positions, in the
 /// skeleton fit's frame) from `pose`'s rotations and root, every other bone's stretch at 1,
-/// with the skeleton fit's `markers` kept beside the surface's.
+/// with the skeleton fit's `markers` kept beside the surface's; `knees` ([`knees`]) are held
+/// by [`super::pose_solve::SolveConfig::prior_knee`].
 ///
 /// # Errors
 /// [`crate::Error::Cancelled`].
@@ -131,6 +133,7 @@ pub fn refine(
     fitted: &[Vec3],
     pose: &Pose,
     markers: &[Marker],
+    knees: &[usize],
     cfg: &RefineConfig,
     fit: &SkeletonFitConfig,
     job: &Job,
@@ -147,7 +150,7 @@ pub fn refine(
     if cfg.joint {
         job.check()?;
         return Ok(super::pose_solve::solve(
-            rig, rest, &all, &start, &cfg.solve,
+            rig, rest, &all, &start, knees, &cfg.solve,
         ));
     }
     let cfg = SkeletonFitConfig {
@@ -156,6 +159,28 @@ pub fn refine(
         ..*fit
     };
     Ok(skeleton::fit(rig, rest, &all, &start, &cfg, job)?.pose)
+}
+
+/// The reference's knees: for each knee landmark (`l_knee`, `r_knee`) of `landmarks`, the
+/// bone whose head is nearest it in `rest` (the reference at rest), roots left out, each once.
+pub fn knees(rig: &Rig, landmarks: &Landmarks, rest: &[Vec3]) -> Vec<usize> {
+    let heads = rig.skeleton.rest_heads();
+    let mut out = Vec::new();
+    for name in ["l_knee", "r_knee"] {
+        let Some(Anchor::Vertex(v)) = landmarks.landmarks.get(name) else {
+            continue;
+        };
+        let Some(p) = rest.get(*v as usize) else {
+            continue;
+        };
+        let nearest = (0..heads.len())
+            .filter(|&b| rig.skeleton.bones()[b].parent.is_some())
+            .min_by(|&x, &y| (heads[x] - p).norm().total_cmp(&(heads[y] - p).norm()));
+        if let Some(b) = nearest.filter(|b| !out.contains(b)) {
+            out.push(b);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
