@@ -30,6 +30,8 @@ pub mod body;
 pub mod convention;
 pub mod edit;
 pub mod extremities;
+#[cfg(test)]
+mod fixtures;
 pub mod fold;
 pub mod geodesic;
 pub mod limbs;

@@ -120,35 +120,17 @@ pub fn farthest_points(s: &Surface, seed: &Field, count: usize) -> Vec<(Field, R
 
 #[cfg(test)]
 mod tests {
+    use super::super::fixtures::Build;
     use super::*;
     use crate::geom::Vec3;
-    use crate::mesh::Mesh;
 
     /// A flat `n` x `n` grid of unit squares (two triangles each) in the XY plane, and a
     /// separate triangle far off (a loose prop: not part of the body).
     fn grid(n: u32) -> Surface {
-        let mut positions = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                positions.push(Vec3::new(i as Real, j as Real, 0.0));
-            }
-        }
-        let at = |i: u32, j: u32| j * (n + 1) + i;
-        let mut triangles = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let k = positions.len() as u32;
-        positions.extend([
-            Vec3::new(50.0, 0.0, 0.0),
-            Vec3::new(51.0, 0.0, 0.0),
-            Vec3::new(50.0, 1.0, 0.0),
-        ]);
-        triangles.push([k, k + 1, k + 2]);
-        Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap()
+        let mut b = Build::default();
+        b.grid(n);
+        b.loose(Vec3::new(50.0, 0.0, 0.0));
+        Surface::new(&b.mesh()).unwrap()
     }
 
     #[test]

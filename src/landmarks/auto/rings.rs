@@ -179,43 +179,18 @@ pub fn least_spread(pts: &[Vec3], c: &Vec3) -> Vec3 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::fixtures::Build;
     use super::*;
-    use crate::mesh::Mesh;
     use std::f64::consts::TAU;
 
     /// A tube of radius 0.1, 1 m tall (24 sides, 20 rows), closed at the bottom by a fan
     /// around a centre vertex (the last one): an extremity, whose surface distance rises
     /// level by level up the tube.
     fn finger() -> (Surface, u32) {
-        let (sides, rows) = (24u32, 20u32);
-        let mut positions = Vec::new();
-        for j in 0..=rows {
-            for i in 0..sides {
-                let a = i as Real / sides as Real * TAU;
-                positions.push(Vec3::new(
-                    0.1 * a.cos(),
-                    j as Real / rows as Real,
-                    0.1 * a.sin(),
-                ));
-            }
-        }
-        let at = |i: u32, j: u32| j * sides + i % sides;
-        let mut triangles = Vec::new();
-        for j in 0..rows {
-            for i in 0..sides {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let tip = positions.len() as u32;
-        positions.push(Vec3::zeros());
-        for i in 0..sides {
-            triangles.push([tip, at(i + 1, 0), at(i, 0)]);
-        }
-        (
-            Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap(),
-            tip,
-        )
+        let mut b = Build::default();
+        let base = b.tube(Vec3::zeros(), [0.1, 0.1], 1.0, 24, 20);
+        let tip = b.cap(base, 24, 0, Vec3::zeros(), true);
+        (Surface::new(&b.mesh()).unwrap(), tip)
     }
 
     #[test]

@@ -347,37 +347,19 @@ pub fn around(pieces: &[Piece], p: &Vec3) -> Option<usize> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::fixtures::Build;
     use super::*;
-    use crate::mesh::Mesh;
-    use std::f64::consts::TAU;
 
     /// Two open vertical tubes of radius `r`, 1 m tall, centred at x = -0.3 and x = +0.3 (a
     /// body's legs, 24 sides, 20 rows each).
     fn legs(r: Real) -> Surface {
-        let (sides, rows) = (24u32, 20u32);
-        let mut positions = Vec::new();
-        let mut triangles = Vec::new();
-        for cx in [-0.3, 0.3] {
-            let base = positions.len() as u32;
-            for j in 0..=rows {
-                for i in 0..sides {
-                    let a = i as Real / sides as Real * TAU;
-                    let y = j as Real / rows as Real;
-                    positions.push(Vec3::new(cx + r * a.cos(), y, r * a.sin()));
-                }
-            }
-            let at = |i: u32, j: u32| base + j * sides + i % sides;
-            for j in 0..rows {
-                for i in 0..sides {
-                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
-            }
-        }
-        // Joined by one thin strip at the top (one body: the largest piece is kept).
-        let (a, b) = (rows * sides + sides / 2, 2 * (rows + 1) * sides - sides);
-        triangles.push([a, b, b + 1]);
-        Surface::new(&Mesh::from_triangles(positions, triangles)).unwrap()
+        let mut b = Build::default();
+        let left = b.tube(Vec3::new(-0.3, 0.0, 0.0), [r, r], 1.0, 24, 20);
+        let right = b.tube(Vec3::new(0.3, 0.0, 0.0), [r, r], 1.0, 24, 20);
+        // Joined by one thin triangle at the top (one body: the largest piece is kept).
+        let (a, c) = (Build::ring(left, 24, 12, 20), Build::ring(right, 24, 0, 20));
+        b.triangles.push([a, c, c + 1]);
+        Surface::new(&b.mesh()).unwrap()
     }
 
     fn level(y: Real) -> Plane {

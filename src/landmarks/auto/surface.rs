@@ -253,46 +253,18 @@ impl Surface {
 
 #[cfg(test)]
 mod tests {
+    use super::super::fixtures::Build;
     use super::*;
-    use std::f64::consts::TAU;
 
     /// An upright box-like tube (`w` wide, `d` deep, 1.8 m tall, 16 sides, 12 rows), capped
     /// top and bottom, plus a loose triangle (an eye, a prop) off to the side.
     fn column(w: Real, d: Real) -> Mesh {
-        let (sides, rows) = (16u32, 12u32);
-        let mut positions = Vec::new();
-        for j in 0..=rows {
-            for i in 0..sides {
-                let a = i as Real / sides as Real * TAU;
-                positions.push(Vec3::new(
-                    0.5 * w * a.cos(),
-                    1.8 * j as Real / rows as Real,
-                    0.5 * d * a.sin(),
-                ));
-            }
-        }
-        let at = |i: u32, j: u32| j * sides + i % sides;
-        let mut triangles = Vec::new();
-        for j in 0..rows {
-            for i in 0..sides {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let (bottom, top) = (positions.len() as u32, positions.len() as u32 + 1);
-        positions.extend([Vec3::zeros(), Vec3::new(0.0, 1.8, 0.0)]);
-        for i in 0..sides {
-            triangles.push([bottom, at(i + 1, 0), at(i, 0)]);
-            triangles.push([top, at(i, rows), at(i + 1, rows)]);
-        }
-        let k = positions.len() as u32;
-        positions.extend([
-            Vec3::new(3.0, 1.0, 0.0),
-            Vec3::new(3.1, 1.0, 0.0),
-            Vec3::new(3.0, 1.1, 0.0),
-        ]);
-        triangles.push([k, k + 1, k + 2]);
-        Mesh::from_triangles(positions, triangles)
+        let mut b = Build::default();
+        let base = b.tube(Vec3::zeros(), [0.5 * w, 0.5 * d], 1.8, 16, 12);
+        b.cap(base, 16, 0, Vec3::zeros(), true);
+        b.cap(base, 16, 12, Vec3::new(0.0, 1.8, 0.0), false);
+        b.loose(Vec3::new(3.0, 1.0, 0.0));
+        b.mesh()
     }
 
     fn message(r: Result<Surface>) -> String {
