@@ -374,3 +374,6 @@ impl Body {
         a.frame_at_s(s0 + offset * h, 0.05 * h)
     }
 }
+
+#[cfg(test)]
+mod tests;

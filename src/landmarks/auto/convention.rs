@@ -290,3 +290,6 @@ pub const PARTS: [Part; 5] = [
     Part::LeftLeg,
     Part::RightLeg,
 ];
+
+#[cfg(test)]
+mod tests;

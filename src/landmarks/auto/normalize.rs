@@ -100,3 +100,6 @@ impl<'a> Fallback<'a> {
         Ok(n)
     }
 }
+
+#[cfg(test)]
+mod tests;

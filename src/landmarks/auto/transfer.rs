@@ -119,3 +119,6 @@ pub fn transfer(reference: &Model, mesh: &Mesh, cfg: &AutoConfig, job: &Job) -> 
     d.annotate(&format!("{} (rough fit)", reference.name));
     Ok(d)
 }
+
+#[cfg(test)]
+mod tests;

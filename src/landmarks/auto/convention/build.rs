@@ -72,3 +72,6 @@ impl Body {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests;
