@@ -327,6 +327,11 @@ fn piece_centre(
 /// [`AXIS_REACH`] radii behind the contour to the one as far ahead, starting across the
 /// landmarks' line `n0` and re-cut across each estimate. Falls back to `n0` when a section
 /// misses the limb or the axis tilts past [`MAX_AXIS_TILT`].
+///
+/// A section that has run into another part (a thigh's upper one into the crotch, girth more
+/// than [`MERGED_GIRTH`] times the least of the three) is not the limb's. When the contour's
+/// own section is one (heavy thighs that touch, cut across a hip-knee line that leans a little
+/// more than the thigh), the axis is taken from the section ahead and one as far again.
 fn limb_axis(
     pts: &[Vec3],
     n0: Vec3,
@@ -348,17 +353,28 @@ fn limb_axis(
     let reach = (AXIS_REACH * girth / std::f64::consts::TAU).clamp(AXIS_REACH_RANGE.0, max_reach);
     let mut n = n0;
     for _ in 0..AXIS_ITERATIONS {
-        // A section that has run into another part (a thigh's upper one into the crotch) is
-        // not the limb's: that side's centre is then the contour's own.
-        let side = |s: Real| match at(n, s) {
-            Some((p, g)) if g <= MERGED_GIRTH * girth => Some(p),
-            Some(_) => at(n, 0.0).map(|(p, _)| p),
-            None => None,
-        };
-        let (Some(ahead), Some(behind)) = (side(reach), side(-reach)) else {
+        let (Some(behind), Some(here), Some(ahead)) = (at(n, -reach), at(n, 0.0), at(n, reach))
+        else {
             break;
         };
-        let Some(m) = (ahead - behind).try_normalize(1e-9) else {
+        let least = behind.1.min(here.1).min(ahead.1);
+        let limb = |(p, g): (Vec3, Real)| (g <= MERGED_GIRTH * least).then_some(p);
+        let further = |s: Real| at(n, s).and_then(limb);
+        let (from, to) = match (limb(behind), limb(here), limb(ahead)) {
+            (Some(b), _, Some(a)) => (b, a),
+            (Some(b), Some(h), None) => (b, h),
+            (None, Some(h), Some(a)) => (h, a),
+            (None, None, Some(a)) => match further(2.0 * reach) {
+                Some(f) => (a, f),
+                None => break,
+            },
+            (Some(b), None, None) => match further(-2.0 * reach) {
+                Some(f) => (f, b),
+                None => break,
+            },
+            _ => break,
+        };
+        let Some(m) = (to - from).try_normalize(1e-9) else {
             break;
         };
         let m = if m.dot(&n0) < 0.0 { -m } else { m };
@@ -464,6 +480,46 @@ mod tests {
             off < 0.5,
             "the axis turned {off} degrees towards the other part"
         );
+    }
+
+    #[test]
+    fn a_contour_whose_own_section_takes_in_the_other_leg_finds_the_axis_beyond_it() {
+        let axis = Vec3::new(0.15, -1.0, 0.0).normalize();
+        let limb = cylinder(axis, 0.05);
+        // Heavy thighs touching: the sections at the ring and above it go around both legs (one
+        // wide piece centred 6 cm inwards); from 1 cm below the ring the leg is apart.
+        let pieces = |p: &Plane| {
+            if p.point.dot(&axis) < 0.01 {
+                let (u, v) = plane_axes(p);
+                let c = p.point - Vec3::x() * 0.06;
+                vec![
+                    (0..64)
+                        .map(|i| {
+                            let a = i as Real / 64.0 * TAU;
+                            c + (u * a.cos() + v * a.sin()) * 0.14
+                        })
+                        .collect(),
+                ]
+            } else {
+                limb(p)
+            }
+        };
+        let (u, v) = plane_axes(&Plane {
+            point: Vec3::zeros(),
+            normal: axis,
+        });
+        let pts: Vec<Vec3> = (0..12)
+            .map(|i| {
+                let a = i as Real / 12.0 * TAU;
+                (u * a.cos() + v * a.sin()) * 0.05
+            })
+            .collect();
+        // The landmarks' line leans 12 degrees more than the thigh.
+        let start = (axis - Vec3::x() * 0.21).normalize();
+        assert!(start.angle(&axis).to_degrees() > 10.0);
+        let n = limb_axis(&pts, start, AXIS_REACH_RANGE.1, &pieces);
+        let off = n.angle(&axis).to_degrees();
+        assert!(off < 0.5, "the axis is {off} degrees off the thigh's");
     }
 
     #[test]

@@ -566,9 +566,9 @@ fn a_t_pose_gets_every_landmark() {
 /// its landmarks, says so in the report with the unsure ones listed, and normalizes it about
 /// as well as with the given sidecar (same example, same run). The example is of the dense
 /// topology: one of the low reference's own would get its landmarks by vertex index
-/// (`autolm/same_topology.rs`). It is a body of the wide set, arms lower than the A-pose, where
-/// the detector is unsure of something to list (on `makehuman/examples` it is sure of
-/// everything since the references became bodies of the population).
+/// (`autolm/same_topology.rs`). It is a body of the wide set, arms lower than the A-pose; beside
+/// it, a body of the built-in samples whose heels the detector is unsure of (their feet are not
+/// MakeHuman's) has them listed and shown (on the MakeHuman bodies it is sure of everything).
 #[test]
 fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -578,6 +578,10 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     let given = wide.join("examples/wide_008.obj");
     std::fs::copy(&given, dir.path().join("bare.obj")).unwrap();
     assert!(!dir.path().join("bare.landmarks.json").exists());
+    let o = populace(dir.path(), &["samples", "--out", "smp"]);
+    assert_eq!(o.status.code(), Some(0), "{:?}", text(&o));
+    let unsure = dir.path().join("smp/example_008.obj");
+    std::fs::copy(&unsure, dir.path().join("unsure.obj")).unwrap();
     let r = mh.join("reference-low.glb");
     let o = populace(
         dir.path(),
@@ -589,6 +593,7 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
             "out",
             "--obj",
             "bare.obj",
+            "unsure.obj",
             given.to_str().unwrap(),
         ],
     );
@@ -612,20 +617,25 @@ fn cli_normalize_detects_the_landmarks_of_an_example_without_a_sidecar() {
     assert_eq!(side["landmark_source"], "sidecar");
     assert_eq!(side["low_confidence"].as_array().unwrap().len(), 0);
     // The report lists exactly what the detector is unsure of.
-    let ex = io::load(dir.path().join("bare.obj")).unwrap();
     let cfg = AutoConfig::from_reference(&io::load(&r).unwrap()).unwrap();
-    let d = auto::detect(&ex.mesh, &cfg).unwrap();
-    let listed: Vec<String> = auto["low_confidence"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap().to_string())
-        .collect();
-    assert_eq!(listed, d.low);
-    // This body's head top is one the detector is unsure of.
-    assert!(!listed.is_empty(), "{listed:?}");
+    let listed = |name: &str| -> (Vec<String>, Vec<String>) {
+        let ex = io::load(dir.path().join(format!("{name}.obj"))).unwrap();
+        let d = auto::detect(&ex.mesh, &cfg).unwrap();
+        let rep = by_name(name)["low_confidence"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect();
+        (rep, d.low)
+    };
+    let (bare, detected) = listed("bare");
+    assert_eq!(bare, detected);
+    let (unsure, detected) = listed("unsure");
+    assert_eq!(unsure, detected);
+    assert!(!unsure.is_empty(), "{unsure:?}");
     assert!(stdout.contains("unsure of"), "{stdout}");
-    for n in &listed {
+    for n in bare.iter().chain(&unsure) {
         assert!(stdout.contains(n.as_str()), "{n} not shown:\n{stdout}");
     }
     assert_eq!(auto["landmarks"], side["landmarks"]);

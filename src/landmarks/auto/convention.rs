@@ -4,8 +4,8 @@
 //!
 //! A landmark is a *probe*: a ray from a part's axis at parameter `u` in a direction fixed in
 //! the axis's frame (shoulders, elbows, knees, nape, ...), the surface point farthest in a
-//! direction among the vertices near a part's extremity (head top, hand tips, toes, heels), or
-//! the detected crotch. A contour is a plane through a point of a part's frame with a normal
+//! direction among the vertices near a part's extremity (hand tips, toes, heels), a ray from
+//! the head's centre (head top), or the detected crotch. A contour is a plane through a point of a part's frame with a normal
 //! fixed in that frame; its points are the section ring around the axis.
 
 use super::body::{Feature, Part};
@@ -49,6 +49,17 @@ pub enum Probe {
         dir: [Real; 3],
         /// Surface distances from the extremity, fractions of height.
         window: [Real; 2],
+    },
+    /// The head top: the surface hit of a ray from the head's centre, direction `dir` in the
+    /// torso's frame at the head (t from the neck to the head's centre). The crown is nearly
+    /// flat from front to back, so the vertex farthest in a fixed direction (an
+    /// [`Probe::Extreme`]) slides along it with a few degrees of turn (30-60 mm on the
+    /// `makehuman-wide` bodies); a ray's hit moves with the turn alone.
+    Head {
+        /// Unit direction in the frame.
+        dir: [Real; 3],
+        /// Hit distance on the body it was learned from, as a fraction of its height.
+        radius: Real,
     },
     /// The first downward-facing surface straight above the gap between the legs, at the
     /// torso axis's depth moved `front` (fraction of height) to the front.
@@ -210,13 +221,11 @@ fn side(name: &str) -> Option<usize> {
     }
 }
 
-/// Landmarks that are extreme points of the surface in some direction: the ends of the body
-/// (on the MakeHuman set the bony points along the limbs are found better by rays).
+/// Landmarks that are extreme points of the surface in some direction: the ends of the limbs
+/// (on the MakeHuman set the bony points along the limbs are found better by rays, and the
+/// head top by a ray from the head's centre: [`Probe::Head`]).
 pub fn is_extreme(name: &str) -> bool {
-    name == "head_top"
-        || name.ends_with("hand_tip")
-        || name.ends_with("_toe")
-        || name.ends_with("_heel")
+    name.ends_with("hand_tip") || name.ends_with("_toe") || name.ends_with("_heel")
 }
 
 /// The part a standard landmark or contour name belongs to.

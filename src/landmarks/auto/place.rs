@@ -181,6 +181,23 @@ impl Body {
                     None => (s.positions[field.source as usize], 0.1),
                 }
             }
+            Probe::Head { dir, radius } => {
+                let f = self.probe_frame(Part::Torso);
+                let o = self.torso.head_center;
+                let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.t);
+                let expect = (radius * h).max(1e-3 * h);
+                match s.bvh.ray_within(&o, &d, 4.0 * expect) {
+                    Some(hit) => {
+                        let r = (hit.t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
+                        let c = (-0.5 * r * r).exp() * std::f64::consts::SQRT_2;
+                        (
+                            o + d * hit.t,
+                            c.min(1.0) * self.part_confidence(Part::Torso),
+                        )
+                    }
+                    None => (s.bvh.closest(&(o + d * expect)).point, 0.2),
+                }
+            }
             Probe::Ray {
                 part,
                 anchor,

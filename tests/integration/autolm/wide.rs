@@ -95,7 +95,8 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 /// Both topologies of the wide set with the built-in convention (the reference's alone: no
 /// body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
 /// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
-/// **not met** (91.3%, 7.4 mm; 91.7%: the waist 16 of 24, the thigh 19, the chest 18): the figures reached are asserted with a little margin
+/// **not met** (92.0%, 8.2 mm; 93.9%: the waist 16 of 24, the chest 18, the neck 22): the
+/// figures reached are asserted with a little margin
 /// (BENCHMARKS.md, `## Automatic landmarks`). Nothing was fitted to these bodies, but their
 /// misses were looked at to find the causes of the fixes of issue 28 (crossed feet, the
 /// crotch ray, the shoulder's frame, the ankle's placement, the torso contours' frame).
@@ -116,15 +117,14 @@ fn makehuman_wide_with_the_builtin_convention() {
     let (within, med, _) = all.report("wide built-in both");
     let girths = all.girth_report("wide built-in both");
     assert!(refused.is_empty(), "{refused:?}");
-    assert!(within >= 0.90, "{within}");
+    assert!(within >= 0.91, "{within}");
     assert!(med <= 8.5, "{med}");
-    assert!(girths >= 0.91, "{girths}");
+    assert!(girths >= 0.93, "{girths}");
 }
 
 /// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
-/// the bodies scored): the landmark bar is met on each topology (95.1% and 97.0% within
-/// 30 mm, medians 5.4 and 6.0 mm); the girth bar is not (94.3%; the chest 20 of 24, the
-/// thigh 19, the neck and the waist 21).
+/// the bodies scored): the landmark bar is met on each topology (96.2% and 97.7% within
+/// 30 mm, medians 5.7 and 6.1 mm) and so is the girth bar (97.0%).
 #[test]
 fn makehuman_wide_with_a_learned_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
@@ -143,9 +143,9 @@ fn makehuman_wide_with_a_learned_convention() {
     let (within, med, _) = all.report("wide learned both");
     let girths = all.girth_report("wide learned both");
     assert!(refused.is_empty(), "{refused:?}");
-    assert!(within >= 0.95, "{within}");
+    assert!(within >= 0.96, "{within}");
     assert!(med <= 6.5, "{med}");
-    assert!(girths >= 0.94, "{girths}");
+    assert!(girths >= 0.95, "{girths}");
 }
 
 /// Every wide body's front is found within 15 degrees of its turn (the manifest's yaw),

@@ -150,8 +150,8 @@ fn parts_are_found_on_their_sides_with_their_features_in_order() {
 
 /// "+Y up, any turn about +Y, any scale": the same body turned 130 degrees, scaled by 1.7 and
 /// moved is found facing where it was turned to, its features in the same proportions, its
-/// left arm where the turn took the left arm. The analysis is exact to rounding but for the
-/// armpits' height (0.27% of the height apart when written).
+/// left arm where the turn took the left arm, exact to rounding (the armpits' height was 0.27%
+/// of the height apart at this scale until their window took a slack for rounding).
 #[test]
 fn a_turned_scaled_moved_body_is_turned_back_and_found_in_proportion() {
     let mesh = reference();
@@ -178,8 +178,7 @@ fn a_turned_scaled_moved_body_is_turned_back_and_found_in_proportion() {
         for &(f, s0) in &a0.features {
             let s1 = a1.feature(f).unwrap_or_else(|| panic!("{part:?} {f:?}"));
             let (u0, u1) = ((s0 - base(&b0)) / h0, (s1 - base(&b1)) / h1);
-            let tol = if f == Feature::Armpit { 0.005 } else { 1e-6 };
-            assert!((u0 - u1).abs() < tol, "{part:?} {f:?}: {u0} {u1}");
+            assert!((u0 - u1).abs() < 1e-6, "{part:?} {f:?}: {u0} {u1}");
         }
         // The extremity's end of each axis, in the mesh's frame, is where the turn took it.
         let p0 = r * b0.surface.to_world(&a0.points[0]) * k + shift;

@@ -207,6 +207,13 @@ impl Convention {
                 Probe::Crotch {
                     front: (p.z - axis_z) / h,
                 }
+            } else if name == "head_top" {
+                let f = body.probe_frame(Part::Torso);
+                let d = p - body.torso.head_center;
+                Probe::Head {
+                    dir: f.local(&d.try_normalize(1e-12).unwrap_or(f.t)),
+                    radius: d.norm() / h,
+                }
             } else {
                 let part = part_of(name).unwrap_or_else(|| body.nearest_part(&p));
                 let extreme = if extreme(name) {

@@ -61,6 +61,7 @@ fn probe_kind(p: &Probe) -> String {
     match p {
         Probe::Ray { part, anchor, .. } => format!("ray {part:?} {anchor:?}"),
         Probe::Extreme { part, .. } => format!("extreme {part:?}"),
+        Probe::Head { .. } => "head".into(),
         Probe::Crotch { .. } => "crotch".into(),
     }
 }
@@ -118,6 +119,19 @@ fn merge_probes(probes: &[&Probe]) -> Probe {
                 part: *part,
                 dir: mean_dir(&dirs, false),
                 window: [lo, hi],
+            }
+        }
+        Probe::Head { .. } => {
+            let (mut dirs, mut radii) = (vec![], vec![]);
+            for p in &kept {
+                if let Probe::Head { dir, radius } = p {
+                    dirs.push(*dir);
+                    radii.push(*radius);
+                }
+            }
+            Probe::Head {
+                dir: mean_dir(&dirs, false),
+                radius: mean(radii.into_iter()),
             }
         }
         Probe::Crotch { .. } => Probe::Crotch {

@@ -55,10 +55,13 @@ fn only_the_ankles_are_placed_from_a_second_feature_and_only_the_ends_are_extrem
     for name in ["l_knee", "r_wrist", "nape", "crotch", "ankle_x"] {
         assert!(also_of(name).is_empty(), "{name}");
     }
-    for name in ["head_top", "l_hand_tip", "r_hand_tip", "l_toe", "r_heel"] {
+    for name in ["l_hand_tip", "r_hand_tip", "l_toe", "r_heel"] {
         assert!(is_extreme(name), "{name}");
     }
-    for name in ["l_knee", "r_ankle", "nape", "throat", "crotch", "l_wrist"] {
+    // The head top is a ray from the head's centre (`Probe::Head`).
+    for name in [
+        "head_top", "l_knee", "r_ankle", "nape", "throat", "crotch", "l_wrist",
+    ] {
         assert!(!is_extreme(name), "{name}");
     }
 }
@@ -81,6 +84,12 @@ fn the_built_in_convention_follows_the_name_tables() {
             Probe::Crotch { front } => {
                 assert_eq!(name, "crotch");
                 assert!(front.abs() < 0.05, "{front}");
+            }
+            Probe::Head { dir, radius } => {
+                assert_eq!(name, "head_top");
+                let n = Vec3::from(*dir).norm();
+                assert!((n - 1.0).abs() < 1e-3, "{name}: {dir:?}");
+                assert!(*radius > 0.0 && *radius < 0.2, "{name}: {radius}");
             }
             Probe::Extreme { part, dir, window } => {
                 assert!(is_extreme(name), "{name}");

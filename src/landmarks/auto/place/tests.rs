@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::job::Job;
+use crate::landmarks::auto::convention::Convention;
 use crate::samples::{self, SampleOptions};
 
 /// The analyzed reference body of the built-in samples.
@@ -87,4 +88,22 @@ fn the_crotch_landmark_stays_at_the_crotch_whatever_depth_it_is_asked_at() {
         assert!((p.y - t.crotch.y).abs() <= CROTCH_REACH * h, "{dz}: {p:?}");
         assert!(c < 0.5, "{dz}: {c}");
     }
+}
+
+#[test]
+fn the_head_top_learned_as_a_ray_from_the_heads_centre_is_placed_back_where_it_was() {
+    let set = samples::generate(&SampleOptions { count: 1, seed: 1 }, &Job::silent()).unwrap();
+    let model = &set.reference.model;
+    let b = Body::analyze(&model.mesh).unwrap();
+    let lm = model.landmarks.as_ref().unwrap();
+    let conv = Convention::learn(&b, lm, &model.mesh.positions, "samples");
+    let probe = &conv.landmarks["head_top"];
+    assert!(matches!(probe, Probe::Head { .. }), "{probe:?}");
+    let given =
+        b.surface.rotation.transpose() * lm.point("head_top", &model.mesh.positions).unwrap();
+    let (got, confidence) = b.place(probe);
+    assert!((got - given).norm() < 1e-3, "{got:?} vs {given:?}");
+    assert!(confidence > 0.9, "{confidence}");
+    // The ray starts inside the head, below the top.
+    assert!(b.torso.head_center.y < given.y - 0.02 * b.surface.height());
 }

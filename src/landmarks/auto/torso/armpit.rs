@@ -103,7 +103,10 @@ fn join_height(slices: &[Slice], start: Real, h: Real, side: usize) -> Option<Re
         let below = slices[..i]
             .iter()
             .rev()
-            .find(|b| b.y <= sl.y - ARM_WINDOW * h)
+            // The window is a whole number of slice steps, and the slices' heights are sums
+            // of steps: without the slack, rounding (which changes with the mesh's scale)
+            // decided whether the slice a window below counted, and moved the armpits 4-5 mm.
+            .find(|b| b.y <= sl.y - ARM_WINDOW * h + 1e-9 * h)
             .unwrap_or(&slices[0]);
         let out = sign * (sl.x_range[side] - below.x_range[side]);
         if out > ARM_JUMP * h {

@@ -67,8 +67,7 @@ fn the_build_lists_every_feature_place_the_torso_tenths_and_the_stature_once() {
 }
 
 /// The same body turned 70 degrees about +Y, scaled by 0.6 and moved has the same
-/// proportions, to rounding but for the armpits' place (0.27% of the height apart when
-/// written); only the stature scales.
+/// proportions, to rounding; only the stature scales.
 #[test]
 fn proportions_do_not_change_with_turn_scale_or_position() {
     let mesh = reference();
@@ -85,10 +84,6 @@ fn proportions_do_not_change_with_turn_scale_or_position() {
         let v = value(&p1, &p.of).unwrap_or_else(|| panic!("{:?} lost", p.of));
         match p.of {
             Measure::Stature => assert!((v / p.value - 0.6).abs() < 1e-9, "{v}"),
-            Measure::Place {
-                feature: Feature::Armpit,
-                ..
-            } => assert!((v - p.value).abs() < 0.005, "{p:?}: {v}"),
             _ => assert!((v - p.value).abs() < 1e-6, "{p:?}: {v}"),
         }
     }
