@@ -36,6 +36,7 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
     let mut e = Errors::default();
     for (d, ex) in found.iter().zip(&examples) {
         e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
+        e.add_girths(d, ex);
     }
     e
 }
@@ -50,11 +51,16 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 #[test]
 fn a_convention_learned_from_annotated_bodies_places_contours_nearer() {
     let Some(mh) = makehuman() else { return };
-    for (dir, label, bar) in [
-        ("examples", "loo full", 0.98),
-        ("examples-low", "loo low", 0.95),
+    // Girths through the contours (issue 28's bar, 95%): 93.6% full (the chest 12 of 24, below
+    // the reference's own 16: not met), 97.7% low; asserted as reached, with a little margin.
+    for (dir, label, bar, girth_bar) in [
+        ("examples", "loo full", 0.98, 0.925),
+        ("examples-low", "loo low", 0.95, 0.96),
     ] {
-        let (within, med, contours) = leave_one_out(&mh, dir).report(label);
+        let e = leave_one_out(&mh, dir);
+        let (within, med, contours) = e.report(label);
+        let girths = e.girth_report(label);
+        assert!(girths >= girth_bar, "{label}: {girths}");
         assert!(within >= 0.95, "{label}: {within}");
         assert!(med < 8.0, "{label}: {med}");
         assert!(contours >= bar, "{label}: {contours}");
