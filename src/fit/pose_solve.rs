@@ -17,6 +17,10 @@
 //! prior holds the midline bones near the starting (landmark) pose
 //! ([`SolveConfig::prior_axial`] says why).
 
+mod priors;
+
+pub use priors::bone_priors;
+
 use super::markers::Marker;
 use crate::geom::{Mat3, Quat, Real, Vec3, transform_point};
 use crate::rig::{Pose, Rig};
@@ -98,15 +102,6 @@ fn skew(u: &Vec3) -> Mat3 {
     Mat3::new(0.0, -u.z, u.y, u.z, 0.0, -u.x, -u.y, u.x, 0.0)
 }
 
-/// Each bone's local turn from `anchor` to `pose`, in its parent's frame (rad, scaled axis).
-fn turns(anchor: &Pose, pose: &Pose) -> Vec<Vec3> {
-    pose.bones
-        .iter()
-        .zip(&anchor.bones)
-        .map(|(p, a)| (p.rotation * a.rotation.inverse()).scaled_axis())
-        .collect()
-}
-
 /// The objective: every marker's smoothed distance times its weight, and the prior on each
 /// bone's turn from `anchor`.
 fn evaluate(
@@ -127,36 +122,7 @@ fn evaluate(
             m.weight * ((d2 + SMOOTHING * SMOOTHING).sqrt() - SMOOTHING)
         })
         .collect();
-    let turned: Real = turns(anchor, pose)
-        .iter()
-        .zip(prior)
-        .map(|(t, w)| w * t.norm_squared())
-        .sum();
-    terms.iter().sum::<Real>() + turned
-}
-
-/// Each bone's prior weight: [`SolveConfig::prior_axial`] for the bones whose heads lie on
-/// the midline of the rest skeleton (within 1% of its height of the root's sagittal plane),
-/// [`SolveConfig::prior_knee`] for `knees`, [`SolveConfig::prior`] for the others.
-pub fn bone_priors(rig: &Rig, cfg: &SolveConfig, knees: &[usize]) -> Vec<Real> {
-    let heads = rig.skeleton.rest_heads();
-    let (lo, hi) = heads
-        .iter()
-        .fold((Real::MAX, Real::MIN), |(l, h), p| (l.min(p.y), h.max(p.y)));
-    let x0 = heads.first().map_or(0.0, |p| p.x);
-    heads
-        .iter()
-        .enumerate()
-        .map(|(b, p)| {
-            if (p.x - x0).abs() <= 0.01 * (hi - lo) {
-                cfg.prior_axial
-            } else if knees.contains(&b) {
-                cfg.prior_knee
-            } else {
-                cfg.prior
-            }
-        })
-        .collect()
+    terms.iter().sum::<Real>() + priors::energy(anchor, pose, prior)
 }
 
 /// `start` refined so that `rig` (bind-space `rest`) best meets `markers`, every bone turning
@@ -263,16 +229,7 @@ pub fn solve(
             h += ph;
             g += pg;
         }
-        // prior * |t_b|^2 with t_b the turn in the parent's frame; a world step d_b turns
-        // it by R_parent^T d_b, so the gradient (halved, as the markers') is
-        // prior * R_parent t_b and the curvature prior * I.
-        for (b, t) in turns(start, &pose).iter().enumerate() {
-            let gt = parent_rotation(rig, &posed, b) * t * prior[b];
-            for k in 0..3 {
-                g[3 * b + k] += gt[k];
-                h[(3 * b + k, 3 * b + k)] += prior[b];
-            }
-        }
+        priors::add_to_normal_equations(rig, &posed, start, &pose, &prior, &mut h, &mut g);
         let mut accepted = false;
         for _ in 0..8 {
             let mut a = h.clone();
@@ -347,7 +304,7 @@ mod tests {
 
     /// A root with a three-bone limb along x, vertices around the limb blended between
     /// neighbouring bones near each joint, and a few torso vertices on the root.
-    fn limb() -> (Rig, Vec<Vec3>) {
+    pub(super) fn limb() -> (Rig, Vec<Vec3>) {
         let bone = |n: &str, p: Option<usize>, x: f64| Bone {
             name: n.into(),
             parent: p,
@@ -390,7 +347,7 @@ mod tests {
     }
 
     /// One marker of weight 1 on each vertex, at `points`.
-    fn on(points: &[Vec3]) -> Vec<Marker> {
+    pub(super) fn on(points: &[Vec3]) -> Vec<Marker> {
         points
             .iter()
             .enumerate()
@@ -435,35 +392,6 @@ mod tests {
             let angle = got.bones[b].rotation.angle_to(&truth.bones[b].rotation);
             assert!(angle < 1e-4, "bone {b}: {angle} rad");
         }
-    }
-
-    #[test]
-    fn the_midline_is_held_near_the_start_while_the_limb_turns() {
-        let (rig, rest) = limb();
-        let cfg = SolveConfig {
-            prior_axial: 1e6,
-            ..SolveConfig::default()
-        };
-        // Only the root's head lies on its own sagittal plane; the limb runs along x.
-        assert_eq!(bone_priors(&rig, &cfg, &[]), vec![1e6, 0.0, 0.0, 0.0]);
-        let knee = SolveConfig {
-            prior_knee: 5.0,
-            ..cfg
-        };
-        assert_eq!(bone_priors(&rig, &knee, &[2]), vec![1e6, 0.0, 5.0, 0.0]);
-        let mut truth = Pose::rest(&rig.skeleton);
-        let q = |x: f64, y: f64, z: f64| Quat::from_scaled_axis(Vec3::new(x, y, z));
-        truth.rotate(0, &q(0.0, 0.0, 0.2));
-        truth.rotate(2, &q(0.0, 0.0, 0.5));
-        let target = rig.deform(&rest, &truth);
-        let markers = on(&target);
-        let start = Pose::rest(&rig.skeleton);
-        let got = solve(&rig, &rest, &markers, &start, &[], &cfg);
-        let root_turn = got.bones[0].rotation.angle_to(&start.bones[0].rotation);
-        assert!(root_turn < 1e-3, "root turned {root_turn} rad");
-        // The limb still bends at the elbow, towards the truth's 0.5 rad.
-        let bend = got.bones[2].rotation.angle_to(&start.bones[2].rotation);
-        assert!(bend > 0.3, "elbow bent {bend} rad");
     }
 
     #[test]
