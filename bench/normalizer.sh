@@ -17,7 +17,7 @@ for f in "$M"/pose-series/*.obj; do
   ln -s "$(realpath "$M/pose-series-low/$b.obj")" "$T/ps-fulllm/$b.obj"
   ln -s "$(realpath "$M/pose-series/$b.landmarks.json")" "$T/ps-fulllm/$b.landmarks.json"
 done
-run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }${PRIOR_KNEE:+PRIOR_KNEE=$PRIOR_KNEE }${MADE_ONLY:+MADE_ONLY=$MADE_ONLY }${RIGID:+RIGID=$RIGID }$*"; "$X" "$@" | tail -1; }
+run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }${PRIOR_KNEE:+PRIOR_KNEE=$PRIOR_KNEE }${STRETCH_LEGS:+STRETCH_LEGS=$STRETCH_LEGS }${MADE_ONLY:+MADE_ONLY=$MADE_ONLY }${RIGID:+RIGID=$RIGID }$*"; "$X" "$@" | tail -1; }
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low"
 run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples"
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low" "$M/examples-low"
@@ -55,6 +55,14 @@ run series "$M/reference-low.glb" "$M/pose-series"
 run series "$M/reference.glb" "$M/pose-series-low"
 run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
 unset PRIOR_KNEE
+# The thighs' and calves' stretch fitted in the refit (SolveConfig::stretch_legs).
+export STRETCH_LEGS=1
+run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
+run series "$M/reference-low.glb" "$M/pose-series"
+run series "$M/reference.glb" "$M/pose-series-low"
+run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+unset STRETCH_LEGS
 # What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
 for e in JOINT=0 PRIOR_AXIAL=0; do
   export $e

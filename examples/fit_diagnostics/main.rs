@@ -25,15 +25,15 @@
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),
 //! `REFINE=0`, `SURFACE_WEIGHT`, `REFINE_SWEEPS`, `JOINT=0` (Powell, as `normalize
-//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL`, `PRIOR_KNEE` (pose
-//! refinement), `BLENDS=0`, `SWEEPS`
+//! --pose-refit powell`), `GN_ITERATIONS`, `PRIOR`, `PRIOR_AXIAL`, `PRIOR_KNEE`, `STRETCH_LEGS=1`
+//! (thighs' and calves' each) or `2` (one a leg) (pose refinement), `BLENDS=0`, `SWEEPS`
 //! (floor's fit); `RIGID=1` aligns each series result rigidly to the body's mean first, `RIGID=2`
 //! only vertically, `RIGID=3` by a translation only.
 
 mod made;
 
 use anyhow::{Context, Result, bail};
-use populace::fit::{self, FitConfig, markers::Marker};
+use populace::fit::{self, FitConfig, markers::Marker, pose_solve::LegStretch};
 use populace::geom::Vec3;
 use populace::job::Job;
 use populace::rig::{Pose, Rig};
@@ -63,6 +63,12 @@ fn config() -> FitConfig {
     c.refine.solve.prior = env("PRIOR", c.refine.solve.prior);
     c.refine.solve.prior_axial = env("PRIOR_AXIAL", c.refine.solve.prior_axial);
     c.refine.solve.prior_knee = env("PRIOR_KNEE", c.refine.solve.prior_knee);
+    c.refine.solve.stretch_legs = match std::env::var("STRETCH_LEGS").as_deref() {
+        Ok("1") => LegStretch::EachBone,
+        Ok("2") => LegStretch::WholeLeg,
+        Ok("0") => LegStretch::Kept,
+        _ => c.refine.solve.stretch_legs,
+    };
     c
 }
 

@@ -12,8 +12,10 @@
 //! `y`, by `d x (y - p_b)`.
 //!
 //! The objective is the skeleton fit's own (each marker's smoothed distance, eq. 3.9, times its
-//! weight), minimized by reweighted least squares; bones keep their stretch; the roots also
-//! move and scale. Like Powell's per-step penalties, the damping only limits each step. A
+//! weight), minimized by reweighted least squares; bones keep their stretch unless
+//! [`SolveConfig::stretch_legs`] fits the legs' (a log-stretch of bone `b`, axis `a`, moves
+//! its own part by `a (a . (y - p_b))` and its descendants' by the same at its child's head);
+//! the roots also move and scale. Like Powell's per-step penalties, the damping only limits each step. A
 //! prior holds the midline bones near the starting (landmark) pose
 //! ([`SolveConfig::prior_axial`] says why).
 
@@ -53,6 +55,25 @@ pub struct SolveConfig {
     /// topology's convention the full reference onto low examples loses (BENCHMARKS.md,
     /// `PRIOR_KNEE`).
     pub prior_knee: Real,
+    /// Fit the legs' stretch too (the knees' bones of [`solve`] and their parents, thighs and
+    /// calves; [`solve`] says why), off by default. Each bone's stretched, the wide made series
+    /// gains more than with the knee prior (3.44 -> 2.21 mm) and the bodies come closer to
+    /// their own rest (15.34 -> 13.51 mm), but the full reference onto low examples loses
+    /// (pose series 2.21 -> 2.41) for the same reason as [`Self::prior_knee`]: the fitted leg
+    /// follows knee landmarks of another convention. With landmarks of one convention it
+    /// neither gains nor loses there (BENCHMARKS.md, `STRETCH_LEGS`).
+    pub stretch_legs: LegStretch,
+}
+
+/// Which stretches of the legs [`solve`] fits ([`SolveConfig::stretch_legs`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LegStretch {
+    /// None: every stretch is kept as the starting pose has it.
+    Kept,
+    /// The thigh's and the calf's each.
+    EachBone,
+    /// One per leg, thigh and calf together.
+    WholeLeg,
 }
 
 impl Default for SolveConfig {
@@ -63,6 +84,7 @@ impl Default for SolveConfig {
             prior: 0.0,
             prior_axial: 30.0,
             prior_knee: 0.0,
+            stretch_legs: LegStretch::Kept,
         }
     }
 }
@@ -127,6 +149,14 @@ fn evaluate(
 
 /// `start` refined so that `rig` (bind-space `rest`) best meets `markers`, every bone turning
 /// together, stretches kept; `knees` are the bones [`SolveConfig::prior_knee`] holds.
+///
+/// With [`SolveConfig::stretch_legs`] the thighs' and calves' stretches are fitted too. The
+/// reference's leg, scaled with the body, is longer than a short-legged body's; kept its
+/// length, it meets the fitted surface only by bending the knee (on the wide set's child 13.5
+/// degrees at rest, 43 at a true 19), and since unposing straightens what was bent, the
+/// unposed leg's length follows the pose. Stretched, the leg takes the surface's length at
+/// any bend and unposing still turns each part back rigidly, about joints that are where the
+/// body's are.
 pub fn solve(
     rig: &Rig,
     rest: &[Vec3],
@@ -141,8 +171,15 @@ pub fn solve(
     let roots: Vec<usize> = (0..nb)
         .filter(|&b| sk.bones()[b].parent.is_none())
         .collect();
-    // Unknowns: a world rotation per bone, then per root a translation and a log-scale.
-    let n = 3 * nb + 4 * roots.len();
+    // Unknowns: a world rotation per bone, then per root a translation and a log-scale, then
+    // a log-stretch per stretched bone.
+    let stretched = legs(rig, knees, cfg.stretch_legs);
+    let first_stretch = 3 * nb + 4 * roots.len();
+    let n = first_stretch + stretched.iter().map(|s| s.1 + 1).max().unwrap_or(0);
+    let mut stretch_slot = vec![None; nb];
+    for &(b, i) in &stretched {
+        stretch_slot[b] = Some(first_stretch + i);
+    }
     let root_slot = |r: usize| 3 * nb + 4 * roots.iter().position(|&x| x == r).unwrap_or(0);
     let chain = chains(rig);
     let mut pose = start.clone();
@@ -151,6 +188,10 @@ pub fn solve(
     for _ in 0..cfg.iterations {
         let posed = sk.posed(&pose);
         let heads = posed.heads();
+        // Each bone's axis in the world, along which its stretch moves its part and children.
+        let axis: Vec<Vec3> = (0..nb)
+            .map(|b| (rotation_of(&posed.world[b]) * sk.axes()[b]).normalize())
+            .collect();
         // Normal equations, accumulated marker by marker in fixed chunks summed in order (the
         // same result on any number of threads).
         let parts: Vec<(na::DMatrix<Real>, na::DVector<Real>)> = markers
@@ -164,6 +205,8 @@ pub fn solve(
                     |(mut h, mut g), m| {
                         // u[b]: the marker's part carried by b's subtree, about b's head.
                         let mut u: Vec<(usize, Vec3)> = Vec::new();
+                        // e[s]: the marker's motion per unit log-stretch of slot s's bone.
+                        let mut e: Vec<(usize, Vec3)> = Vec::new();
                         let mut x = Vec3::zeros();
                         for &(v, w) in &m.verts {
                             let (js, ws) = rig.skin.influences(v as usize);
@@ -171,11 +214,24 @@ pub fn solve(
                                 let y = transform_point(&posed.skin[j as usize], &rest[v as usize]);
                                 let k = wj * w;
                                 x += y * k;
-                                for &b in &chain[j as usize] {
+                                let cj = &chain[j as usize];
+                                for (i, &b) in cj.iter().enumerate() {
                                     let d = (y - heads[b]) * k;
                                     match u.iter_mut().find(|e| e.0 == b) {
                                         Some(e) => e.1 += d,
                                         None => u.push((b, d)),
+                                    }
+                                    let Some(s) = stretch_slot[b] else {
+                                        continue;
+                                    };
+                                    // Its own part scales along the axis about the head; a
+                                    // descendant's moves with the head of b's child.
+                                    let lever = if i == 0 { y } else { heads[cj[i - 1]] };
+                                    let a = axis[b];
+                                    let d = a * (a.dot(&(lever - heads[b])) * k);
+                                    match e.iter_mut().find(|q| q.0 == s) {
+                                        Some(q) => q.1 += d,
+                                        None => e.push((s, d)),
                                     }
                                 }
                             }
@@ -198,6 +254,9 @@ pub fn solve(
                                 t.set_column(3, ub);
                                 blocks.push((s, t));
                             }
+                        }
+                        for (s, d) in &e {
+                            blocks.push((*s, na::Matrix3xX::from_column_slice(d.as_slice())));
                         }
                         for (i, (oi, ji)) in blocks.iter().enumerate() {
                             let jtr = ji.transpose() * r * c;
@@ -241,7 +300,10 @@ pub fn solve(
                 continue;
             };
             let step = ch.solve(&(-&g));
-            let trial = apply(rig, &posed, &pose, &step, &roots, root_slot);
+            let mut trial = apply(rig, &posed, &pose, &step, &roots, root_slot);
+            for &(b, i) in &stretched {
+                trial.bones[b].stretch *= step[first_stretch + i].exp();
+            }
             let e = evaluate(rig, rest, markers, &trial, start, &prior);
             if e < energy {
                 let gain = (energy - e) / energy.max(1e-300);
@@ -258,6 +320,28 @@ pub fn solve(
         }
     }
     pose
+}
+
+/// The bones `which` stretches, each with the index of its stretch: `knees` (the calves) and
+/// their parents (the thighs), roots left out, each once, in order.
+fn legs(rig: &Rig, knees: &[usize], which: LegStretch) -> Vec<(usize, usize)> {
+    let bones = rig.skeleton.bones();
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    if which == LegStretch::Kept {
+        return out;
+    }
+    for (leg, &k) in knees.iter().enumerate() {
+        for b in [bones[k].parent, Some(k)].into_iter().flatten() {
+            if bones[b].parent.is_some() && !out.iter().any(|o| o.0 == b) {
+                let i = match which {
+                    LegStretch::WholeLeg => leg,
+                    _ => out.len(),
+                };
+                out.push((b, i));
+            }
+        }
+    }
+    out
 }
 
 /// The rotation of the frame bone `b` hangs from in `posed`: its parent's, or the skeleton's
@@ -297,109 +381,4 @@ fn apply(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::geom::Mat4;
-    use crate::rig::{Bone, Skeleton, SkinWeights, Transform};
-
-    /// A root with a three-bone limb along x, vertices around the limb blended between
-    /// neighbouring bones near each joint, and a few torso vertices on the root.
-    pub(super) fn limb() -> (Rig, Vec<Vec3>) {
-        let bone = |n: &str, p: Option<usize>, x: f64| Bone {
-            name: n.into(),
-            parent: p,
-            rest: Transform::from_translation(Vec3::new(x, 0.0, 0.0)),
-        };
-        let sk = Skeleton::new(
-            vec![
-                bone("root", None, 0.0),
-                bone("a", Some(0), 0.2),
-                bone("b", Some(1), 0.5),
-                bone("c", Some(2), 0.4),
-            ],
-            Mat4::identity(),
-            None,
-        )
-        .unwrap();
-        let mut rest = Vec::new();
-        let mut rows = Vec::new();
-        for i in 0..=44 {
-            let x = 0.2 + i as f64 * 0.025;
-            for k in 0..6 {
-                let t = k as f64 * std::f64::consts::TAU / 6.0;
-                rest.push(Vec3::new(x, 0.06 * t.cos(), 0.05 * t.sin()));
-                // Blend over 5 cm either side of the joints at x = 0.7 and 1.1.
-                let w = |j: f64| ((x - j) / 0.1 + 0.5).clamp(0.0, 1.0);
-                let (wb, wc) = (w(0.7), w(1.1));
-                rows.push(vec![(1u16, 1.0 - wb), (2, wb * (1.0 - wc)), (3, wb * wc)]);
-            }
-        }
-        for p in [
-            Vec3::new(0.0, 0.3, 0.1),
-            Vec3::new(0.05, -0.3, -0.1),
-            Vec3::new(-0.1, 0.0, 0.2),
-        ] {
-            rest.push(p);
-            rows.push(vec![(0, 1.0)]);
-        }
-        let (skin, _) = SkinWeights::from_influences(rows);
-        (Rig::new(sk, skin).unwrap(), rest)
-    }
-
-    /// One marker of weight 1 on each vertex, at `points`.
-    pub(super) fn on(points: &[Vec3]) -> Vec<Marker> {
-        points
-            .iter()
-            .enumerate()
-            .map(|(v, p)| Marker::vertex(v as u32, *p, 1.0))
-            .collect()
-    }
-
-    #[test]
-    fn recovers_every_bone_of_a_blended_limb_at_once() {
-        let (rig, rest) = limb();
-        let mut truth = Pose::rest(&rig.skeleton);
-        let q = |x: f64, y: f64, z: f64| Quat::from_scaled_axis(Vec3::new(x, y, z));
-        truth.rotate(0, &q(0.1, -0.2, 0.05));
-        truth.translate(0, &Vec3::new(0.1, -0.05, 0.2));
-        truth.bones[0].scale *= 1.1;
-        truth.rotate(1, &q(0.3, 0.1, 0.5));
-        truth.rotate(2, &q(-0.2, 0.4, 0.6));
-        truth.rotate(3, &q(0.5, 0.0, -0.3));
-        let target = rig.deform(&rest, &truth);
-        let markers = on(&target);
-        let free = SolveConfig {
-            prior_axial: 0.0,
-            ..SolveConfig::default()
-        };
-        let got = solve(
-            &rig,
-            &rest,
-            &markers,
-            &Pose::rest(&rig.skeleton),
-            &[],
-            &free,
-        );
-        let worst = rig
-            .deform(&rest, &got)
-            .iter()
-            .zip(&target)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
-        assert!(worst < 1e-5, "worst vertex {worst} m");
-        // The limb's twist is seen by the off-axis vertices: the rotations themselves come back.
-        for b in 1..4 {
-            let angle = got.bones[b].rotation.angle_to(&truth.bones[b].rotation);
-            assert!(angle < 1e-4, "bone {b}: {angle} rad");
-        }
-    }
-
-    #[test]
-    fn a_pose_that_already_fits_is_kept() {
-        let (rig, rest) = limb();
-        let pose = Pose::rest(&rig.skeleton);
-        let markers = on(&rest);
-        let got = solve(&rig, &rest, &markers, &pose, &[], &SolveConfig::default());
-        assert_eq!(got, pose);
-    }
-}
+mod tests;

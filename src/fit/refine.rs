@@ -10,6 +10,8 @@
 //! stretch held at 1, as registrations of the SMPL family refine the pose against the whole
 //! surface after a first shape fit: unposing then turns each part of the fitted surface back
 //! rigidly, and the body's proportions are the example's own surface's, whatever its pose.
+//! The legs' stretches can be fitted with it, from the surface rather than the landmarks
+//! ([`super::pose_solve::SolveConfig::stretch_legs`], off by default).
 
 use super::markers::Marker;
 use super::skeleton::{self, SkeletonFitConfig};
@@ -118,7 +120,8 @@ fn z_order(points: &[Vec3]) -> Vec<usize> {
 /// The pose of `rig` (bind-space `rest`) fitted to `fitted` (the mesh fit's positions, in the
 /// skeleton fit's frame) from `pose`'s rotations and root, every other bone's stretch at 1,
 /// with the skeleton fit's `markers` kept beside the surface's; `knees` ([`knees`]) are held
-/// by [`super::pose_solve::SolveConfig::prior_knee`].
+/// by [`super::pose_solve::SolveConfig::prior_knee`] and, with their parents, stretched by
+/// [`super::pose_solve::SolveConfig::stretch_legs`].
 ///
 /// # Errors
 /// [`crate::Error::Cancelled`].
