@@ -55,13 +55,23 @@ run series "$M/reference-low.glb" "$M/pose-series"
 run series "$M/reference.glb" "$M/pose-series-low"
 run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
 unset PRIOR_KNEE
-# The thighs' and calves' stretch fitted in the refit (SolveConfig::stretch_legs).
+# The thighs' and calves' stretch fitted in the refit (SolveConfig::stretch_legs: 1 each bone,
+# 2 one a leg), with the full topology's sidecars on the low series, oracle, knees only, anchor.
+for sl in 1 2; do
+  export STRETCH_LEGS=$sl
+  run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+  run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
+  run series "$M/reference-low.glb" "$M/pose-series"
+  run series "$M/reference.glb" "$M/pose-series-low"
+  run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+done
 export STRETCH_LEGS=1
-run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
-run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
-run series "$M/reference-low.glb" "$M/pose-series"
-run series "$M/reference.glb" "$M/pose-series-low"
-run rest "$M/reference-low.glb" "$M/examples" "$M/truth" .rest-low
+run rest "$M/reference.glb" "$M/examples-low" "$M/truth" .rest
+run series "$M/reference.glb" "$T/ps-fulllm"
+run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference-low.glb" oracle
+MADE_ONLY=4 run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference-low.glb" oracle
+MADE_ONLY=4 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+RIGID=2 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
 unset STRETCH_LEGS
 # What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
 for e in JOINT=0 PRIOR_AXIAL=0; do
