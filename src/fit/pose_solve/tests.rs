@@ -143,3 +143,29 @@ fn a_pose_that_already_fits_is_kept() {
     let got = solve(&rig, &rest, &markers, &pose, &[], &SolveConfig::default());
     assert_eq!(got, pose);
 }
+
+#[test]
+fn a_whole_leg_takes_one_stretch() {
+    let (rig, rest) = limb();
+    let mut truth = Pose::rest(&rig.skeleton);
+    truth.stretch(1, 0.8);
+    truth.stretch(2, 0.8);
+    truth.rotate(2, &Quat::from_scaled_axis(Vec3::new(0.0, 0.0, 0.3)));
+    let markers = on(&rig.deform(&rest, &truth));
+    let cfg = SolveConfig {
+        prior_axial: 0.0,
+        stretch_legs: LegStretch::WholeLeg,
+        ..SolveConfig::default()
+    };
+    let got = solve(
+        &rig,
+        &rest,
+        &markers,
+        &Pose::rest(&rig.skeleton),
+        &[2],
+        &cfg,
+    );
+    let (a, b) = (got.bones[1].stretch, got.bones[2].stretch);
+    assert_eq!(a, b, "one stretch for thigh and calf");
+    assert!((a - 0.8).abs() < 1e-4, "stretch {a}");
+}
