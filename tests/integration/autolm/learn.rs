@@ -36,7 +36,10 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
     let mut e = Errors::default();
     for (d, ex) in found.iter().zip(&examples) {
         e.add(d, ex.landmarks.as_ref().unwrap(), &ex.mesh.positions);
-        e.add_girths(d, ex);
+        let off = e.add_girths(d, ex);
+        if !off.is_empty() {
+            eprintln!("{dir} {}: girths over 1.5 cm: {}", ex.name, off.join(", "));
+        }
     }
     e
 }
