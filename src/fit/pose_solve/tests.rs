@@ -74,14 +74,8 @@ fn recovers_every_bone_of_a_blended_limb_at_once() {
         prior_axial: 0.0,
         ..SolveConfig::default()
     };
-    let got = solve(
-        &rig,
-        &rest,
-        &markers,
-        &Pose::rest(&rig.skeleton),
-        &[],
-        &free,
-    );
+    let start = Pose::rest(&rig.skeleton);
+    let got = solve(&rig, &rest, &markers, &start, &[], &free);
     let worst = rig
         .deform(&rest, &got)
         .iter()
@@ -157,14 +151,8 @@ fn a_whole_leg_takes_one_stretch() {
         stretch_legs: LegStretch::WholeLeg,
         ..SolveConfig::default()
     };
-    let got = solve(
-        &rig,
-        &rest,
-        &markers,
-        &Pose::rest(&rig.skeleton),
-        &[2],
-        &cfg,
-    );
+    let start = Pose::rest(&rig.skeleton);
+    let got = solve(&rig, &rest, &markers, &start, &[2], &cfg);
     let (a, b) = (got.bones[1].stretch, got.bones[2].stretch);
     assert_eq!(a, b, "one stretch for thigh and calf");
     assert!((a - 0.8).abs() < 1e-4, "stretch {a}");

@@ -187,14 +187,10 @@ impl Body {
                 let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.t);
                 let expect = (radius * h).max(1e-3 * h);
                 match s.bvh.ray_within(&o, &d, 4.0 * expect) {
-                    Some(hit) => {
-                        let r = (hit.t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
-                        let c = (-0.5 * r * r).exp() * std::f64::consts::SQRT_2;
-                        (
-                            o + d * hit.t,
-                            c.min(1.0) * self.part_confidence(Part::Torso),
-                        )
-                    }
+                    Some(hit) => (
+                        o + d * hit.t,
+                        hit_confidence(hit.t, expect) * self.part_confidence(Part::Torso),
+                    ),
                     None => (s.bvh.closest(&(o + d * expect)).point, 0.2),
                 }
             }
@@ -210,14 +206,10 @@ impl Body {
                 let d = f.world(&dir).try_normalize(1e-12).unwrap_or(f.v);
                 let expect = (radius * h).max(1e-3 * h);
                 match s.bvh.ray_within(&f.origin, &d, 4.0 * expect) {
-                    Some(hit) => {
-                        let r = (hit.t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
-                        let c = (-0.5 * r * r).exp() * std::f64::consts::SQRT_2;
-                        (
-                            f.origin + d * hit.t,
-                            c.min(1.0) * self.part_confidence(part),
-                        )
-                    }
+                    Some(hit) => (
+                        f.origin + d * hit.t,
+                        hit_confidence(hit.t, expect) * self.part_confidence(part),
+                    ),
                     None => {
                         let hit = s.bvh.closest(&(f.origin + d * expect));
                         (hit.point, 0.2 * self.feature_confidence(part, anchor))
@@ -334,6 +326,13 @@ impl Body {
             c * self.feature_confidence(cut.part, cut.anchor),
         ))
     }
+}
+
+/// How sure a ray's hit at distance `t` is when the surface was expected at `expect`: a
+/// Gaussian in the log of their ratio, [`RADIUS_TOLERANCE`] wide, capped at 1.
+fn hit_confidence(t: Real, expect: Real) -> Real {
+    let r = (t / expect).max(1e-6).ln() / RADIUS_TOLERANCE;
+    ((-0.5 * r * r).exp() * std::f64::consts::SQRT_2).min(1.0)
 }
 
 #[cfg(test)]
