@@ -166,28 +166,38 @@ fn a_database_save_killed_at_any_moment_leaves_a_loadable_database() {
     assert!(whole.success());
     let run = t0.elapsed();
     // Kill it after 0..1.1 times that, so some kills land before the save, some during it
-    // and some after, however fast the machine.
-    for i in 0..24u32 {
-        std::fs::write(&db, &before).unwrap();
-        let mut child = spawn(dir.path(), &["map", "--db", d]);
-        std::thread::sleep(run * i / 21);
-        let _ = child.kill();
-        child.wait().unwrap();
-        let loaded = Database::load(&db).unwrap_or_else(|e| panic!("kill {i}: {e}"));
-        if std::fs::read(&db).unwrap() == before {
-            old += 1;
-        } else {
-            assert!(
-                populace::mapping::store::Mappings::load(&loaded)
-                    .unwrap()
-                    .is_some()
-            );
-            new += 1;
+    // and some after, however fast the machine. A shared machine's load changes between runs,
+    // so when every kill of a round landed on one side of the save, the next round's delays
+    // are stretched (or shrunk) until both sides were seen.
+    let mut scale = 1.0f64;
+    for round in 0..6 {
+        for i in 0..24u32 {
+            std::fs::write(&db, &before).unwrap();
+            let mut child = spawn(dir.path(), &["map", "--db", d]);
+            std::thread::sleep(run.mul_f64(scale * f64::from(i) / 21.0));
+            let _ = child.kill();
+            child.wait().unwrap();
+            let loaded =
+                Database::load(&db).unwrap_or_else(|e| panic!("round {round}, kill {i}: {e}"));
+            if std::fs::read(&db).unwrap() == before {
+                old += 1;
+            } else {
+                assert!(
+                    populace::mapping::store::Mappings::load(&loaded)
+                        .unwrap()
+                        .is_some()
+                );
+                new += 1;
+            }
+            for n in names(dir.path()) {
+                let _ = n.starts_with(".db.safetensors.tmp")
+                    && std::fs::remove_file(dir.path().join(&n)).is_ok();
+            }
         }
-        for n in names(dir.path()) {
-            let _ = n.starts_with(".db.safetensors.tmp")
-                && std::fs::remove_file(dir.path().join(&n)).is_ok();
+        if old > 0 && new > 0 {
+            break;
         }
+        scale *= if new == 0 { 3.0 } else { 0.3 };
     }
     eprintln!("database kills: {old} left the old database, {new} the new one; none broken");
     assert!(
