@@ -107,6 +107,38 @@ pub struct Cut {
     /// [`Body::chest_fold`]: super::body::Body::chest_fold
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fold: Option<Real>,
+    /// How `fold` changes with the fold's sharpness ([`Fold::sharpness`]): a learned cut
+    /// holds its body's sharpness (slope 0), a merged one the line through its bodies' when
+    /// that predicts each from the others better than their mean.
+    ///
+    /// [`Fold::sharpness`]: super::fold::Fold::sharpness
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold_trend: Option<FoldTrend>,
+}
+
+/// A chest's height above its fold as a line against the fold's sharpness. Under a bust the
+/// fold is sharp and the MakeHuman chest ring lies near it or above it; under pectorals it is
+/// soft and the ring lies 1-2.5 cm below it: on the 24 full-topology bodies the mean predicts
+/// each body's height from the others' with 1.5 cm of root mean square error, this line with
+/// 1.2 cm, and the five with a bust within 0.9 cm instead of 1.8-2.9 (at 3-5 cm of girth per
+/// centimetre of height there, what decides their tape).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FoldTrend {
+    /// The sharpness `fold` holds at (the mean over a merged cut's bodies).
+    pub sharpness: Real,
+    /// Change of `fold` per unit of sharpness.
+    pub slope: Real,
+    /// The least and greatest sharpness the line was fitted to: a body's is brought into it.
+    pub range: [Real; 2],
+}
+
+impl FoldTrend {
+    /// The height above the fold (fraction of height) for a fold of `sharpness`, from `fold`
+    /// at [`FoldTrend::sharpness`].
+    pub fn past(&self, fold: Real, sharpness: Real) -> Real {
+        // Not `clamp`: a range read from a file must not be able to panic.
+        fold + self.slope * (sharpness.max(self.range[0]).min(self.range[1]) - self.sharpness)
+    }
 }
 
 /// One way of placing a cut along its part's axis.

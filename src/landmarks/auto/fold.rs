@@ -30,8 +30,18 @@ const FOLD_STEP: Real = 0.002;
 /// start to take the arms' roots in, and the girth jumps.
 const BELOW_ARMPIT: Real = 0.02;
 
-/// The height in `profile` (heights and girths, increasing heights, evenly spaced by
-/// `step`) where the girth's second difference over `span` is largest, among heights in
+/// A fold under the chest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fold {
+    /// Its height.
+    pub height: Real,
+    /// How much steeper the level girth rises above it than below it (girth per height,
+    /// over [`FOLD_SPAN`] either side): about 3 under a bust, under 1 under pectorals.
+    pub sharpness: Real,
+}
+
+/// The fold in `profile` (heights and girths, increasing heights, evenly spaced by `step`):
+/// the height where the girth's second difference over `span` is largest, among heights in
 /// `[lo, hi]`; `None` when no height there has neighbours `span` away on both sides.
 pub fn fold_of(
     profile: &[(Real, Real)],
@@ -39,7 +49,7 @@ pub fn fold_of(
     step: Real,
     lo: Real,
     hi: Real,
-) -> Option<Real> {
+) -> Option<Fold> {
     let k = (span / step).round().max(1.0) as usize;
     let n = profile.len();
     (k..n.saturating_sub(k))
@@ -49,14 +59,17 @@ pub fn fold_of(
             (profile[i].0, c)
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(y, _)| y)
+        .map(|(height, c)| Fold {
+            height,
+            sharpness: c / (k as Real * step),
+        })
 }
 
 impl Body {
     /// The fold under the chest nearest the torso height `s` (within [`FOLD_REACH`], below
     /// the armpits): see the module's documentation. `None` when the torso has no sections
     /// there.
-    pub fn chest_fold(&self, s: Real) -> Option<Real> {
+    pub fn chest_fold(&self, s: Real) -> Option<Fold> {
         let h = self.surface.height();
         let axis = self.axis(Part::Torso);
         let top = axis
@@ -114,13 +127,17 @@ mod tests {
 
     #[test]
     fn the_fold_is_where_the_girth_turns_steeper() {
-        let y = fold_of(&profile(bust), 0.01, 0.002, 1.12, 1.28).unwrap();
-        assert!((y - 1.2).abs() < 0.0021, "{y}");
+        let f = fold_of(&profile(bust), 0.01, 0.002, 1.12, 1.28).unwrap();
+        assert!((f.height - 1.2).abs() < 0.0021, "{f:?}");
+        // 1 cm per cm below, 4 above.
+        assert!((f.sharpness - 3.0).abs() < 0.01, "{f:?}");
     }
 
     #[test]
     fn the_fold_is_looked_for_only_within_the_window() {
-        let y = fold_of(&profile(bust), 0.01, 0.002, 1.22, 1.28).unwrap();
+        let y = fold_of(&profile(bust), 0.01, 0.002, 1.22, 1.28)
+            .unwrap()
+            .height;
         assert!((1.22..=1.28).contains(&y), "{y}");
     }
 
@@ -142,7 +159,7 @@ mod tests {
         let h = b.surface.height();
         let mut cut = Convention::makehuman().contours["chest"].clone();
         let s = b.cut_at(&cut);
-        let fold = b.chest_fold(s).unwrap();
+        let fold = b.chest_fold(s).unwrap().height;
         let armpit = b.axis(Part::Torso).feature(Feature::Armpit).unwrap();
         assert!((fold - s).abs() <= FOLD_REACH * h + 1e-9, "{fold} {s}");
         assert!(fold <= armpit - BELOW_ARMPIT * h + 1e-9, "{fold} {armpit}");

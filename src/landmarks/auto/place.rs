@@ -293,7 +293,10 @@ impl Body {
             && f.t.y > 0.5
             && let Some(fold) = self.chest_fold(point.y)
         {
-            point += f.t * ((fold + past * h - point.y) / f.t.y);
+            let past = cut
+                .fold_trend
+                .map_or(past, |t| t.past(past, fold.sharpness));
+            point += f.t * ((fold.height + past * h - point.y) / f.t.y);
         }
         let (frame, local) = match cut.facing {
             Some(g) => (self.cut_frame_at(cut.part, g.at), g.normal),

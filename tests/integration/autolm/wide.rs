@@ -124,7 +124,10 @@ fn makehuman_wide_with_the_builtin_convention() {
 
 /// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
 /// the bodies scored): the landmark bar is met on each topology (96.2% and 97.7% within
-/// 30 mm, medians 5.7 and 6.1 mm) and so is the girth bar (97.0%).
+/// 30 mm, medians 5.7 and 6.1 mm) and so is the girth bar (95.8%: 93.9% full, 97.7% low; the
+/// chest 17 of 24, 20 when its height above the fold was the learned bodies' mean rather than
+/// a line against the fold's sharpness: these bodies' rings lie lower under a bust than the
+/// MakeHuman set's do).
 #[test]
 fn makehuman_wide_with_a_learned_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {

@@ -2,7 +2,7 @@
 //! placed from the feature nearest to it, each contour a cut.
 
 use super::super::body::{Body, Feature, Frame, Part};
-use super::{Convention, Cut, PARTS, Probe, also_of, anchor_of, is_extreme, part_of};
+use super::{Convention, Cut, FoldTrend, PARTS, Probe, also_of, anchor_of, is_extreme, part_of};
 use crate::geom::{Real, Vec3};
 use crate::landmarks::{Landmarks, Plane};
 use std::collections::BTreeMap;
@@ -261,6 +261,9 @@ impl Convention {
             let along = |n: [Real; 3]| if n[0] < 0.0 { n.map(|x| -x) } else { n };
             let shift = f.local(&(plane.point - f.origin)).map(|x| x / h);
             let features = &body.axis(part).features;
+            let fold = (name == "chest" && part == Part::Torso)
+                .then(|| body.chest_fold(plane.point.y))
+                .flatten();
             cuts.insert(
                 name.clone(),
                 Cut {
@@ -280,10 +283,12 @@ impl Convention {
                     along: vec![],
                     facing: None,
                     trend: None,
-                    fold: (name == "chest" && part == Part::Torso)
-                        .then(|| body.chest_fold(plane.point.y))
-                        .flatten()
-                        .map(|fold| (plane.point.y - fold) / h),
+                    fold: fold.map(|f| (plane.point.y - f.height) / h),
+                    fold_trend: fold.map(|f| FoldTrend {
+                        sharpness: f.sharpness,
+                        slope: 0.0,
+                        range: [f.sharpness; 2],
+                    }),
                 },
             );
         }

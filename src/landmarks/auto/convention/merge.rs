@@ -12,6 +12,7 @@ use crate::landmarks::auto::body::Feature;
 use std::collections::BTreeMap;
 
 mod cuts;
+mod fold;
 use cuts::{Voter, mean_build, merge_cuts};
 
 /// The mean of unit vectors, each turned to agree with the first (a contour's normal has no
@@ -205,6 +206,7 @@ mod tests {
             facing: None,
             trend: None,
             fold: None,
+            fold_trend: None,
         }
     }
 

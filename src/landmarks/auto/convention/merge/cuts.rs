@@ -84,7 +84,11 @@ fn per_feature<T: Copy>(
 
 /// The root mean square, over the bodies, of `err(i, m)`: body `i`'s error when its value is
 /// predicted from `m`, the mean of the others' `value`s.
-fn loo_rms(n: usize, value: impl Fn(usize) -> Real, err: impl Fn(usize, Real) -> Real) -> Real {
+pub(super) fn loo_rms(
+    n: usize,
+    value: impl Fn(usize) -> Real,
+    err: impl Fn(usize, Real) -> Real,
+) -> Real {
     let total: Real = (0..n).map(&value).sum();
     let sq: Real = (0..n)
         .map(|i| err(i, (total - value(i)) / (n - 1) as Real).powi(2))
@@ -158,7 +162,7 @@ fn line(x: &[Real], y: &[Vec3]) -> (Vec3, Vec3, Real) {
 }
 
 /// The least and greatest of `x`.
-fn range(x: &[Real]) -> [Real; 2] {
+pub(super) fn range(x: &[Real]) -> [Real; 2] {
     x.iter()
         .fold([Real::INFINITY, Real::NEG_INFINITY], |[lo, hi], &v| {
             [lo.min(v), hi.max(v)]
@@ -241,6 +245,7 @@ pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
     } else {
         None
     };
+    let (fold, fold_trend) = super::fold::merge_fold(&kept);
     Cut {
         part: kept[0].part,
         anchor: kept[0].anchor,
@@ -258,12 +263,8 @@ pub(super) fn merge_cuts(voters: &[Voter]) -> Cut {
         along: if decides { choose_along(&kept) } else { vec![] },
         facing,
         trend,
-        fold: {
-            let f: Vec<Real> = kept.iter().filter_map(|c| c.fold).collect();
-            // Kept when most bodies had the fold: where few did, the rest were placed by
-            // proportions.
-            (2 * f.len() > kept.len()).then(|| mean(f.into_iter()))
-        },
+        fold,
+        fold_trend,
     }
 }
 
