@@ -58,13 +58,18 @@ use body::Body;
 use convention::Convention;
 use std::collections::BTreeMap;
 
-/// The built-in convention: learned by [`Convention::learn`] from the MakeHuman reference
-/// (`../shared/data/makehuman/reference.glb` and its sidecar). An integration test checks it
-/// still matches what the detector learns there.
+/// The built-in convention: learned by [`Convention::from_models`] from the MakeHuman
+/// reference and its 24 annotated full-topology examples (`../shared/data/makehuman`:
+/// `reference.glb`, `examples/body_*.obj` and their sidecars). Merged from 25 bodies it also
+/// places and orients the contours the way that predicts the bodies best, which one body
+/// cannot tell (`makehuman-wide`, none of whose bodies teaches it: 97% of the landmarks within
+/// 30 mm where the reference's alone gets 92%). An integration test checks it still matches
+/// what the detector learns there.
 const MAKEHUMAN: &str = include_str!("auto/makehuman.json");
 
 impl Convention {
-    /// The built-in convention (the MakeHuman reference's landmarks and contours).
+    /// The built-in convention (the MakeHuman reference's and its annotated examples'
+    /// landmarks and contours, merged).
     pub fn makehuman() -> Convention {
         serde_json::from_str(MAKEHUMAN).expect("the built-in convention is valid JSON")
     }

@@ -245,6 +245,9 @@ fn makehuman_low_topology_meets_the_landmark_bar() {
     assert!(contours >= 0.76, "{contours}");
 }
 
+/// Where the built-in convention says it was learned (written into every detected sidecar).
+const BUILT_IN_SOURCE: &str = "MakeHuman reference and its 24 annotated examples";
+
 /// `v` with every float rounded to 6 decimals (integers stay integers), as the built-in
 /// convention is stored.
 fn rounded(v: &serde_json::Value) -> serde_json::Value {
@@ -260,15 +263,21 @@ fn rounded(v: &serde_json::Value) -> serde_json::Value {
     }
 }
 
-/// The built-in convention is what the detector learns on the MakeHuman reference: change
-/// the detector or the data, regenerate `src/landmarks/auto/makehuman.json` with
+/// The built-in convention is what the detector learns on the MakeHuman reference and its
+/// 24 annotated full-topology examples: change the detector or the data, regenerate
+/// `src/landmarks/auto/makehuman.json` with
 /// `POPULACE_BLESS=1 cargo test --test integration builtin_convention`.
 #[test]
-fn builtin_convention_is_learned_from_the_makehuman_reference() {
+fn builtin_convention_is_learned_from_the_makehuman_reference_and_examples() {
     let Some(mh) = makehuman() else { return };
-    let mut r = io::load(mh.join("reference.glb")).unwrap();
-    r.name = "MakeHuman reference.glb".into();
-    let learned = serde_json::to_value(Convention::from_model(&r).unwrap()).unwrap();
+    let mut models = vec![io::load(mh.join("reference.glb")).unwrap()];
+    for i in 0..24 {
+        models.push(io::load(mh.join(format!("examples/body_{i:03}.obj"))).unwrap());
+    }
+    let refs: Vec<&populace::model::Model> = models.iter().collect();
+    let mut c = Convention::from_models(&refs).unwrap();
+    c.source = BUILT_IN_SOURCE.into();
+    let learned = serde_json::to_value(c).unwrap();
     if std::env::var("POPULACE_BLESS").is_ok_and(|v| v == "1") {
         let path = crate::common::root().join("src/landmarks/auto/makehuman.json");
         let text = serde_json::to_string_pretty(&rounded(&learned)).unwrap() + "\n";

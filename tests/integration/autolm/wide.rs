@@ -84,7 +84,7 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
         } else {
             let r = io::load(mh.join(reference)).unwrap();
             (
-                format!("wide built-in {label}"),
+                format!("wide reference's {label}"),
                 AutoConfig::from_reference(&r).unwrap(),
                 dir,
             )
@@ -92,8 +92,8 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
     })
 }
 
-/// Both topologies of the wide set with the built-in convention (the reference's alone: no
-/// body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
+/// Both topologies of the wide set with the reference's convention alone (what `--reference`
+/// gives without `--learn-from`: no body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
 /// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
 /// **not met** (92.0%, 8.2 mm; 93.9%: the waist 16 of 24, the chest 18, the neck 22): the
 /// figures reached are asserted with a little margin
@@ -101,7 +101,7 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 /// misses were looked at to find the causes of the fixes of issue 28 (crossed feet, the
 /// crotch ray, the shoulder's frame, the ankle's placement, the torso contours' frame).
 #[test]
-fn makehuman_wide_with_the_builtin_convention() {
+fn makehuman_wide_with_the_references_convention() {
     let (Some(mh), Some(wide)) = (makehuman(), makehuman_wide()) else {
         return;
     };
@@ -114,8 +114,8 @@ fn makehuman_wide_with_the_builtin_convention() {
         all.merge(e);
         refused.extend(r);
     }
-    let (within, med, _) = all.report("wide built-in both");
-    let girths = all.girth_report("wide built-in both");
+    let (within, med, _) = all.report("wide reference's both");
+    let girths = all.girth_report("wide reference's both");
     assert!(refused.is_empty(), "{refused:?}");
     assert!(within >= 0.91, "{within}");
     assert!(med <= 8.5, "{med}");
@@ -149,6 +149,22 @@ fn makehuman_wide_with_a_learned_convention() {
     assert!(within >= 0.96, "{within}");
     assert!(med <= 6.5, "{med}");
     assert!(girths >= 0.95, "{girths}");
+}
+
+/// The full topology of the wide set with the built-in convention (what `populace landmarks`
+/// uses without `--reference`), learned from the MakeHuman reference and its 24 annotated
+/// examples (another set: none of the bodies scored teaches it).
+#[test]
+fn makehuman_wide_full_topology_with_the_builtin_convention() {
+    let Some(wide) = makehuman_wide() else {
+        return;
+    };
+    let (e, refused) = detect_wide(&wide, "examples", &AutoConfig::default());
+    let (within, med, _) = e.report("wide built-in full");
+    let girths = e.girth_report("wide built-in full");
+    assert!(refused.is_empty(), "{refused:?}");
+    assert!(within >= 0.95 && med <= 10.0, "{within} {med}");
+    assert!(girths >= 0.9, "{girths}");
 }
 
 /// Every wide body's front is found within 15 degrees of its turn (the manifest's yaw),

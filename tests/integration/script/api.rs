@@ -53,7 +53,7 @@ check(q.name == "other" && r.name == "reference", "rename copies");
 // examples (models or paths), and the transfer.
 let bare = load(`${samples}/example_002.obj`);
 let d = detect_landmarks(bare);
-check(d.model.landmarks.len() == 22 && d.method == "detected" && d.convention == "MakeHuman reference.glb", d.convention);
+check(d.model.landmarks.len() == 22 && d.method == "detected" && d.convention == "MakeHuman reference and its 24 annotated examples", d.convention);
 check(d.confidence.len() == 22 && d.height_m > 1.0 && d.height_m < 2.5, `confidences ${d.confidence} ${d.height_m}`);
 let conf = d.confidence;
 let low = d.low_confidence;
