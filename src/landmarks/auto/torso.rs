@@ -1,7 +1,7 @@
 //! The torso and head by horizontal sections from the crotch up: the crotch itself (the first
 //! downward-facing surface straight above the gap between the legs), the armpits (where an arm
-//! joins the tracked torso section), the neck (the narrowest section between shoulders and
-//! head top).
+//! joins the tracked torso section), the neck (the bottom of the narrowest sections between
+//! shoulders and head top).
 
 mod armpit;
 
@@ -51,9 +51,11 @@ pub struct Torso {
     pub axillae: [Vec3; 2],
     /// How sure each armpit is: 1 when a ray from the gap found it, less for a fallback.
     pub axilla_confidence: [Real; 2],
-    /// Height of the narrowest neck section.
+    /// Height of the neck: the bottom of the sections at most [`NECK_PLATEAU`] times as wide
+    /// as the narrowest one.
     pub neck_y: Real,
-    /// Heights below and above the neck where the girth reaches 1.25 times the neck's.
+    /// Heights below and above the narrowest neck section where the girth reaches 1.25 times
+    /// its own.
     pub neck_ends: [Real; 2],
     /// Head top height.
     pub top_y: Real,
@@ -154,7 +156,7 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
             armpit::find_axilla(s, &slicer, &slices, side, ya, h);
     }
     let above = axillae[0].y.max(axillae[1].y) + NECK_ABOVE_ARMPIT * h;
-    let neck_y = slices
+    let narrowest = slices
         .iter()
         .filter(|sl| sl.y > above && sl.y < top_y - NECK_BELOW_TOP * h)
         .min_by(|a, b| a.piece.girth.total_cmp(&b.piece.girth))
@@ -166,7 +168,8 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
                 "the detector needs a standing humanoid with +Y up",
             )
         })?;
-    let neck_ends = neck_ends(&slices, neck_y, NECK_END);
+    let neck_y = neck_ends(&slices, narrowest, NECK_PLATEAU)[0];
+    let neck_ends = neck_ends(&slices, narrowest, NECK_END);
     let mean = |lo: Real, hi: Real| {
         let (mut c, mut w) = (Vec3::zeros(), 0.0);
         for sl in slices.iter().filter(|sl| sl.y >= lo && sl.y <= hi) {
@@ -194,6 +197,14 @@ pub fn analyze(s: &Surface, legs: [&Limb; 2], step: Real) -> Result<Torso> {
 
 /// How much wider than the neck a section is where the neck ends (shoulders below, jaw above).
 const NECK_END: Real = 1.25;
+
+/// Sections at most this much wider than the narrowest are the neck's column: the neck is
+/// placed at its bottom, where the girth below the narrowest section first reaches this many
+/// times its own (interpolated between sections, so that it moves smoothly with the shape). Most necks widen both ways from a clear narrowest section, and their
+/// column is a section or two; a heavy neck narrows all the way up to a jaw hardly wider than
+/// it (`makehuman-wide`'s `wide_006`: 51 cm at its base, 46 cm under the chin), and its
+/// narrowest section is under the chin, 5 cm above the ISO 8559 neck girth.
+const NECK_PLATEAU: Real = 1.1;
 
 /// Heights below and above `neck_y` where the slices' girth first reaches `factor` times the
 /// girth there (interpolated; the neck's height when never reached).
@@ -350,6 +361,27 @@ mod tests {
         // 1.25 x 0.4 = 0.5: 0.1 below and above the neck.
         assert!((below - 0.9).abs() < 1e-9, "{below}");
         assert!((above - 1.1).abs() < 1e-9, "{above}");
+    }
+
+    #[test]
+    fn the_neck_is_the_bottom_of_its_narrow_column() {
+        // A clear narrowest section at 1.0 (girth 0.4, 0.3 wider per unit of height): 1.1 times
+        // it, 0.44, is 0.04 / 0.3 below.
+        let clear: Vec<Slice> = (0..11)
+            .map(|k| {
+                let y = 0.5 + 0.1 * k as Real;
+                slice(y, 0.4 + 0.3 * (y - 1.0).abs())
+            })
+            .collect();
+        assert!((neck_ends(&clear, 1.0, NECK_PLATEAU)[0] - (1.0 - 0.04 / 0.3)).abs() < 1e-9);
+        // A neck narrowing slowly up to 1.0 (0.15 per unit of height): 0.04 / 0.15 below.
+        let heavy: Vec<Slice> = (0..11)
+            .map(|k| {
+                let y = 0.5 + 0.1 * k as Real;
+                slice(y, 0.4 + 0.15 * (1.0 - y).abs())
+            })
+            .collect();
+        assert!((neck_ends(&heavy, 1.0, NECK_PLATEAU)[0] - (1.0 - 0.04 / 0.15)).abs() < 1e-9);
     }
 
     #[test]

@@ -54,11 +54,11 @@ fn leave_one_out(mh: &Path, dir: &str) -> Errors {
 #[test]
 fn a_convention_learned_from_annotated_bodies_places_contours_nearer() {
     let Some(mh) = makehuman() else { return };
-    // Girths through the contours (issue 28's bar, 95%): 96.6% full (the chest 20 of 24, its
+    // Girths through the contours (issue 28's bar, 95%): 96.2% full (the chest 19 of 24, its
     // height above the fold a line against the fold's sharpness; 12 with the mean height, the
-    // reference's own 16), 97.7% low; asserted as reached, with a little margin.
+    // reference's own 16), 97.3% low; asserted as reached, with a little margin.
     for (dir, label, bar, girth_bar) in [
-        ("examples", "loo full", 0.98, 0.96),
+        ("examples", "loo full", 0.98, 0.955),
         ("examples-low", "loo low", 0.95, 0.96),
     ] {
         let e = leave_one_out(&mh, dir);

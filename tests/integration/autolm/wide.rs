@@ -95,7 +95,7 @@ fn conventions(mh: &Path, learned: bool) -> [(String, AutoConfig, &'static str);
 /// Both topologies of the wide set with the reference's convention alone (what `--reference`
 /// gives without `--learn-from`: no body of either set teaches it): no refusal. The issue's landmark bar (95% within 30 mm,
 /// median at most 10 mm) and its girth bar (95% of (body, girth) pairs within 1.5 cm) are
-/// **not met** (92.0%, 8.2 mm; 93.9%: the waist 16 of 24, the chest 18, the neck 22): the
+/// **not met** (92.8%, 7.9 mm; 93.9%: the waist 16 of 24, the chest 18, the neck 22): the
 /// figures reached are asserted with a little margin
 /// (BENCHMARKS.md, `## Automatic landmarks`). Nothing was fitted to these bodies, but their
 /// misses were looked at to find the causes of the fixes of issue 28 (crossed feet, the
@@ -123,9 +123,9 @@ fn makehuman_wide_with_the_references_convention() {
 }
 
 /// The same with the convention learned from the 24 bodies of `makehuman/examples` (none of
-/// the bodies scored): the landmark bar is met on each topology (96.2% and 97.7% within
-/// 30 mm, medians 5.7 and 6.1 mm) and so is the girth bar (95.8%: 93.9% full, 97.7% low; the
-/// chest 17 of 24, 20 when its height above the fold was the learned bodies' mean rather than
+/// the bodies scored): the landmark bar is met on each topology (97.0% and 98.5% within
+/// 30 mm, medians 5.7 and 6.1 mm) and so is the girth bar (97.0%: 96.2% full, 97.7% low; the
+/// chest 18 of 24, 20 when its height above the fold was the learned bodies' mean rather than
 /// a line against the fold's sharpness: these bodies' rings lie lower under a bust than the
 /// MakeHuman set's do).
 #[test]
@@ -146,9 +146,9 @@ fn makehuman_wide_with_a_learned_convention() {
     let (within, med, _) = all.report("wide learned both");
     let girths = all.girth_report("wide learned both");
     assert!(refused.is_empty(), "{refused:?}");
-    assert!(within >= 0.96, "{within}");
+    assert!(within >= 0.965, "{within}");
     assert!(med <= 6.5, "{med}");
-    assert!(girths >= 0.95, "{girths}");
+    assert!(girths >= 0.955, "{girths}");
 }
 
 /// The full topology of the wide set with the built-in convention (what `populace landmarks`
@@ -163,8 +163,9 @@ fn makehuman_wide_full_topology_with_the_builtin_convention() {
     let (within, med, _) = e.report("wide built-in full");
     let girths = e.girth_report("wide built-in full");
     assert!(refused.is_empty(), "{refused:?}");
+    // Measured: 97.0%, 5.5 mm; girths 95.5%.
     assert!(within >= 0.95 && med <= 10.0, "{within} {med}");
-    assert!(girths >= 0.9, "{girths}");
+    assert!(girths >= 0.95, "{girths}");
 }
 
 /// Every wide body's front is found within 15 degrees of its turn (the manifest's yaw),
