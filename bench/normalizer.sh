@@ -2,7 +2,7 @@
 # The normalizer's quality figures of BENCHMARKS.md ("Normalizer"), from examples/fit_diagnostics:
 # correspondence and pose series, with the data set's landmarks and with landmarks in the
 # reference's convention (each example given the same body's sidecar of the reference's topology).
-# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 26 minutes on 2 cores)
+# usage: bench/normalizer.sh [SHARED_DATA_DIR]   (release build; about 40 minutes on 2 cores)
 set -e
 D=${1:-../shared/data}; M=$D/makehuman; W=$D/makehuman-wide
 cargo build --release --example fit_diagnostics
@@ -17,7 +17,7 @@ for f in "$M"/pose-series/*.obj; do
   ln -s "$(realpath "$M/pose-series-low/$b.obj")" "$T/ps-fulllm/$b.obj"
   ln -s "$(realpath "$M/pose-series/$b.landmarks.json")" "$T/ps-fulllm/$b.landmarks.json"
 done
-run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }${PRIOR_KNEE:+PRIOR_KNEE=$PRIOR_KNEE }${STRETCH_LEGS:+STRETCH_LEGS=$STRETCH_LEGS }${MADE_ONLY:+MADE_ONLY=$MADE_ONLY }${RIGID:+RIGID=$RIGID }$*"; "$X" "$@" | tail -1; }
+run() { echo "== ${JOINT:+JOINT=$JOINT }${PRIOR_AXIAL:+PRIOR_AXIAL=$PRIOR_AXIAL }${PRIOR_KNEE:+PRIOR_KNEE=$PRIOR_KNEE }${STRETCH_LEGS:+STRETCH_LEGS=$STRETCH_LEGS }${MADE_ONLY:+MADE_ONLY=$MADE_ONLY }${RIGID:+RIGID=$RIGID }${CONVENTION:+CONVENTION=$CONVENTION }$*"; "$X" "$@" | tail -1; }
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low"
 run correspondence "$M/reference.glb" "$M/examples-low" "$M/examples"
 run correspondence "$M/reference-low.glb" "$M/examples" "$M/examples-low" "$M/examples-low"
@@ -72,6 +72,14 @@ run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "
 MADE_ONLY=4 run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference-low.glb" oracle
 MADE_ONLY=4 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
 RIGID=2 run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+# Landmarks of one convention on the made series: REF's (its topology of the same truth body,
+# posed alike), or REF's detected afresh on every copy; kept legs and stretched.
+for sl in 0 1; do
+  export STRETCH_LEGS=$sl
+  CONVENTION=.rest-low run made-series "$M/reference.glb" "$W/truth" .rest "$W/manifest.json" "$M/reference-low.glb"
+  CONVENTION=.rest run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
+  CONVENTION=detect run made-series "$M/reference-low.glb" "$W/truth" .rest-low "$W/manifest.json" "$M/reference.glb"
+done
 unset STRETCH_LEGS
 # What each step of the pose refit gives: Powell bone by bone, Gauss-Newton with no prior.
 for e in JOINT=0 PRIOR_AXIAL=0; do

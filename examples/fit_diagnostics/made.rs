@@ -89,6 +89,24 @@ fn posed(rig: &Rig, a: &[Real; 8]) -> Pose {
     p
 }
 
+/// `l`'s landmarks and contours as free points on a mesh with vertex `positions`.
+fn as_points(
+    l: &populace::landmarks::Landmarks,
+    positions: &[Vec3],
+) -> populace::landmarks::Landmarks {
+    use populace::landmarks::{Anchor, Contour};
+    let mut out = l.clone();
+    for a in out.landmarks.values_mut() {
+        if let Some(p) = a.point(positions) {
+            *a = Anchor::Point(p);
+        }
+    }
+    for c in out.contours.values_mut() {
+        *c = Contour::Points(c.points(positions));
+    }
+    out
+}
+
 /// Per bone: the angle (degrees) by which each posed result's part (the vertices `dom`inated
 /// by the bone) is turned from p0's, added to `acc`: a perfect normalizer turns none.
 fn part_turns(rests: &[Vec<Vec3>], dom: &[Option<u16>], acc: &mut [(Real, usize)]) {
@@ -154,6 +172,21 @@ pub fn made_series(a: &[String]) -> Result<()> {
             }
         }
         let reference = &reference;
+        // `CONVENTION=SUFFIX`: the copies carry REF's landmarks and contours instead of the
+        // poser's, as points: REF's topology of the same truth body (`NAME{SUFFIX}.obj`) bound to
+        // REF's skin on the same joints and posed alike (the well-posed measure: each topology's
+        // sidecars mark their own vertices, 42 mm apart at the knees).
+        // `CONVENTION=detect`: the detector's landmarks in REF's convention, as a user without
+        // sidecars (or with sidecars of another convention) would normalize.
+        let detect = std::env::var("CONVENTION").is_ok_and(|s| s == "detect");
+        let auto = populace::landmarks::auto::AutoConfig::from_reference(reference)?;
+        let convention = match std::env::var("CONVENTION") {
+            Ok(s) if s != "detect" => Some((
+                super::own_rig(ref_rig, b, name)?,
+                load(&truth.join(format!("{name}{s}.obj")))?.mesh.positions,
+            )),
+            _ => None,
+        };
         let edges = reference.mesh.edges();
         let rests: Vec<Vec<Vec3>> = (0..=POSES)
             .into_par_iter()
@@ -169,6 +202,21 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 ex.clips.clear();
                 ex.morphs.clear();
                 ex.mesh.positions = own.deform(&rest, &pose);
+                if detect {
+                    ex.landmarks =
+                        Some(populace::landmarks::auto::detect(&ex.mesh, &auto)?.landmarks);
+                }
+                if let Some((r, rrest)) = &convention {
+                    let p = if k == 0 {
+                        Pose::rest(&r.skeleton)
+                    } else {
+                        posed(r, &angles(i, k))
+                    };
+                    ex.landmarks = reference
+                        .landmarks
+                        .as_ref()
+                        .map(|l| as_points(l, &r.deform(rrest, &p)));
+                }
                 if let Ok(dir) = std::env::var("DUMP") {
                     populace::io::save(&ex, Path::new(&dir).join(format!("{}.obj", ex.name)))?;
                 }

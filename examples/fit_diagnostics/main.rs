@@ -20,7 +20,9 @@
 //!   posing each truth body with `POSER`'s rig on its own joints (`made.rs`), normalized with
 //!   `REF`, and how far each part of a posed result is turned from p0's; `oracle` as for
 //!   `series` (`POSER` and `REF` of one topology). `MADE_ONLY=0,4` poses only those angles (see
-//!   `made::angles`), `CHEAT=joints|both` gives `REF` the body's own joints (and shape).
+//!   `made::angles`), `CHEAT=joints|both` gives `REF` the body's own joints (and shape),
+//!   `CONVENTION=SUFFIX` makes the copies carry `REF`'s landmarks (`REF`'s topology of the body,
+//!   `TRUTH_DIR/NAME{SUFFIX}.obj`, posed alike) and `CONVENTION=detect` the detector's.
 //!
 //! Settings from the environment (defaults are `FitConfig::default()`'s): `STIFF_END`,
 //! `LANDMARK_WEIGHT` (mesh fit), `ROTATION_PENALTY`, `TWIST_PENALTY` (skeleton fit),

@@ -34,6 +34,14 @@ pub struct NormalizeArgs {
     /// bone with Powell's method, as the thesis fits the skeleton (`powell`; 2.7 mm).
     #[arg(long, value_enum, default_value = "joint")]
     pose_refit: PoseRefit,
+    /// The legs' lengths in that refit: kept as the skeleton fit from the landmarks made them
+    /// (`kept`), or each thigh and calf stretched to the fitted surface (`stretch`): a leg
+    /// shorter than the reference's then no longer bends further to meet it, and a body of
+    /// short legs normalizes alike from any knee bend (the wide set's made pose series 3.0 ->
+    /// 2.4 mm apart, with the reference's landmark convention). Needs the examples' knee
+    /// landmarks in the reference's convention; only with `--pose-refit joint`.
+    #[arg(long, value_enum, default_value = "kept")]
+    legs: Legs,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
@@ -61,6 +69,14 @@ pub struct NormalizeArgs {
 
 /// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
 pub fn run(args: &NormalizeArgs) -> Outcome {
+    if args.legs == Legs::Stretch && args.pose_refit == PoseRefit::Powell {
+        return Err(populace::Error::invalid(
+            "--legs stretch",
+            "the legs are stretched by the joint pose refit, not by Powell's",
+            "drop --pose-refit powell, or --legs stretch",
+        )
+        .into());
+    }
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -96,6 +112,9 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
     cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
+    if args.legs == Legs::Stretch {
+        cfg.refine.solve.stretch_legs = fit::pose_solve::LegStretch::EachBone;
+    }
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
@@ -230,6 +249,15 @@ fn one(
         serde_json::to_string_pretty(&n.report)?.as_bytes(),
     )?;
     Ok(n.report)
+}
+
+/// `normalize --legs`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Legs {
+    /// The lengths the skeleton fit gave.
+    Kept,
+    /// Each thigh's and calf's stretch fitted to the surface.
+    Stretch,
 }
 
 /// `normalize --pose-refit`.

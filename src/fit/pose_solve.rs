@@ -56,12 +56,13 @@ pub struct SolveConfig {
     /// `PRIOR_KNEE`).
     pub prior_knee: Real,
     /// Fit the legs' stretch too (the knees' bones of [`solve`] and their parents, thighs and
-    /// calves; [`solve`] says why), off by default. Each bone's stretched, the wide made series
-    /// gains more than with the knee prior (3.44 -> 2.21 mm) and the bodies come closer to
-    /// their own rest (15.34 -> 13.51 mm), but the full reference onto low examples loses
-    /// (pose series 2.21 -> 2.41) for the same reason as [`Self::prior_knee`]: the fitted leg
-    /// follows knee landmarks of another convention. With landmarks of one convention it
-    /// neither gains nor loses there (BENCHMARKS.md, `STRETCH_LEGS`).
+    /// calves; [`solve`] says why); off by default (`populace normalize --legs stretch`). On
+    /// the wide made series with landmarks of one convention the spread falls 2.99 -> 2.36 mm
+    /// (low reference onto full) and 3.42 -> 2.52 (full onto low), and bodies come 1.8 mm
+    /// closer to their own rest; where the knee landmarks follow another topology's convention
+    /// the fitted leg follows them (MakeHuman full onto low 2.21 -> 2.41 mm). Not the default
+    /// because the tighter shape space it gives moves the measurement mapping's leave-one-out
+    /// from 0.2 mm better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md).
     pub stretch_legs: LegStretch,
 }
 

@@ -401,7 +401,8 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
 
 /// `normalize` refits the pose with every bone at once by default; `--pose-refit powell` goes
 /// bone by bone: both run from the command line, and the default's pose meets the fitted
-/// surface at least as closely.
+/// surface at least as closely; `--legs stretch` (the legs' lengths fitted too) closer still,
+/// and not with Powell's refit.
 #[test]
 fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     let Some(mh) = makehuman() else { return };
@@ -428,10 +429,38 @@ fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
         rep["examples"][0]["pose_surface_rms_mm"].as_f64().unwrap()
     };
     let (powell, joint) = (rms("a", &["--pose-refit", "powell"]), rms("b", &[]));
-    eprintln!("pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm");
+    let stretched = rms("c", &["--legs", "stretch"]);
+    eprintln!(
+        "pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm, legs stretched {stretched:.2} mm"
+    );
     assert!(
         joint <= powell + 1e-6,
         "joint {joint} mm, Powell {powell} mm"
     );
+    assert!(
+        stretched <= joint + 1e-3,
+        "legs stretched {stretched} mm, kept {joint} mm"
+    );
     assert!(dir.path().join("b/body_003.glb").exists());
+    let o = crate::common::populace(
+        dir.path(),
+        &[
+            "normalize",
+            "--reference",
+            r.to_str().unwrap(),
+            "--out",
+            "d",
+            "--legs",
+            "stretch",
+            "--pose-refit",
+            "powell",
+            a.to_str().unwrap(),
+        ],
+    );
+    let (_, stderr) = crate::common::text(&o);
+    assert!(
+        !o.status.success() && stderr.contains("--legs stretch"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("d").exists(), "nothing written");
 }

@@ -103,6 +103,7 @@ fn a_shorter_leg_is_stretched_not_bent() {
     let start = Pose::rest(&rig.skeleton);
     let free = SolveConfig {
         prior_axial: 0.0,
+        stretch_legs: LegStretch::Kept,
         ..SolveConfig::default()
     };
     let legs = SolveConfig {
