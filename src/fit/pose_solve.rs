@@ -62,7 +62,7 @@ pub struct SolveConfig {
     /// closer to their own rest; where the knee landmarks follow another topology's convention
     /// the fitted leg follows them (MakeHuman full onto low 2.21 -> 2.41 mm). Not the default
     /// because the tighter shape space it gives moves the measurement mapping's leave-one-out
-    /// from 0.2 mm better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md).
+    /// from 0.4 mm better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md).
     pub stretch_legs: LegStretch,
 }
 
