@@ -10,10 +10,8 @@ use crate::geom::{Real, Vec3};
 /// are looked for: past the ankle, short of the other foot.
 const FOOT_REACH: Real = 0.3;
 
-/// The sole: vertices up to this height (fraction of the body's) above the lowest.
-const SOLE_TOP: Real = 0.03;
-
-/// The ankle: vertices between these heights (fractions of the body's) above the lowest.
+/// The ankle: vertices between these heights (fractions of the body's) above the foot's
+/// lowest; the foot is what lies below.
 const ANKLE_BAND: [Real; 2] = [0.05, 0.08];
 
 /// The labelled extremities.
@@ -84,26 +82,37 @@ pub fn find(s: &Surface) -> Result<Extremities> {
     }
     let lateral = (ah + af).try_normalize(1e-9).unwrap_or(Vec3::x());
     let mut front = lateral.cross(&Vec3::y());
-    // The foot reaches farther ahead of the ankle than behind it: the sole's centre is ahead
-    // of the ankle's. (The pick itself may be the heel rather than the toes on a bent leg.)
+    // The foot reaches farther ahead of the ankle than behind it: the centre of the foot below
+    // the ankle is ahead of the ankle's. Heights are the foot's own, from its lowest point, and
+    // the whole foot counts, not the part on the floor: a foot lifted by a leg swung forward
+    // touches down with the heel alone (the wide made series' wide_000, turned 150 degrees).
     let mut ahead = 0.0;
     for f in [&f0, &f1] {
+        let near = |v: usize| f.dist[v] < FOOT_REACH * h;
+        let Some(low) = (0..s.positions.len())
+            .filter(|&v| near(v))
+            .map(|v| s.positions[v].y)
+            .min_by(Real::total_cmp)
+        else {
+            continue;
+        };
         let centre = |lo: Real, hi: Real| {
-            let (lo, hi) = (s.y_range[0] + lo * h, s.y_range[0] + hi * h);
+            let (lo, hi) = (low + lo * h, low + hi * h);
             let mut c = Vec3::zeros();
             let mut w = 0.0;
             for (v, q) in s.positions.iter().enumerate() {
-                if q.y >= lo && q.y <= hi && f.dist[v] < FOOT_REACH * h {
+                if q.y >= lo && q.y <= hi && near(v) {
                     c += q * s.areas[v];
                     w += s.areas[v];
                 }
             }
             (w > 0.0).then(|| c / w)
         };
-        if let (Some(sole), Some(ankle)) =
-            (centre(0.0, SOLE_TOP), centre(ANKLE_BAND[0], ANKLE_BAND[1]))
-        {
-            ahead += flat(sole - ankle).dot(&front);
+        if let (Some(foot), Some(ankle)) = (
+            centre(0.0, ANKLE_BAND[0]),
+            centre(ANKLE_BAND[0], ANKLE_BAND[1]),
+        ) {
+            ahead += flat(foot - ankle).dot(&front);
         }
     }
     if ahead < 0.0 {
@@ -185,6 +194,38 @@ mod tests {
                 e.front
             );
             assert!(e.separation > 0.15);
+        }
+    }
+
+    /// One leg swung forward (its foot lifted, down on the heel alone), at several turns: the
+    /// front still comes from the feet (at 0.3 rad the floor-contact vote had turned it round).
+    #[test]
+    fn the_front_is_found_in_a_stride_with_a_lifted_foot() {
+        let set = samples::generate(&SampleOptions { count: 1, seed: 1 }, &Job::silent()).unwrap();
+        let model = &set.reference.model;
+        let rig = model.rig.as_ref().unwrap();
+        let mut pose = crate::rig::Pose::rest(&rig.skeleton);
+        let x = nalgebra::Unit::new_normalize(Vec3::x());
+        let find_bone = |n: &str| rig.skeleton.find(n).unwrap();
+        for (bone, angle) in [("thigh_l", -0.3), ("thigh_r", 0.0)] {
+            pose.rotate(
+                find_bone(bone),
+                &crate::geom::Quat::from_axis_angle(&x, angle),
+            );
+        }
+        let posed = rig.deform(&model.mesh.positions, &pose);
+        for yaw in [0.0, 1.2, -2.5] {
+            let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), yaw);
+            let mut mesh = model.mesh.clone();
+            mesh.positions = posed.iter().map(|p| r * p).collect();
+            let s = Surface::new(&mesh).unwrap();
+            let e = find(&s).unwrap();
+            let front = r * Vec3::z();
+            assert!(
+                e.front.dot(&front) > 0.95,
+                "{yaw}: {:?} vs {front:?}",
+                e.front
+            );
         }
     }
 }
