@@ -150,14 +150,21 @@ fn choose_facing(kept: &[&Cut]) -> Option<Facing> {
     best.1
 }
 
-/// The least-squares line through `(x, y)` points: the mean of `y`, the slope, the mean of
-/// `x`.
-fn line(x: &[Real], y: &[Vec3]) -> (Vec3, Vec3, Real) {
+/// The least-squares line through `(x, y)` points (`y` a number or a vector): the mean of
+/// `y`, the slope, the mean of `x`.
+pub(super) fn line<Y>(x: &[Real], y: &[Y]) -> (Y, Y, Real)
+where
+    Y: Copy
+        + std::iter::Sum<Y>
+        + std::ops::Sub<Output = Y>
+        + std::ops::Mul<Real, Output = Y>
+        + std::ops::Div<Real, Output = Y>,
+{
     let n = x.len() as Real;
     let mx = x.iter().sum::<Real>() / n;
-    let my = y.iter().sum::<Vec3>() / n;
+    let my = y.iter().copied().sum::<Y>() / n;
     let sxx: Real = x.iter().map(|v| (v - mx).powi(2)).sum();
-    let sxy: Vec3 = x.iter().zip(y).map(|(v, w)| (w - my) * (v - mx)).sum();
+    let sxy: Y = x.iter().zip(y).map(|(v, &w)| (w - my) * (v - mx)).sum();
     (my, sxy / sxx.max(1e-18), mx)
 }
 

@@ -3,19 +3,9 @@
 //! better (leave-one-out), as [`super::cuts`] does for a normal against the body's build.
 
 use super::super::{Cut, FoldTrend};
-use super::cuts::{TREND_VOTERS, loo_rms, range};
+use super::cuts::{TREND_VOTERS, line, loo_rms, range};
 use super::mean;
 use crate::geom::Real;
-
-/// The least-squares line through `(x, y)`: the mean of `y`, the slope, the mean of `x`.
-fn line(x: &[Real], y: &[Real]) -> (Real, Real, Real) {
-    let n = x.len() as Real;
-    let mx = x.iter().sum::<Real>() / n;
-    let my = y.iter().sum::<Real>() / n;
-    let sxx: Real = x.iter().map(|v| (v - mx).powi(2)).sum();
-    let sxy: Real = x.iter().zip(y).map(|(v, w)| (v - mx) * (w - my)).sum();
-    (my, sxy / sxx.max(1e-18), mx)
-}
 
 /// The root mean square error of predicting each `y` from the line through the others
 /// (its `x` brought into their range, as placing does).
