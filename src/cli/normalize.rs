@@ -35,11 +35,12 @@ pub struct NormalizeArgs {
     #[arg(long, value_enum, default_value = "joint")]
     pose_refit: PoseRefit,
     /// The legs' lengths in that refit: kept as the skeleton fit from the landmarks made them
-    /// (`kept`), or each thigh and calf stretched to the fitted surface (`stretch`): a leg
-    /// shorter than the reference's then no longer bends further to meet it, and a body of
-    /// short legs normalizes alike from any knee bend (the wide set's made pose series 3.0 ->
-    /// 2.4 mm apart, with the reference's landmark convention). Needs the examples' knee
-    /// landmarks in the reference's convention; only with `--pose-refit joint`.
+    /// (`kept`), each leg stretched to the fitted surface by one factor (`stretch`), or each
+    /// thigh and calf by its own (`stretch-each`). A leg shorter than the reference's then no
+    /// longer bends further to meet it, and a body of short legs normalizes alike from any
+    /// knee bend (the wide set's made pose series, landmarks in the reference's convention:
+    /// 3.4 -> 2.5 mm apart). Needs the examples' knee landmarks in the reference's convention;
+    /// only with `--pose-refit joint`.
     #[arg(long, value_enum, default_value = "kept")]
     legs: Legs,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
@@ -69,11 +70,16 @@ pub struct NormalizeArgs {
 
 /// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
 pub fn run(args: &NormalizeArgs) -> Outcome {
-    if args.legs == Legs::Stretch && args.pose_refit == PoseRefit::Powell {
+    if args.legs != Legs::Kept && args.pose_refit == PoseRefit::Powell {
+        let legs = if args.legs == Legs::Stretch {
+            "stretch"
+        } else {
+            "stretch-each"
+        };
         return Err(populace::Error::invalid(
-            "--legs stretch",
+            format!("--legs {legs}"),
             "the legs are stretched by the joint pose refit, not by Powell's",
-            "drop --pose-refit powell, or --legs stretch",
+            format!("drop --pose-refit powell, or --legs {legs}"),
         )
         .into());
     }
@@ -112,9 +118,11 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
     cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
-    if args.legs == Legs::Stretch {
-        cfg.refine.solve.stretch_legs = fit::pose_solve::LegStretch::EachBone;
-    }
+    cfg.refine.solve.stretch_legs = match args.legs {
+        Legs::Kept => fit::pose_solve::LegStretch::Kept,
+        Legs::Stretch => fit::pose_solve::LegStretch::WholeLeg,
+        Legs::StretchEach => fit::pose_solve::LegStretch::EachBone,
+    };
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
@@ -256,8 +264,10 @@ fn one(
 pub enum Legs {
     /// The lengths the skeleton fit gave.
     Kept,
-    /// Each thigh's and calf's stretch fitted to the surface.
+    /// One stretch per leg (thigh and calf alike) fitted to the surface.
     Stretch,
+    /// Each thigh's and calf's own stretch fitted to the surface.
+    StretchEach,
 }
 
 /// `normalize --pose-refit`.

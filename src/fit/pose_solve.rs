@@ -56,13 +56,13 @@ pub struct SolveConfig {
     /// `PRIOR_KNEE`).
     pub prior_knee: Real,
     /// Fit the legs' stretch too (the knees' bones of [`solve`] and their parents, thighs and
-    /// calves; [`solve`] says why); off by default (`populace normalize --legs stretch`). On
-    /// the wide made series with landmarks of one convention the spread falls 2.99 -> 2.36 mm
-    /// (low reference onto full) and 3.42 -> 2.52 (full onto low), and bodies come 1.8 mm
-    /// closer to their own rest; where the knee landmarks follow another topology's convention
-    /// the fitted leg follows them (MakeHuman full onto low 2.21 -> 2.41 mm). Not the default
-    /// because the tighter shape space it gives moves the measurement mapping's leave-one-out
-    /// from 0.4 mm better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md).
+    /// calves; [`solve`] says why); off by default (`populace normalize --legs stretch`, one a
+    /// leg, or `stretch-each`). On the wide made series with landmarks of one convention one a
+    /// leg takes the spread 2.99 -> 2.32 mm (low reference onto full) and 3.42 -> 2.48 (full
+    /// onto low), and bodies come closer to their own rest; where the knee landmarks follow
+    /// another topology's convention the fitted leg follows them. Not the default because the
+    /// tighter shape space it gives moves the measurement mapping's leave-one-out from 0.4 mm
+    /// better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md, `## Normalizer`).
     pub stretch_legs: LegStretch,
 }
 

@@ -402,7 +402,7 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
 /// `normalize` refits the pose with every bone at once by default; `--pose-refit powell` goes
 /// bone by bone: both run from the command line, and the default's pose meets the fitted
 /// surface at least as closely; `--legs stretch` (the legs' lengths fitted too) closer still,
-/// and not with Powell's refit.
+/// `stretch-each` (thighs and calves apart) closer again, and neither with Powell's refit.
 #[test]
 fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     let Some(mh) = makehuman() else { return };
@@ -430,16 +430,17 @@ fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     };
     let (powell, joint) = (rms("a", &["--pose-refit", "powell"]), rms("b", &[]));
     let stretched = rms("c", &["--legs", "stretch"]);
+    let each = rms("e", &["--legs", "stretch-each"]);
     eprintln!(
-        "pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm, legs stretched {stretched:.2} mm"
+        "pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm, legs stretched {stretched:.2} mm, thighs and calves each {each:.2} mm"
     );
     assert!(
         joint <= powell + 1e-6,
         "joint {joint} mm, Powell {powell} mm"
     );
     assert!(
-        stretched <= joint + 1e-3,
-        "legs stretched {stretched} mm, kept {joint} mm"
+        stretched <= joint + 1e-3 && each <= stretched + 1e-3,
+        "legs stretched {stretched} mm, each bone {each} mm, kept {joint} mm"
     );
     assert!(dir.path().join("b/body_003.glb").exists());
     let o = crate::common::populace(
