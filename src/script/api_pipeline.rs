@@ -35,13 +35,26 @@ pub(super) fn models_of(c: &Ctx, items: &Array, what: &str) -> ScriptResult<Vec<
 fn normalize(c: &Ctx, reference: ScriptModel, examples: Array, opts: Map) -> ScriptResult<Map> {
     let mut o = Opts::new(&opts, "normalize");
     let skip = o.bool("skip_failures")?.unwrap_or(false);
+    let mut cfg = FitConfig::default();
+    cfg.refine.solve.stretch_legs = match o.string("legs")?.as_deref() {
+        None | Some("kept") => crate::fit::pose_solve::LegStretch::Kept,
+        Some("stretch") => crate::fit::pose_solve::LegStretch::WholeLeg,
+        Some("stretch-each") => crate::fit::pose_solve::LegStretch::EachBone,
+        Some(other) => {
+            return Err(invalid(
+                "normalize option legs",
+                format!("is {other:?}"),
+                "use \"kept\", \"stretch\" (one factor a leg) or \"stretch-each\"",
+            ));
+        }
+    };
     o.finish()?;
     let reference_m = reference.model.clone();
     core(reference_m.require_rig().map(|_| ()))?;
     core(reference_m.require_landmarks().map(|_| ()))?;
     let examples = models_of(c, &examples, "normalize examples")?;
     let owned: Vec<Model> = examples.iter().map(|m| (*m.model).clone()).collect();
-    let results = pipeline::normalize_all(&reference_m, &owned, &FitConfig::default(), &c.job());
+    let results = pipeline::normalize_all(&reference_m, &owned, &cfg, &c.job());
     let (mut models, mut reports, mut failures) = (Array::new(), Array::new(), Array::new());
     let mut text = String::new();
     for (ex, r) in owned.iter().zip(results) {
@@ -171,7 +184,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "normalize",
         ["reference", "examples", "options"],
-        "Fits the rigged reference to every example (models or paths), in parallel, and brings each back to the rest pose. Returns `#{models, reports, failures, report}`. Options: `skip_failures` (default false: the first failure is an error).",
+        "Fits the rigged reference to every example (models or paths), in parallel, and brings each back to the rest pose. Returns `#{models, reports, failures, report}`. Options: `skip_failures` (default false: the first failure is an error), `legs` (`\"kept\"`, the default, `\"stretch\"` or `\"stretch-each\"`: the legs' lengths fitted to the surface in the pose refit, as `populace normalize --legs`).",
         move |r: ScriptModel, ex: Array, o: Map| normalize(&c, r, ex, o),
     );
     let c = ctx.clone();
