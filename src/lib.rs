@@ -48,6 +48,7 @@ pub mod rig;
 pub mod samples;
 pub mod script;
 pub mod session;
+pub mod stats;
 pub mod synth;
 #[cfg(feature = "tui")]
 pub mod tui;

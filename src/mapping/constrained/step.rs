@@ -56,24 +56,6 @@ pub(super) fn stalled(history: &[Real]) -> bool {
 /// linear in the coordinates).
 pub(super) const MAX_STEP: Real = 1.0;
 
-/// `erfc(x)` for `x >= 0` (Abramowitz and Stegun 7.1.26, error under 1.5e-7).
-fn erfc(x: Real) -> Real {
-    let t = 1.0 / (1.0 + 0.327_591_1 * x);
-    let poly = t
-        * (0.254_829_592
-            + t * (-0.284_496_736
-                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
-    poly * (-x * x).exp()
-}
-
-/// The standard normal quantile `z` with `P(Z > z) = q`, for `0 < q < 0.5` (Abramowitz and
-/// Stegun 26.2.23, error under 4.5e-4).
-fn upper_quantile(q: Real) -> Real {
-    let t = (-2.0 * q.ln()).sqrt();
-    t - (2.515_517 + t * (0.802_853 + t * 0.010_328))
-        / (1.0 + t * (1.432_788 + t * (0.189_269 + t * 0.001_308)))
-}
-
 /// The whitened radius of the plausible region of a space of `k` components: the Mahalanobis
 /// distance within which a Gaussian population holds the share that lies within `sigmas`
 /// standard deviations of the mean in one dimension (3: 99.73%), by the Wilson-Hilferty
@@ -85,8 +67,8 @@ pub fn mahalanobis_radius(sigmas: Real, k: usize) -> Real {
         return 0.0;
     }
     // The share outside +-sigmas in one dimension is the chi-square's upper tail.
-    let q = erfc(sigmas / std::f64::consts::SQRT_2).clamp(1e-300, 0.5 - 1e-12);
-    let z = upper_quantile(q);
+    let q = crate::stats::erfc(sigmas / std::f64::consts::SQRT_2).clamp(1e-300, 0.5 - 1e-12);
+    let z = crate::stats::upper_quantile(q);
     let a = 2.0 / (9.0 * k as Real);
     let c = (1.0 - a + z * a.sqrt()).max(0.0);
     (k as Real * c * c * c).sqrt()
