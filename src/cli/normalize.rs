@@ -191,6 +191,17 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
             args.out.display(),
             report_path.display()
         ));
+        let check: Vec<&str> = reports
+            .iter()
+            .filter(|r| !r.concerns().is_empty())
+            .map(|r| r.name.as_str())
+            .collect();
+        if !check.is_empty() {
+            text.push_str(&format!(
+                "check before analyze: {} (their `check` lines say why)\n",
+                check.join(", ")
+            ));
+        }
     }
     out(&text)?;
     if !failures.is_empty() {

@@ -87,7 +87,35 @@ pub struct FitReport {
     pub pose: Vec<BoneConfidence>,
 }
 
+/// A fit whose reference vertices lie this far (mean, mm) from the example's surface did not
+/// reach it: good fits are under 1 mm (BENCHMARKS.md, `## Normalizer`).
+pub const CHECK_TO_EXAMPLE_MM: Real = 2.0;
+
+/// A landmark RMS above this (mm) is more than another annotator's convention: MakeHuman's two
+/// topologies' sidecars, 42 mm apart at the knees, fit to 15 at most.
+pub const CHECK_LANDMARK_MM: Real = 25.0;
+
 impl FitReport {
+    /// What about this fit is worth a look before its body goes into a database: a surface not
+    /// reached, landmarks far off (misplaced, or a body the landmarks say faces the other way).
+    /// Empty for a good fit.
+    pub fn concerns(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.to_example.mean_mm > CHECK_TO_EXAMPLE_MM {
+            out.push(format!(
+                "the fit stays {:.1} mm from the example's surface (good fits: under 1): look at --fitted",
+                self.to_example.mean_mm
+            ));
+        }
+        if self.landmark_rms_mm > CHECK_LANDMARK_MM {
+            out.push(format!(
+                "landmarks {:.0} mm RMS from the fitted reference's: some are misplaced or left and right swapped; render with --landmarks",
+                self.landmark_rms_mm
+            ));
+        }
+        out
+    }
+
     /// Each posed bone's fitted angle (degrees) away from the reference's rest: what
     /// [`crate::pca::leak::pose_leaks`] correlates the components with.
     pub fn pose_angles(&self) -> std::collections::BTreeMap<String, Real> {
@@ -130,6 +158,9 @@ impl fmt::Display for FitReport {
         writeln!(f, "  to example   {}", self.to_example)?;
         writeln!(f, "  from example {}", self.from_example)?;
         writeln!(f, "  flips        {}", self.flips)?;
+        for c in self.concerns() {
+            writeln!(f, "  check        {c}")?;
+        }
         if !self.pose.is_empty() {
             let least: Vec<String> = self
                 .pose
@@ -175,5 +206,33 @@ mod tests {
         assert!((s.p95_mm - 95.0).abs() < 1e-9);
         assert!((s.max_mm - 100.0).abs() < 1e-9);
         assert_eq!(DistanceStats::of(&[]), DistanceStats::default());
+    }
+
+    #[test]
+    fn a_fit_off_the_surface_or_its_landmarks_is_flagged() {
+        let good = FitReport {
+            name: "a".into(),
+            landmark_rms_mm: 9.0,
+            to_example: DistanceStats {
+                mean_mm: 0.3,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert!(good.concerns().is_empty());
+        assert!(!good.to_string().contains("check"));
+        // The made wide copy whose detected front was turned round: 6.5 mm, 27 mm.
+        let bad = FitReport {
+            landmark_rms_mm: 27.0,
+            to_example: DistanceStats {
+                mean_mm: 6.5,
+                ..Default::default()
+            },
+            ..good
+        };
+        assert_eq!(bad.concerns().len(), 2);
+        let text = bad.to_string();
+        assert!(text.contains("check        the fit stays 6.5 mm"), "{text}");
+        assert!(text.contains("left and right swapped"), "{text}");
     }
 }
