@@ -152,6 +152,14 @@ pub fn made_series(a: &[String]) -> Result<()> {
         .context("no bodies in the manifest")?;
     let ref_rig = reference.require_rig()?;
     let dom = ref_rig.skin.dominant();
+    // `CONVENTION=detect`: the detector's landmarks in REF's convention, as a user without
+    // sidecars (or with sidecars of another convention) would normalize; learned once.
+    let auto = match std::env::var("CONVENTION").as_deref() {
+        Ok("detect") => Some(populace::landmarks::auto::AutoConfig::from_reference(
+            &reference,
+        )?),
+        _ => None,
+    };
     let mut per_bone = vec![(0.0, 0usize); ref_rig.skeleton.bone_count()];
     let mut turned = per_bone.clone();
     let (mut spread, mut vs0) = (Vec::new(), Vec::new());
@@ -176,10 +184,6 @@ pub fn made_series(a: &[String]) -> Result<()> {
         // poser's, as points: REF's topology of the same truth body (`NAME{SUFFIX}.obj`) bound to
         // REF's skin on the same joints and posed alike (the well-posed measure: each topology's
         // sidecars mark their own vertices, 42 mm apart at the knees).
-        // `CONVENTION=detect`: the detector's landmarks in REF's convention, as a user without
-        // sidecars (or with sidecars of another convention) would normalize.
-        let detect = std::env::var("CONVENTION").is_ok_and(|s| s == "detect");
-        let auto = populace::landmarks::auto::AutoConfig::from_reference(reference)?;
         let convention = match std::env::var("CONVENTION") {
             Ok(s) if s != "detect" => Some((
                 super::own_rig(ref_rig, b, name)?,
@@ -202,9 +206,9 @@ pub fn made_series(a: &[String]) -> Result<()> {
                 ex.clips.clear();
                 ex.morphs.clear();
                 ex.mesh.positions = own.deform(&rest, &pose);
-                if detect {
+                if let Some(auto) = &auto {
                     ex.landmarks =
-                        Some(populace::landmarks::auto::detect(&ex.mesh, &auto)?.landmarks);
+                        Some(populace::landmarks::auto::detect(&ex.mesh, auto)?.landmarks);
                 }
                 if let Some((r, rrest)) = &convention {
                     let p = if k == 0 {
