@@ -4,7 +4,7 @@ use super::{Outcome, out};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use populace::fit::{self, FitConfig};
+use populace::fit::{self, FitConfig, pose_solve::LegStretch};
 use populace::io;
 use populace::job::Job;
 use populace::landmarks::auto::Fallback;
@@ -41,8 +41,8 @@ pub struct NormalizeArgs {
     /// knee bend (the wide set's made pose series, landmarks in the reference's convention:
     /// 3.4 -> 2.5 mm apart). Needs the examples' knee landmarks in the reference's convention;
     /// only with `--pose-refit joint`.
-    #[arg(long, value_enum, default_value = "kept")]
-    legs: Legs,
+    #[arg(long, default_value = "kept", value_parser = legs_of)]
+    legs: LegStretch,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
@@ -70,12 +70,8 @@ pub struct NormalizeArgs {
 
 /// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
 pub fn run(args: &NormalizeArgs) -> Outcome {
-    if args.legs != Legs::Kept && args.pose_refit == PoseRefit::Powell {
-        let legs = if args.legs == Legs::Stretch {
-            "stretch"
-        } else {
-            "stretch-each"
-        };
+    if args.legs != LegStretch::Kept && args.pose_refit == PoseRefit::Powell {
+        let legs = args.legs.name();
         return Err(populace::Error::invalid(
             format!("--legs {legs}"),
             "the legs are stretched by the joint pose refit, not by Powell's",
@@ -118,11 +114,7 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
     cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
-    cfg.refine.solve.stretch_legs = match args.legs {
-        Legs::Kept => fit::pose_solve::LegStretch::Kept,
-        Legs::Stretch => fit::pose_solve::LegStretch::WholeLeg,
-        Legs::StretchEach => fit::pose_solve::LegStretch::EachBone,
-    };
+    cfg.refine.solve.stretch_legs = args.legs;
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
@@ -270,15 +262,12 @@ fn one(
     Ok(n.report)
 }
 
-/// `normalize --legs`.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Legs {
-    /// The lengths the skeleton fit gave.
-    Kept,
-    /// One stretch per leg (thigh and calf alike) fitted to the surface.
-    Stretch,
-    /// Each thigh's and calf's own stretch fitted to the surface.
-    StretchEach,
+/// `normalize --legs NAME`, by [`LegStretch::NAMES`] (shared with the script's option).
+fn legs_of(name: &str) -> Result<LegStretch, String> {
+    LegStretch::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = LegStretch::NAMES.iter().map(|(n, _)| *n).collect();
+        format!("{name:?} is not one of {}", names.join(", "))
+    })
 }
 
 /// `normalize --pose-refit`.

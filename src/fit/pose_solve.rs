@@ -77,6 +77,31 @@ pub enum LegStretch {
     WholeLeg,
 }
 
+impl LegStretch {
+    /// Every setting with its name on the command line and in scripts.
+    pub const NAMES: [(&'static str, LegStretch); 3] = [
+        ("kept", LegStretch::Kept),
+        ("stretch", LegStretch::WholeLeg),
+        ("stretch-each", LegStretch::EachBone),
+    ];
+
+    /// The setting named `name` ([`Self::NAMES`]).
+    pub fn from_name(name: &str) -> Option<LegStretch> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, l)| *l)
+    }
+
+    /// Its name ([`Self::NAMES`]).
+    pub fn name(self) -> &'static str {
+        Self::NAMES
+            .iter()
+            .find(|(_, l)| *l == self)
+            .map_or("kept", |(n, _)| n)
+    }
+}
+
 impl Default for SolveConfig {
     fn default() -> Self {
         SolveConfig {

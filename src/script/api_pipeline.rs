@@ -36,18 +36,16 @@ fn normalize(c: &Ctx, reference: ScriptModel, examples: Array, opts: Map) -> Scr
     let mut o = Opts::new(&opts, "normalize");
     let skip = o.bool("skip_failures")?.unwrap_or(false);
     let mut cfg = FitConfig::default();
-    cfg.refine.solve.stretch_legs = match o.string("legs")?.as_deref() {
-        None | Some("kept") => crate::fit::pose_solve::LegStretch::Kept,
-        Some("stretch") => crate::fit::pose_solve::LegStretch::WholeLeg,
-        Some("stretch-each") => crate::fit::pose_solve::LegStretch::EachBone,
-        Some(other) => {
-            return Err(invalid(
+    if let Some(name) = o.string("legs")? {
+        use crate::fit::pose_solve::LegStretch;
+        cfg.refine.solve.stretch_legs = LegStretch::from_name(&name).ok_or_else(|| {
+            invalid(
                 "normalize option legs",
-                format!("is {other:?}"),
+                format!("is {name:?}"),
                 "use \"kept\", \"stretch\" (one factor a leg) or \"stretch-each\"",
-            ));
-        }
-    };
+            )
+        })?;
+    }
     o.finish()?;
     let reference_m = reference.model.clone();
     core(reference_m.require_rig().map(|_| ()))?;
