@@ -34,15 +34,15 @@ pub struct NormalizeArgs {
     /// bone with Powell's method, as the thesis fits the skeleton (`powell`; 2.7 mm).
     #[arg(long, value_enum, default_value = "joint")]
     pose_refit: PoseRefit,
-    /// The legs' lengths in that refit: kept as the skeleton fit from the landmarks made them
-    /// (`kept`), each leg stretched to the fitted surface by one factor (`stretch`), or each
-    /// thigh and calf by its own (`stretch-each`). A leg shorter than the reference's then no
-    /// longer bends further to meet it, and a body of short legs normalizes alike from any
-    /// knee bend (the wide set's made pose series, landmarks in the reference's convention:
-    /// 3.4 -> 2.5 mm apart). Needs the examples' knee landmarks in the reference's convention;
-    /// only with `--pose-refit joint`.
-    #[arg(long, default_value = "kept", value_parser = legs_of)]
-    legs: LegStretch,
+    /// The legs' lengths in that refit: each leg stretched to the fitted surface by one factor
+    /// (`stretch`, the default with `--pose-refit joint`), each thigh and calf by its own
+    /// (`stretch-each`), or kept as the skeleton fit from the landmarks made them (`kept`, and
+    /// always with `--pose-refit powell`). Kept, a leg shorter than the reference's bends
+    /// further to meet it, and a body of short legs normalizes differently from each knee bend
+    /// (the wide set's made pose series, landmarks in the reference's convention: 3.4 mm apart,
+    /// stretched 2.5). Wants the examples' knee landmarks in the reference's convention.
+    #[arg(long, value_parser = legs_of)]
+    legs: Option<LegStretch>,
     /// Also write NAME.fitted.obj: the fitted reference in the example's own frame and pose,
     /// to overlay on the example (in Blender, or `populace render`) and check the fit.
     #[arg(long)]
@@ -70,8 +70,11 @@ pub struct NormalizeArgs {
 
 /// Runs `populace normalize`. Exit code 2 when any example failed (the others are written).
 pub fn run(args: &NormalizeArgs) -> Outcome {
-    if args.legs != LegStretch::Kept && args.pose_refit == PoseRefit::Powell {
-        let legs = args.legs.name();
+    if let Some(l) = args
+        .legs
+        .filter(|l| *l != LegStretch::Kept && args.pose_refit == PoseRefit::Powell)
+    {
+        let legs = l.name();
         return Err(populace::Error::invalid(
             format!("--legs {legs}"),
             "the legs are stretched by the joint pose refit, not by Powell's",
@@ -114,7 +117,12 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
     cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
-    cfg.refine.solve.stretch_legs = args.legs;
+    cfg.refine.solve.stretch_legs = match (args.legs, args.pose_refit) {
+        (Some(l), _) => l,
+        // Powell's refit keeps the legs as the skeleton fit made them.
+        (None, PoseRefit::Powell) => LegStretch::Kept,
+        (None, PoseRefit::Joint) => cfg.refine.solve.stretch_legs,
+    };
     let fallback = Fallback::new(&reference);
     let already = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples

@@ -56,13 +56,13 @@ pub struct SolveConfig {
     /// `PRIOR_KNEE`).
     pub prior_knee: Real,
     /// Fit the legs' stretch too (the knees' bones of [`solve`] and their parents, thighs and
-    /// calves; [`solve`] says why); off by default (`populace normalize --legs stretch`, one a
-    /// leg, or `stretch-each`). On the wide made series with landmarks of one convention one a
-    /// leg takes the spread 2.99 -> 2.32 mm (low reference onto full) and 3.42 -> 2.48 (full
-    /// onto low), and bodies come closer to their own rest; where the knee landmarks follow
-    /// another topology's convention the fitted leg follows them. Not the default because the
-    /// tighter shape space it gives moves the measurement mapping's leave-one-out from 0.4 mm
-    /// better than Allen et al.'s regression to 0.3 mm worse (BENCHMARKS.md, `## Normalizer`).
+    /// calves; [`solve`] says why): one factor a leg by default (`populace normalize --legs
+    /// stretch`), thigh and calf each (`stretch-each`), or kept as the skeleton fit made them
+    /// (`kept`). On the wide made series with landmarks of one convention one a leg takes the
+    /// spread 2.99 -> 2.32 mm (low reference onto full) and 3.42 -> 2.48 (full onto low), and
+    /// bodies come closer to their own rest (15.3 -> 13.8 mm); where the knee landmarks follow
+    /// another topology's convention the fitted leg follows them (3.20 -> 3.43). Only the joint
+    /// refit ([`super::refine::RefineConfig`]'s `joint`) reads it: Powell's keeps the legs.
     pub stretch_legs: LegStretch,
 }
 
@@ -110,7 +110,7 @@ impl Default for SolveConfig {
             prior: 0.0,
             prior_axial: 30.0,
             prior_knee: 0.0,
-            stretch_legs: LegStretch::Kept,
+            stretch_legs: LegStretch::WholeLeg,
         }
     }
 }

@@ -11,7 +11,7 @@
 //! surface after a first shape fit: unposing then turns each part of the fitted surface back
 //! rigidly, and the body's proportions are the example's own surface's, whatever its pose.
 //! The legs' stretches can be fitted with it, from the surface rather than the landmarks
-//! ([`super::pose_solve::SolveConfig::stretch_legs`], off by default): a leg kept the
+//! ([`super::pose_solve::SolveConfig::stretch_legs`], one factor a leg by default): a leg kept the
 //! reference's length meets a shorter one only by bending the knee further, and its unposed
 //! length then follows the pose.
 

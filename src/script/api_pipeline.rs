@@ -39,10 +39,14 @@ fn normalize(c: &Ctx, reference: ScriptModel, examples: Array, opts: Map) -> Scr
     if let Some(name) = o.string("legs")? {
         use crate::fit::pose_solve::LegStretch;
         cfg.refine.solve.stretch_legs = LegStretch::from_name(&name).ok_or_else(|| {
+            let names: Vec<String> = LegStretch::NAMES
+                .iter()
+                .map(|(n, _)| format!("{n:?}"))
+                .collect();
             invalid(
                 "normalize option legs",
                 format!("is {name:?}"),
-                "use \"kept\", \"stretch\" (one factor a leg) or \"stretch-each\"",
+                format!("use one of {}", names.join(", ")),
             )
         })?;
     }
@@ -182,7 +186,7 @@ pub fn register(api: &mut Api, ctx: &Arc<Ctx>) {
     api.func(
         "normalize",
         ["reference", "examples", "options"],
-        "Fits the rigged reference to every example (models or paths), in parallel, and brings each back to the rest pose. Returns `#{models, reports, failures, report}`. Options: `skip_failures` (default false: the first failure is an error), `legs` (`\"kept\"`, the default, `\"stretch\"` or `\"stretch-each\"`: the legs' lengths fitted to the surface in the pose refit, as `populace normalize --legs`).",
+        "Fits the rigged reference to every example (models or paths), in parallel, and brings each back to the rest pose. Returns `#{models, reports, failures, report}`. Options: `skip_failures` (default false: the first failure is an error), `legs` (`\"stretch\"`, the default: each leg's length fitted to the surface in the pose refit; `\"stretch-each\"`: thigh and calf each; `\"kept\"`: as the skeleton fit made them; as `populace normalize --legs`).",
         move |r: ScriptModel, ex: Array, o: Map| normalize(&c, r, ex, o),
     );
     let c = ctx.clone();

@@ -399,10 +399,12 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
     assert!(out.join("body_002.report.json").exists());
 }
 
-/// `normalize` refits the pose with every bone at once by default; `--pose-refit powell` goes
-/// bone by bone: both run from the command line, and the default's pose meets the fitted
-/// surface at least as closely; `--legs stretch` (the legs' lengths fitted too) closer still,
-/// `stretch-each` (thighs and calves apart) closer again, and neither with Powell's refit.
+/// `normalize` refits the pose with every bone at once by default, the legs' lengths fitted
+/// too (`--legs stretch`, one factor a leg); `--pose-refit powell` goes bone by bone: both run
+/// from the command line, and the joint refit's pose meets the fitted surface at least as
+/// closely with the legs kept (`--legs kept`), closer still stretched (the default, the same
+/// as `--legs stretch`), `stretch-each` (thighs and calves apart) closer again. Powell's refit
+/// keeps the legs and refuses a stretch.
 #[test]
 fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     let Some(mh) = makehuman() else { return };
@@ -428,8 +430,12 @@ fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
         .unwrap();
         rep["examples"][0]["pose_surface_rms_mm"].as_f64().unwrap()
     };
-    let (powell, joint) = (rms("a", &["--pose-refit", "powell"]), rms("b", &[]));
+    let (powell, joint) = (
+        rms("a", &["--pose-refit", "powell"]),
+        rms("b", &["--legs", "kept"]),
+    );
     let stretched = rms("c", &["--legs", "stretch"]);
+    let default = rms("f", &[]);
     let each = rms("e", &["--legs", "stretch-each"]);
     eprintln!(
         "pose surface RMS: Powell {powell:.2} mm, joint {joint:.2} mm, legs stretched {stretched:.2} mm, thighs and calves each {each:.2} mm"
@@ -441,6 +447,10 @@ fn cli_normalize_joint_pose_fits_the_surface_at_least_as_closely() {
     assert!(
         stretched <= joint + 1e-3 && each <= stretched + 1e-3,
         "legs stretched {stretched} mm, each bone {each} mm, kept {joint} mm"
+    );
+    assert!(
+        (default - stretched).abs() < 1e-9,
+        "default {default} mm, stretched {stretched} mm"
     );
     assert!(dir.path().join("b/body_003.glb").exists());
     let o = crate::common::populace(

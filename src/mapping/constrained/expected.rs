@@ -8,8 +8,10 @@
 //! examples (`m = b + A z`, residual variances `s^2`, their leave-one-out errors) and the
 //! coordinates a unit Gaussian, the expectation of `z` given the asked `m_S = t` is
 //! `A_S^T (A_S A_S^T + diag(s_S^2))^-1 (t - b_S)`; the measurement-exact solve then moves it as
-//! little as it must. On the MakeHuman bodies, leave-one-out, this is what makes the mapping
-//! better than Allen et al.'s regression from the measurements (BENCHMARKS.md, `## Mapping`).
+//! little as it must. On the MakeHuman bodies, leave-one-out, this brings the mapping to within
+//! 5% of Allen et al.'s regression from the measurements, which does not meet them
+//! (BENCHMARKS.md, `## Mapping`): meeting four measurements exactly in a space of six
+//! components costs that much.
 
 use super::{ConstrainedMapping, Request, Solution, SolveConfig, Warm, step};
 use crate::error::Result;

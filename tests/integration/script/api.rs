@@ -173,8 +173,8 @@ check(n.models[0].vertex_count == r.vertex_count && n.models[0].rigged, "normali
 let bare = load(`${samples}/example_004.obj`);
 let both = normalize(r, [bare, rename(r, "no_landmarks_here")], #{skip_failures: true});
 check(both.models.len() + both.failures.len() == 2, "skip_failures");
-let legs = normalize(r, [`${samples}/example_000.obj`], #{legs: "stretch"});
-check(legs.models.len() == 1 && legs.reports[0].pose_surface_rms_mm <= n.reports[0].pose_surface_rms_mm + 0.001, "legs stretched fit the surface at least as closely");
+let legs = normalize(r, [`${samples}/example_000.obj`], #{legs: "kept"});
+check(legs.models.len() == 1 && n.reports[0].pose_surface_rms_mm <= legs.reports[0].pose_surface_rms_mm + 0.001, "legs stretched (the default) fit the surface at least as closely as kept");
 let msg = "";
 try { normalize(r, [`${samples}/example_000.obj`], #{legs: "long"}); } catch (e) { msg = e; }
 check(msg.contains("legs") && msg.contains("stretch-each"), `a bad legs value: ${msg}`);
