@@ -95,6 +95,11 @@ pub const CHECK_TO_EXAMPLE_MM: Real = 2.0;
 /// topologies' sidecars, 42 mm apart at the knees, fit to 15 at most.
 pub const CHECK_LANDMARK_MM: Real = 25.0;
 
+/// The landmarks on one bone this far (RMS, mm) from the fitted reference's are one misplaced
+/// landmark, even when the whole set's RMS is fine: good fits reach 54 mm at most (the samples;
+/// MakeHuman 42, its knees' other convention), a head-top landmark 25 cm above the head 240.
+pub const CHECK_BONE_LANDMARK_MM: Real = 100.0;
+
 impl FitReport {
     /// What about this fit is worth a look before its body goes into a database: a surface not
     /// reached, landmarks far off (misplaced, or a body the landmarks say faces the other way).
@@ -111,6 +116,17 @@ impl FitReport {
             out.push(format!(
                 "landmarks {:.0} mm RMS from the fitted reference's: some are misplaced or left and right swapped; render with --landmarks",
                 self.landmark_rms_mm
+            ));
+        }
+        let worst = self
+            .pose
+            .iter()
+            .filter_map(|b| Some((b, b.landmark_mm?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((b, mm)) = worst.filter(|(_, mm)| *mm > CHECK_BONE_LANDMARK_MM) {
+            out.push(format!(
+                "the landmarks on {} lie {mm:.0} mm from the fitted reference's (good fits: under 55): one is misplaced; render with --landmarks",
+                b.bone
             ));
         }
         out
@@ -228,11 +244,29 @@ mod tests {
                 mean_mm: 6.5,
                 ..Default::default()
             },
-            ..good
+            ..good.clone()
         };
         assert_eq!(bad.concerns().len(), 2);
         let text = bad.to_string();
         assert!(text.contains("check        the fit stays 6.5 mm"), "{text}");
         assert!(text.contains("left and right swapped"), "{text}");
+        // One landmark far off, the set's RMS fine: a head top 25 cm above the head.
+        let head = FitReport {
+            pose: vec![
+                BoneConfidence {
+                    bone: "head".into(),
+                    landmark_mm: Some(240.0),
+                    ..Default::default()
+                },
+                BoneConfidence {
+                    bone: "calf_l".into(),
+                    landmark_mm: Some(42.0),
+                    ..Default::default()
+                },
+            ],
+            ..good.clone()
+        };
+        let c = head.concerns();
+        assert!(c.len() == 1 && c[0].contains("on head lie 240 mm"), "{c:?}");
     }
 }

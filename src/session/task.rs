@@ -494,6 +494,7 @@ impl Session {
             Outcome::Landmarks(d) => self.finish_detect(*d),
             Outcome::Normalized(fits) => {
                 let (mut ok, mut bad) = (0, 0);
+                let mut check = Vec::new();
                 for (i, f) in fits {
                     let Some(e) = self.examples.get_mut(i) else {
                         continue;
@@ -501,6 +502,9 @@ impl Session {
                     e.status = match f {
                         Ok(fit) => {
                             ok += 1;
+                            if !fit.report.concerns().is_empty() {
+                                check.push(e.name.clone());
+                            }
                             ExampleStatus::Normalized(Arc::new(fit))
                         }
                         Err(why) => {
@@ -510,6 +514,10 @@ impl Session {
                     };
                 }
                 self.info(format!("normalized {ok} example(s), {bad} failed"));
+                if !check.is_empty() {
+                    // As `populace normalize` ends: the fits to look at before analyzing.
+                    self.error(format!("check before analyze: {}", check.join(", ")));
+                }
             }
             Outcome::Space(sp, msg, None) => {
                 self.install_space(*sp);

@@ -190,12 +190,17 @@ fn example_lines(app: &App, height: usize, width: usize) -> Vec<Line<'static>> {
                         ),
                         _ => String::new(),
                     };
+                    // A fit `populace normalize` would say to check ([`FitReport::concerns`]).
+                    let check = !r.concerns().is_empty();
                     (
                         format!(
-                            "fit {:.1}/{:.1} mm  lm {:.1} mm{pose}",
-                            r.to_example.mean_mm, r.to_example.p95_mm, r.landmark_rms_mm
+                            "{}fit {:.1}/{:.1} mm  lm {:.1} mm{pose}",
+                            if check { "CHECK " } else { "" },
+                            r.to_example.mean_mm,
+                            r.to_example.p95_mm,
+                            r.landmark_rms_mm
                         ),
-                        th.ok(),
+                        if check { th.warn() } else { th.ok() },
                     )
                 }
                 ExampleStatus::Failed(why) => {

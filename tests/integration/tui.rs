@@ -256,6 +256,44 @@ fn sliders_pins_undo_batch_export_and_save_write_real_files() {
     assert!(f.report.to_example.mean_mm.is_finite());
 }
 
+/// A fit `populace normalize` would name for checking (here a head-top landmark 25 cm above
+/// the head) is marked CHECK in the pipeline's list and named in the log, as the command line
+/// ends its run; the good fits are not.
+#[test]
+fn a_fit_to_check_is_marked_in_the_pipeline_and_named_in_the_log() {
+    let dir = project("check");
+    let side = dir.join("example_003.landmarks.json");
+    let mut lm: serde_json::Value = serde_json::from_slice(&std::fs::read(&side).unwrap()).unwrap();
+    let y = &mut lm["landmarks"]["head_top"]["point"][1];
+    *y = serde_json::json!(y.as_f64().unwrap() + 0.25);
+    std::fs::write(&side, serde_json::to_vec(&lm).unwrap()).unwrap();
+    let mut a = app(Session::open(&dir, None, &Job::silent()).unwrap());
+    a.act(Action::NormalizeAll);
+    settle(&mut a);
+    let fit = |i: usize| match &a.session.examples()[i].status {
+        populace::session::ExampleStatus::Normalized(f) => f.report.clone(),
+        other => panic!("{other:?}"),
+    };
+    assert!(!fit(3).concerns().is_empty(), "{:?}", fit(3));
+    assert!(fit(2).concerns().is_empty(), "{:?}", fit(2));
+    let log: Vec<&str> = a.session.log().iter().map(|l| l.text.as_str()).collect();
+    assert!(
+        log.iter()
+            .any(|l| *l == "check before analyze: example_003"),
+        "{log:?}"
+    );
+    let screen = draw(&a, 160, 48);
+    let row = |name: &str| {
+        screen
+            .lines()
+            .find(|l| l.contains(name))
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert!(row("example_003").contains("CHECK fit"), "{screen}");
+    assert!(!row("example_002").contains("CHECK"), "{screen}");
+}
+
 #[test]
 fn the_selection_moves_the_kept_count_and_analyze_applies_it() {
     let mut a = app(built().clone());
