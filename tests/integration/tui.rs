@@ -278,8 +278,7 @@ fn a_fit_to_check_is_marked_in_the_pipeline_and_named_in_the_log() {
     assert!(fit(2).concerns().is_empty(), "{:?}", fit(2));
     let log: Vec<&str> = a.session.log().iter().map(|l| l.text.as_str()).collect();
     assert!(
-        log.iter()
-            .any(|l| *l == "check before analyze: example_003"),
+        log.contains(&"check before analyze: example_003"),
         "{log:?}"
     );
     let screen = draw(&a, 160, 48);
