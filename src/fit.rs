@@ -294,6 +294,7 @@ pub fn normalize(
         ],
         pose_surface_rms_mm: pose_rms,
         pose: pose_bones,
+        settings: report::FitSettings::of(cfg),
     };
     Ok(Normalized {
         name: example.name.clone(),

@@ -124,14 +124,22 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
         (None, PoseRefit::Joint) => cfg.refine.solve.stretch_legs,
     };
     let fallback = Fallback::new(&reference);
+    let settings = fit::report::FitSettings::of(&cfg);
     let already = std::sync::atomic::AtomicUsize::new(0);
+    // Complete outputs made with other settings are made again, so one folder never mixes
+    // bodies normalized two ways (a resumed farm job with a changed command line).
+    let resettled = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<(PathBuf, anyhow::Result<fit::report::FitReport>)> = examples
         .par_iter()
         .map(|path| {
             let r = match kept(path, args) {
-                Some(k) => {
+                Some(k) if k.settings == settings => {
                     already.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     Ok(k)
+                }
+                Some(_) => {
+                    resettled.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    one(&fallback, &reference, path, args, &cfg)
                 }
                 None => one(&fallback, &reference, path, args, &cfg),
             };
@@ -179,11 +187,17 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
             ));
         }
         let already = already.into_inner();
-        let kept_note = if already > 0 {
+        let mut kept_note = if already > 0 {
             format!(", {already} already complete (--redo fits them again)")
         } else {
             String::new()
         };
+        let resettled = resettled.into_inner();
+        if resettled > 0 {
+            kept_note.push_str(&format!(
+                ", {resettled} complete but made with other settings, normalized again ({settings})"
+            ));
+        }
         text.push_str(&format!(
             "normalized {} of {} examples into {}{kept_note} (report: {})\n",
             reports.len(),

@@ -85,6 +85,48 @@ pub struct FitReport {
     /// How sure the fit is of each posed bone, least sure first.
     #[serde(default)]
     pub pose: Vec<BoneConfidence>,
+    /// The settings that shape the normalized body: how the pose was refitted (`joint`,
+    /// `powell` or `none`) and, in the joint refit, the legs' lengths (`stretch`, `stretch-each`
+    /// or `kept`; [`crate::fit::pose_solve::LegStretch::name`]). Empty in reports written
+    /// before they were recorded.
+    #[serde(default)]
+    pub settings: FitSettings,
+}
+
+/// [`FitReport::settings`].
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FitSettings {
+    /// `joint`, `powell` or `none`.
+    pub pose_refit: String,
+    /// `stretch`, `stretch-each` or `kept`.
+    pub legs: String,
+}
+
+impl FitSettings {
+    /// The settings `cfg` normalizes with.
+    pub fn of(cfg: &super::FitConfig) -> FitSettings {
+        use super::pose_solve::LegStretch;
+        let r = &cfg.refine;
+        let (pose_refit, legs) = match (r.enabled, r.joint) {
+            (false, _) => ("none", LegStretch::Kept),
+            (true, false) => ("powell", LegStretch::Kept),
+            (true, true) => ("joint", r.solve.stretch_legs),
+        };
+        FitSettings {
+            pose_refit: pose_refit.into(),
+            legs: legs.name().into(),
+        }
+    }
+}
+
+impl fmt::Display for FitSettings {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.pose_refit.as_str() {
+            "" => write!(f, "not recorded"),
+            "joint" => write!(f, "pose refit joint, legs {}", self.legs),
+            other => write!(f, "pose refit {other}"),
+        }
+    }
 }
 
 /// A fit whose reference vertices lie this far (mean, mm) from the example's surface did not
@@ -163,6 +205,7 @@ impl fmt::Display for FitReport {
             "  input        {} landmarks, {} contours ({}), turned {:.1} deg, scale {:.3}",
             self.landmarks, self.contours, self.landmark_source, self.yaw_deg, self.scale
         )?;
+        writeln!(f, "  settings     {}", self.settings)?;
         writeln!(f, "  landmarks    RMS {:.2} mm", self.landmark_rms_mm)?;
         if self.landmark_source == "automatic" || !self.low_confidence.is_empty() {
             let unsure = match self.low_confidence.is_empty() {

@@ -91,6 +91,7 @@ fn report_from_json(v: &Value) -> FitReport {
         mesh_iterations: v["mesh_iterations"].as_u64().unwrap_or(0) as usize,
         pose_surface_rms_mm: f("/pose_surface_rms_mm"),
         pose: serde_json::from_value(v["pose"].clone()).unwrap_or_default(),
+        settings: serde_json::from_value(v["settings"].clone()).unwrap_or_default(),
         ..FitReport::default()
     }
 }
@@ -240,6 +241,10 @@ impl Session {
         }
         let (reports, failures) = read_reports(&dir);
         let vertices = self.reference.as_ref().map(|(_, r)| r.mesh.vertex_count());
+        // The workstation normalizes with the defaults: bodies made otherwise are said, so that
+        // a database does not silently mix two normalizations.
+        let ours = crate::fit::report::FitSettings::of(&crate::fit::FitConfig::default());
+        let mut other = Vec::new();
         for e in &mut self.examples {
             if let Some((_, why)) = failures.iter().find(|(n, _)| *n == e.name) {
                 e.status = ExampleStatus::Failed(why.clone());
@@ -258,6 +263,9 @@ impl Session {
                             name: e.name.clone(),
                             ..FitReport::default()
                         });
+                    if report.settings != ours {
+                        other.push((e.name.clone(), report.settings.to_string()));
+                    }
                     e.status = ExampleStatus::Normalized(Arc::new(Fit {
                         model: m,
                         fitted: None,
@@ -281,6 +289,14 @@ impl Session {
                 }
                 Err(err) => e.status = ExampleStatus::Failed(err.to_string()),
             }
+        }
+        if let Some((_, how)) = other.first() {
+            let names: Vec<&str> = other.iter().map(|(n, _)| n.as_str()).collect();
+            self.error(format!(
+                "normalized/ holds {} made with other settings than this workstation's ({ours}), e.g. {how}: {}; normalize them again (N) before analyzing",
+                other.len(),
+                names.join(", ")
+            ));
         }
         Ok(())
     }

@@ -347,7 +347,7 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
                 .into_owned()
         })
         .collect();
-    let run = |shard: &str| {
+    let run_with = |shard: &str, extra: &[&str]| {
         let mut args = vec![
             "normalize",
             "--reference",
@@ -357,12 +357,14 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
             "--shard",
             shard,
         ];
+        args.extend_from_slice(extra);
         args.extend(ex.iter().map(String::as_str));
         let o = crate::common::populace(dir.path(), &args);
         let (stdout, stderr) = crate::common::text(&o);
         assert!(o.status.success(), "{stdout}\n{stderr}");
         stdout
     };
+    let run = |shard: &str| run_with(shard, &[]);
     // Shards count from 0: shard 0/2 owns examples 0 and 2 (round robin), 1/2 example 1.
     run("0/2");
     let out = dir.path().join("out");
@@ -397,6 +399,24 @@ fn cli_normalize_shards_resume_and_report_the_pose() {
     assert_eq!(before, after, "a complete example was normalized again");
     // The one whose report was missing was redone.
     assert!(out.join("body_002.report.json").exists());
+    // Each report says the settings it was made with; complete outputs made with others are
+    // made again rather than mixed into the folder.
+    let settings = |name: &str| -> serde_json::Value {
+        let r: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(out.join(format!("{name}.report.json"))).unwrap(),
+        )
+        .unwrap();
+        r["settings"].clone()
+    };
+    assert_eq!(settings("body_000")["legs"], "stretch");
+    assert_eq!(settings("body_000")["pose_refit"], "joint");
+    let other = run_with("0/2", &["--legs", "kept"]);
+    assert!(
+        other.contains("2 complete but made with other settings, normalized again (pose refit joint, legs kept)"),
+        "{other}"
+    );
+    assert_eq!(settings("body_002")["legs"], "kept");
+    assert!(run_with("0/2", &["--legs", "kept"]).contains("2 already complete"));
 }
 
 /// `normalize` refits the pose with every bone at once by default, the legs' lengths fitted

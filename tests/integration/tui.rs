@@ -293,6 +293,57 @@ fn a_fit_to_check_is_marked_in_the_pipeline_and_named_in_the_log() {
     assert!(!row("example_002").contains("CHECK"), "{screen}");
 }
 
+/// A project whose `normalized/` the command line made with other settings than the
+/// workstation's (`--legs kept`) says so on opening, naming the bodies; its own are not named.
+#[test]
+fn bodies_normalized_with_other_settings_are_named_on_opening() {
+    let dir = project("settings");
+    let o = common::populace(
+        &dir,
+        &[
+            "normalize",
+            "--reference",
+            "reference.glb",
+            "--out",
+            "normalized",
+            "--legs",
+            "kept",
+            "example_000.obj",
+            "example_001.obj",
+        ],
+    );
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let s = Session::open(&dir, None, &Job::silent()).unwrap();
+    let log: Vec<&str> = s.log().iter().map(|l| l.text.as_str()).collect();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("holds 2 made with other settings")
+                && l.contains("pose refit joint, legs kept")
+                && l.contains("example_000, example_001")),
+        "{log:?}"
+    );
+    let o = common::populace(
+        &dir,
+        &[
+            "normalize",
+            "--reference",
+            "reference.glb",
+            "--out",
+            "normalized",
+            "--redo",
+            "example_000.obj",
+            "example_001.obj",
+        ],
+    );
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let s = Session::open(&dir, None, &Job::silent()).unwrap();
+    assert!(
+        !s.log().iter().any(|l| l.text.contains("other settings")),
+        "{:?}",
+        s.log()
+    );
+}
+
 #[test]
 fn the_selection_moves_the_kept_count_and_analyze_applies_it() {
     let mut a = app(built().clone());
