@@ -298,22 +298,24 @@ fn a_fit_to_check_is_marked_in_the_pipeline_and_named_in_the_log() {
 #[test]
 fn bodies_normalized_with_other_settings_are_named_on_opening() {
     let dir = project("settings");
-    let o = common::populace(
-        &dir,
-        &[
-            "normalize",
-            "--reference",
-            "reference.glb",
-            "--out",
-            "normalized",
-            "--legs",
-            "kept",
-            "example_000.obj",
-            "example_001.obj",
-        ],
-    );
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let s = Session::open(&dir, None, &Job::silent()).unwrap();
+    let normalize = |flag: &str| {
+        let o = common::populace(
+            &dir,
+            &[
+                "normalize",
+                "--reference",
+                "reference.glb",
+                "--out",
+                "normalized",
+                "example_000.obj",
+                "example_001.obj",
+                flag,
+            ],
+        );
+        assert!(o.status.success(), "{:?}", common::text(&o));
+        Session::open(&dir, None, &Job::silent()).unwrap()
+    };
+    let s = normalize("--legs=kept");
     let log: Vec<&str> = s.log().iter().map(|l| l.text.as_str()).collect();
     assert!(
         log.iter()
@@ -322,21 +324,7 @@ fn bodies_normalized_with_other_settings_are_named_on_opening() {
                 && l.contains("example_000, example_001")),
         "{log:?}"
     );
-    let o = common::populace(
-        &dir,
-        &[
-            "normalize",
-            "--reference",
-            "reference.glb",
-            "--out",
-            "normalized",
-            "--redo",
-            "example_000.obj",
-            "example_001.obj",
-        ],
-    );
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let s = Session::open(&dir, None, &Job::silent()).unwrap();
+    let s = normalize("--redo");
     assert!(
         !s.log().iter().any(|l| l.text.contains("other settings")),
         "{:?}",
