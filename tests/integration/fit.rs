@@ -1,5 +1,7 @@
 //! The normalizer on the MakeHuman set: correspondence against the truth bodies.
 
+mod pose_series;
+
 use crate::common::{makehuman, obj_vertices};
 use populace::fit::{self, FitConfig};
 use populace::io;
