@@ -176,11 +176,18 @@ pub fn run(args: &AnalyzeArgs) -> Outcome {
     bar.finish_and_clear();
     db.save(&args.out)?;
     let mut text = summary(&db, args);
-    let leaks = pose_leaks_of(&db, &args.models);
+    let (leaks, landmarked) = pose_leaks_of(&db, &args.models);
     for l in leaks.iter().take(MAX_LEAKS_SHOWN) {
+        // A bone no landmark holds was posed from the surface alone: on bodies whose fingers
+        // are not posed, the refit's finger angles follow the body's size (docs/analyze.md).
+        let advice = if landmarked.contains(&l.bone) {
+            "check that bone's landmarks, or add examples posed otherwise"
+        } else {
+            "no landmark holds that bone, so the fit posed it from the surface alone; if the examples do not pose it, the fit's angle follows the body's shape (docs/analyze.md)"
+        };
         let _ = writeln!(
             text,
-            "  warning      component {} follows {}'s fitted pose (r = {:+.2}): pose is leaking into shape; check that bone's landmarks, or add examples posed otherwise",
+            "  warning      component {} follows {}'s fitted pose (r = {:+.2}): pose is leaking into shape; {advice}",
             l.component + 1,
             l.bone,
             l.r
@@ -227,8 +234,15 @@ const MAX_LEAKS_SHOWN: usize = 5;
 
 /// The fitted pose angles of each analyzed example, from the reports `populace normalize`
 /// wrote beside the models (`NAME.report.json` and `report*.json`), and the components that
-/// follow them ([`populace::pca::leak::pose_leaks`]).
-fn pose_leaks_of(db: &Database, models: &[PathBuf]) -> Vec<populace::pca::leak::PoseLeak> {
+/// follow them ([`populace::pca::leak::pose_leaks`]), with the bones a landmark holds on some
+/// example.
+fn pose_leaks_of(
+    db: &Database,
+    models: &[PathBuf],
+) -> (
+    Vec<populace::pca::leak::PoseLeak>,
+    std::collections::BTreeSet<String>,
+) {
     use populace::fit::report::FitReport;
     use std::collections::BTreeMap;
     /// A run's report: its examples' reports (`NAME.report.json` is one of them alone).
@@ -237,6 +251,7 @@ fn pose_leaks_of(db: &Database, models: &[PathBuf]) -> Vec<populace::pca::leak::
         examples: Vec<FitReport>,
     }
     let mut by_name: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
+    let mut landmarked = std::collections::BTreeSet::new();
     let mut dirs: Vec<PathBuf> = models
         .iter()
         .map(|m| match m.parent() {
@@ -266,12 +281,21 @@ fn pose_leaks_of(db: &Database, models: &[PathBuf]) -> Vec<populace::pca::leak::
                 .collect(),
         };
         for r in reports.into_iter().filter(|r| !r.pose.is_empty()) {
+            landmarked.extend(
+                r.pose
+                    .iter()
+                    .filter(|b| b.landmark_mm.is_some())
+                    .map(|b| b.bone.clone()),
+            );
             by_name.insert(r.name.clone(), r.pose_angles());
         }
     }
     let angles: Vec<Option<BTreeMap<String, f64>>> =
         db.names().iter().map(|n| by_name.get(n).cloned()).collect();
-    populace::pca::leak::pose_leaks(db.pca(), &angles)
+    (
+        populace::pca::leak::pose_leaks(db.pca(), &angles),
+        landmarked,
+    )
 }
 
 /// `DB.energy.png` and `DB.quality.png` beside the database.

@@ -351,3 +351,94 @@ fn the_workstation_analyzes_the_makehuman_set_into_a_database_worth_sliding() {
         .unwrap();
     assert_eq!(run(&mut s), 1);
 }
+
+/// `populace analyze` on the 24 MakeHuman bodies, with the reports `normalize` writes beside
+/// them, warns of the components that follow a bone's fitted pose beyond chance: the fingers
+/// (the examples do not pose them; the fit turns them by an amount that follows the body's
+/// size), and says that no landmark holds them. The samples' leak is a foot's, which has
+/// landmarks: check them.
+#[test]
+fn analyze_names_the_bones_whose_fitted_pose_a_component_follows() {
+    let Some((reference, normalized)) = crate::common::normalized_low() else {
+        return;
+    };
+    let mh = makehuman().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut models = Vec::new();
+    for n in normalized {
+        let p = dir.path().join(format!("{}.glb", n.name));
+        io::save(&n.model(reference).unwrap(), &p).unwrap();
+        models.push(p.display().to_string());
+    }
+    let reports: Vec<_> = normalized.iter().map(|n| &n.report).collect();
+    std::fs::write(
+        dir.path().join("report.json"),
+        serde_json::to_vec(&serde_json::json!({ "examples": reports })).unwrap(),
+    )
+    .unwrap();
+    let analyze = |models: &[String], reference: &Path| {
+        let mut args = vec![
+            "analyze".to_string(),
+            "--out".into(),
+            dir.path().join("db.safetensors").display().to_string(),
+            "--reference".into(),
+            reference.display().to_string(),
+        ];
+        args.extend(models.iter().cloned());
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = populace(dir.path(), &argv);
+        let (stdout, stderr) = text(&o);
+        assert!(o.status.success(), "{stderr}");
+        stdout
+    };
+    let out = analyze(&models, &mh.join("reference-low.glb"));
+    let warnings: Vec<&str> = out.lines().filter(|l| l.contains("warning")).collect();
+    assert!(
+        warnings
+            .iter()
+            .any(|l| l.contains("follows thumb_02_r's fitted pose")
+                && l.contains("no landmark holds that bone")),
+        "{out}"
+    );
+    // Without the reports nothing is known of the poses, and nothing is said.
+    std::fs::remove_file(dir.path().join("report.json")).unwrap();
+    let out = analyze(&models, &mh.join("reference-low.glb"));
+    assert!(!out.contains("fitted pose"), "{out}");
+    // The samples: a foot, which landmarks hold.
+    let samples = crate::common::root().join("samples");
+    let reference = samples.join("reference.glb");
+    let mut args: Vec<String> = [
+        "normalize",
+        "--reference",
+        reference.to_str().unwrap(),
+        "--out",
+        "s",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.extend((0..12).map(|i| {
+        samples
+            .join(format!("example_{i:03}.obj"))
+            .display()
+            .to_string()
+    }));
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = populace(dir.path(), &argv);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let models: Vec<String> = (0..12)
+        .map(|i| {
+            dir.path()
+                .join(format!("s/example_{i:03}.glb"))
+                .display()
+                .to_string()
+        })
+        .collect();
+    let out = analyze(&models, &reference);
+    assert!(
+        out.lines()
+            .any(|l| l.contains("follows foot_r's fitted pose")
+                && l.contains("check that bone's landmarks")),
+        "{out}"
+    );
+}
