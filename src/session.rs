@@ -334,6 +334,12 @@ impl Session {
         shown(&self.dir, path)
     }
 
+    /// How the workstation normalizes: the library's defaults, as `populace normalize` without
+    /// options. Bodies read back from `normalized/` made otherwise are named on opening.
+    pub(crate) fn fit_config() -> crate::fit::FitConfig {
+        crate::fit::FitConfig::default()
+    }
+
     pub(crate) fn info(&mut self, text: impl Into<String>) {
         self.push_log(Level::Info, text.into());
     }

@@ -117,12 +117,10 @@ pub fn run(args: &NormalizeArgs) -> Outcome {
     bar.set_prefix("normalize");
     let mut cfg = FitConfig::default();
     cfg.refine.joint = args.pose_refit == PoseRefit::Joint;
-    cfg.refine.solve.stretch_legs = match (args.legs, args.pose_refit) {
-        (Some(l), _) => l,
-        // Powell's refit keeps the legs as the skeleton fit made them.
-        (None, PoseRefit::Powell) => LegStretch::Kept,
-        (None, PoseRefit::Joint) => cfg.refine.solve.stretch_legs,
-    };
+    // Powell's refit never reads the legs' setting (FitSettings records `kept` for it).
+    if let Some(l) = args.legs {
+        cfg.refine.solve.stretch_legs = l;
+    }
     let fallback = Fallback::new(&reference);
     let settings = fit::report::FitSettings::of(&cfg);
     let already = std::sync::atomic::AtomicUsize::new(0);

@@ -241,9 +241,9 @@ impl Session {
         }
         let (reports, failures) = read_reports(&dir);
         let vertices = self.reference.as_ref().map(|(_, r)| r.mesh.vertex_count());
-        // The workstation normalizes with the defaults: bodies made otherwise are said, so that
-        // a database does not silently mix two normalizations.
-        let ours = crate::fit::report::FitSettings::of(&crate::fit::FitConfig::default());
+        // Bodies made otherwise than the workstation normalizes are said, so that a database
+        // does not silently mix two normalizations.
+        let ours = crate::fit::report::FitSettings::of(&Session::fit_config());
         let mut other = Vec::new();
         for e in &mut self.examples {
             if let Some((_, why)) = failures.iter().find(|(n, _)| *n == e.name) {

@@ -5,7 +5,6 @@
 use super::project::{BATCH_DIR, EXPORT_DIR, NORMALIZED_DIR, space_of};
 use super::{ExampleStatus, Fit, GaRun, Session, Space};
 use crate::error::{Error, Result};
-use crate::fit::FitConfig;
 use crate::geom::Real;
 use crate::io::{self, db::Database};
 use crate::job::{Job, Progress};
@@ -251,7 +250,7 @@ impl Session {
         Ok(Box::new(move |job| {
             let models: Vec<Model> = jobs.iter().map(|(_, m)| (**m).clone()).collect();
             let out =
-                crate::pipeline::normalize_all(&reference, &models, &FitConfig::default(), job);
+                crate::pipeline::normalize_all(&reference, &models, &Session::fit_config(), job);
             job.check()?;
             let fits = jobs
                 .iter()
